@@ -1,0 +1,5 @@
+"""`python -m gi_pathtracer` runs `gi-render`."""
+
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,226 @@
+"""Ray-scene intersection for whole batches: one Embree scene over all triangles (embreex) plus
+analytic ray-sphere roots in NumPy, merged by nearest distance.
+
+Ray segments and self-intersection
+----------------------------------
+embreex always starts rays at t = 0 (it exposes no `tnear`), so a segment ``[t_min, t_max]`` is
+traced as the ray from ``o + t_min d`` over ``t_max - t_min`` and the distance shifted back;
+in exact arithmetic that is the same segment.
+
+Rays leaving a surface start from `spawn`: the hit point pushed along the *geometric* normal, to
+the side the new direction leaves on, by `Accel.epsilon` (1e-4 x the scene's size, at least 1e-4).
+Offsetting along the normal rather than along the ray keeps grazing rays from re-hitting their own
+surface in float32, which a plain ``t_min`` (CS184's ``EPS_F = 1e-5`` in double precision) does not.
+Shadow rays stop `epsilon` short of the light sample point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scene.model import Scene
+
+_FAR = np.float32(1e37)  # embreex's "no limit"
+
+
+@dataclass
+class Hits:
+    """Result of `Accel.intersect` for N rays (arrays of length N)."""
+
+    hit: np.ndarray  # (N,) bool
+    t: np.ndarray  # (N,) float32, inf where missed
+    p: np.ndarray  # (N, 3) float32 hit points (origin where missed)
+    ng: np.ndarray  # (N, 3) float32 unit geometric normal (triangle winding / sphere outward)
+    ns: np.ndarray  # (N, 3) float32 unit shading normal (interpolated vertex normals)
+    material: np.ndarray  # (N,) int32 material id, -1 where missed
+    prim: np.ndarray  # (N,) int32 primitive id (triangles 0..F-1, spheres F..F+S-1), -1 where missed
+
+    def __len__(self) -> int:
+        return int(self.hit.shape[0])
+
+    def take(self, idx: np.ndarray) -> "Hits":
+        """The hits of a subset of rays (index or mask)."""
+        return Hits(self.hit[idx], self.t[idx], self.p[idx], self.ng[idx], self.ns[idx], self.material[idx], self.prim[idx])
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+
+class Accel:
+    """Intersection structure of a `Scene`, built once and shared by all threads.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene whose triangles go into Embree and whose spheres are intersected analytically.
+    """
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        self.n_tri = scene.n_triangles
+        self.vertices = np.ascontiguousarray(scene.vertices, np.float32)
+        self.faces = np.ascontiguousarray(scene.faces, np.int32)
+        self.vnormals = np.ascontiguousarray(scene.normals, np.float32)
+        self.face_material = np.ascontiguousarray(scene.face_material, np.int32)
+        v = self.vertices.astype(np.float64)
+        if self.n_tri:
+            a, b, c = v[self.faces[:, 0]], v[self.faces[:, 1]], v[self.faces[:, 2]]
+            self.face_ng = _normalize(np.cross(b - a, c - a)).astype(np.float32)
+        else:
+            self.face_ng = np.zeros((0, 3), np.float32)
+        self.sphere_center = scene.sphere_center.astype(np.float64)
+        self.sphere_radius = scene.sphere_radius.astype(np.float64)
+        self.sphere_material = scene.sphere_material.astype(np.int32)
+        lo, hi = scene.bounds()
+        size = float(max(np.max(np.abs(lo)), np.max(np.abs(hi)), 1.0))
+        #: Spawn/shadow offset, relative to the scene's coordinate magnitude (float32 safety).
+        self.epsilon = np.float32(1e-4 * size)
+        self._embree = None
+        if self.n_tri:
+            from embreex import mesh_construction, rtcore_scene
+
+            self._embree = rtcore_scene.EmbreeScene()
+            mesh_construction.TriangleMesh(self._embree, self.vertices, self.faces)
+            # embreex commits lazily on the first query: do it now, not racing in worker threads.
+            one = np.zeros((1, 3), np.float32)
+            self._embree.run(one, one + np.float32([0, 0, 1]), query="OCCLUDED")
+
+    # ----------------------------------------------------------------------------------------
+    def intersect(
+        self,
+        origins: np.ndarray,
+        dirs: np.ndarray,
+        t_min: float | np.ndarray = 0.0,
+        t_max: float | np.ndarray = np.inf,
+    ) -> Hits:
+        """Nearest hit of each ray ``o + t d`` with ``t_min <= t <= t_max``.
+
+        Parameters
+        ----------
+        origins, dirs : (N, 3) float arrays
+            Ray origins and directions (directions need not be unit; t is in units of |d|).
+        t_min, t_max : float or (N,) arrays
+            The ray segment.
+
+        Returns
+        -------
+        Hits
+        """
+        o = np.ascontiguousarray(origins, np.float32)
+        d = np.ascontiguousarray(dirs, np.float32)
+        n = o.shape[0]
+        t_min = np.broadcast_to(np.asarray(t_min, np.float32), (n,))
+        t_max = np.broadcast_to(np.asarray(t_max, np.float32), (n,))
+        t = np.full(n, np.inf, np.float32)
+        prim = np.full(n, -1, np.int32)
+        ng = np.zeros((n, 3), np.float32)
+        ns = np.zeros((n, 3), np.float32)
+        material = np.full(n, -1, np.int32)
+
+        if self._embree is not None and n:
+            shifted = o + t_min[:, None] * d if np.any(t_min) else o
+            dists = np.minimum(t_max - t_min, _FAR).astype(np.float32)
+            r = self._embree.run(np.ascontiguousarray(shifted, np.float32), d, dists=dists.copy(), output=1)
+            tri = r["primID"]
+            got = (tri >= 0) & (r["geomID"] >= 0)
+            idx = np.nonzero(got)[0]
+            if idx.size:
+                f = tri[idx]
+                t[idx] = r["tfar"][idx] + t_min[idx]
+                prim[idx] = f
+                ng[idx] = self.face_ng[f]
+                u = r["u"][idx][:, None]
+                w = r["v"][idx][:, None]
+                fv = self.faces[f]
+                interp = (1 - u - w) * self.vnormals[fv[:, 0]] + u * self.vnormals[fv[:, 1]] + w * self.vnormals[fv[:, 2]]
+                nrm = np.linalg.norm(interp, axis=1, keepdims=True)
+                ns[idx] = np.where(nrm > 1e-12, interp / np.maximum(nrm, 1e-30), ng[idx])
+                material[idx] = self.face_material[f]
+
+        if self.sphere_radius.size and n:
+            self._intersect_spheres(o, d, t_min, t_max, t, prim, ng, ns, material)
+
+        hit = prim >= 0
+        p = o + np.where(hit, t, 0)[:, None].astype(np.float32) * d
+        return Hits(hit, t, p.astype(np.float32), ng, ns, material, prim)
+
+    def _sphere_roots(self, o: np.ndarray, d: np.ndarray, s: int, t_min: np.ndarray, t_max: np.ndarray) -> np.ndarray:
+        """Nearest root in [t_min, t_max] of the ray with sphere s (float64; inf if none).
+
+        As in CS184: the nearer root if it is >= t_min, else the farther one.
+        """
+        oc = o.astype(np.float64) - self.sphere_center[s]
+        dd = d.astype(np.float64)
+        a = np.einsum("ij,ij->i", dd, dd)
+        b = np.einsum("ij,ij->i", oc, dd)
+        c = np.einsum("ij,ij->i", oc, oc) - self.sphere_radius[s] ** 2
+        disc = b * b - a * c
+        ok = (disc >= 0) & (a > 0)
+        sq = np.sqrt(np.where(ok, disc, 0.0))
+        # Stable roots: q = -(b + sign(b) sqrt(disc)); t = q / a and c / q.
+        q = -(b + np.copysign(sq, b))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r1 = q / a
+            r2 = np.where(q != 0, c / q, r1)
+        t0 = np.minimum(r1, r2)
+        t1 = np.maximum(r1, r2)
+        lo = t_min.astype(np.float64)
+        hi = t_max.astype(np.float64)
+        root = np.where(t0 >= lo, t0, t1)
+        good = ok & (root >= lo) & (root <= hi)
+        return np.where(good, root, np.inf)
+
+    def _intersect_spheres(self, o, d, t_min, t_max, t, prim, ng, ns, material) -> None:
+        for s in range(self.sphere_radius.size):  # spheres are few; the ray loop is vectorized
+            root = self._sphere_roots(o, d, s, t_min, t_max)
+            closer = root < t
+            if not np.any(closer):
+                continue
+            idx = np.nonzero(closer)[0]
+            t[idx] = root[idx]
+            prim[idx] = self.n_tri + s
+            pt = o[idx].astype(np.float64) + root[idx, None] * d[idx].astype(np.float64)
+            nrm = ((pt - self.sphere_center[s]) / self.sphere_radius[s]).astype(np.float32)
+            ng[idx] = nrm
+            ns[idx] = nrm
+            material[idx] = self.sphere_material[s]
+
+    # ----------------------------------------------------------------------------------------
+    def occluded(
+        self,
+        origins: np.ndarray,
+        dirs: np.ndarray,
+        t_max: float | np.ndarray = np.inf,
+        t_min: float | np.ndarray = 0.0,
+    ) -> np.ndarray:
+        """(N,) bool: does anything lie on the segment ``o + t d``, ``t_min <= t <= t_max``?"""
+        o = np.ascontiguousarray(origins, np.float32)
+        d = np.ascontiguousarray(dirs, np.float32)
+        n = o.shape[0]
+        t_min = np.broadcast_to(np.asarray(t_min, np.float32), (n,))
+        t_max = np.broadcast_to(np.asarray(t_max, np.float32), (n,))
+        blocked = np.zeros(n, bool)
+        if self._embree is not None and n:
+            shifted = o + t_min[:, None] * d if np.any(t_min) else o
+            dists = np.minimum(t_max - t_min, _FAR).astype(np.float32)
+            r = self._embree.run(np.ascontiguousarray(shifted, np.float32), d, dists=dists, query="OCCLUDED")
+            blocked |= r != -1
+        if self.sphere_radius.size and n:
+            for s in range(self.sphere_radius.size):
+                todo = ~blocked
+                if not np.any(todo):
+                    break
+                idx = np.nonzero(todo)[0]
+                root = self._sphere_roots(o[idx], d[idx], s, t_min[idx], t_max[idx])
+                blocked[idx[np.isfinite(root)]] = True
+        return blocked
+
+    def spawn(self, p: np.ndarray, ng: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Origins for rays leaving surface points `p` along `w`: pushed off the surface along
+        the geometric normal `ng`, to the side `w` points to."""
+        side = np.where(np.einsum("ij,ij->i", ng, w) >= 0, self.epsilon, -self.epsilon).astype(np.float32)
+        return (p + side[:, None] * ng).astype(np.float32)

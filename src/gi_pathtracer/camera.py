@@ -1,0 +1,176 @@
+"""The camera: CS184 framing rules (scene-format.md section 3) and batched ray generation.
+
+CS184 does not use the camera node's matrix directly. It keeps only the view *direction*, places the
+camera at 1.5 x the scene bounding-box diagonal from the box centre, and first configures an
+800x600 screen (widening the narrow field of view), then resizes to ``-r W H`` at a fixed focal
+length in pixels. A smaller ``-r`` is therefore a centred crop, not a rescaled image. Both
+rendering modes frame this way; ``camera="file"`` uses the COLLADA camera literally.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SceneError
+from .scene.model import CameraInfo, Scene
+
+CS184_SCREEN = (800, 600)  # the first configuration of every CS184 run (section 3.2)
+
+
+@dataclass
+class Camera:
+    """A pinhole or thin-lens camera producing rays for pixel samples.
+
+    Camera space is +x right, +y up, looking down -z; `c2w` has columns (right, up, back).
+    Pixel (i, j) has column i and row j counted from the **bottom** (CS184's buffer order).
+    """
+
+    position: np.ndarray  # (3,) float64
+    c2w: np.ndarray  # (3, 3) float64
+    hfov: float  # degrees
+    vfov: float  # degrees
+    width: int
+    height: int
+    znear: float
+    zfar: float
+    lens_radius: float = 0.0
+    focal_distance: float = 4.7
+
+    @property
+    def screen_distance(self) -> float:
+        """Focal length in pixels (875 for every course scene)."""
+        return self.height / (2 * math.tan(math.radians(self.vfov) / 2))
+
+    # --------------------------------------------------------------------------------------
+    @classmethod
+    def cs184(cls, scene: Scene, width: int, height: int, **lens) -> "Camera":
+        """Frame `scene` the way CS184's `pathtracer` does (sections 3.1 and 3.2)."""
+        info = _require_camera(scene)
+        c_dir = info.c_dir
+        lo, hi = scene.bounds()
+        target = (lo + hi) / 2
+        r = 1.5 * float(np.linalg.norm(hi - lo))
+        if r == 0:
+            r = 1.0
+        phi = math.acos(max(-1.0, min(1.0, float(c_dir[1]))))
+        theta = math.atan2(float(c_dir[0]), float(c_dir[2]))
+        if math.sin(phi) == 0:
+            phi += 1e-5
+        offset = r * np.array([math.sin(phi) * math.sin(theta), math.cos(phi), math.sin(phi) * math.cos(theta)])
+        position = target + offset
+        up0 = np.array([0.0, 1.0 if math.sin(phi) >= 0 else -1.0, 0.0])
+        back = offset / np.linalg.norm(offset)
+        right = np.cross(up0, offset)
+        right /= np.linalg.norm(right)
+        up = np.cross(back, right)
+        up /= np.linalg.norm(up)
+        c2w = np.stack([right, up, back], axis=1)
+        hfov, vfov = cs184_fov(info.hfov, info.vfov, width, height)
+        return cls(position, c2w, hfov, vfov, width, height, info.znear, info.zfar, **lens)
+
+    @classmethod
+    def literal(cls, scene: Scene, width: int, height: int, **lens) -> "Camera":
+        """The COLLADA camera as written: node position and orientation, `xfov` across the width."""
+        info = _require_camera(scene)
+        m3 = info.matrix[:3, :3]
+        right = m3 @ np.array([1.0, 0, 0])
+        up = m3 @ np.array([0, 1.0, 0])
+        right /= np.linalg.norm(right)
+        up = up - right * np.dot(up, right)
+        up /= np.linalg.norm(up)
+        back = np.cross(right, up)
+        screen_dist = width / (2 * math.tan(math.radians(info.hfov) / 2))
+        vfov = math.degrees(2 * math.atan(height / (2 * screen_dist)))
+        return cls(info.position.copy(), np.stack([right, up, back], axis=1), info.hfov, vfov, width, height,
+                   info.znear, info.zfar, **lens)
+
+    @classmethod
+    def from_settings_file(cls, path: str | os.PathLike, width: int, height: int, **lens) -> "Camera":
+        """A CS184 camera settings file (``-c``, spec section 6.2): hFov, vFov, clips, pos, c2w."""
+        source = os.fspath(path)
+        try:
+            with open(source) as fh:
+                nums = [float(x) for x in fh.read().split()]
+        except FileNotFoundError:
+            raise SceneError(f"{source}: no such camera settings file") from None
+        except (OSError, UnicodeDecodeError) as e:
+            raise SceneError(f"{source}: cannot read camera settings ({e})") from None
+        except ValueError:
+            raise SceneError(f"{source}: camera settings file holds a non-number") from None
+        if len(nums) < 5 + 6 + 5 + 9:
+            raise SceneError(f"{source}: camera settings file has {len(nums)} numbers, needs at least 25")
+        hfov, vfov, _ar, znear, zfar = nums[0:5]
+        pos = np.array(nums[5:8])
+        c2w = np.array(nums[16:25]).reshape(3, 3)
+        if not (0 < hfov < 180 and 0 < vfov < 180) or not 0 <= znear < zfar:
+            raise SceneError(f"{source}: invalid field of view or clip planes in camera settings")
+        return cls(pos, c2w, hfov, vfov, width, height, znear, zfar, **lens)
+
+    # --------------------------------------------------------------------------------------
+    def generate_rays(
+        self, px: np.ndarray, py: np.ndarray, jitter: np.ndarray, lens_u: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Rays through pixel samples.
+
+        Parameters
+        ----------
+        px, py : (N,) int arrays
+            Pixel column and row (row 0 = bottom).
+        jitter : (N, 2) float array in [0, 1)
+            Position inside the pixel ((0.5, 0.5) = centre, as CS184 uses for ``-s 1``).
+        lens_u : (N, 2) float array, optional
+            Lens sample for the thin lens (used when ``lens_radius > 0``).
+
+        Returns
+        -------
+        origins, dirs : (N, 3) float32 arrays (unit directions, world space)
+        """
+        x = (px + jitter[:, 0]) / self.width
+        y = (py + jitter[:, 1]) / self.height
+        th = math.tan(math.radians(self.hfov) / 2)
+        tv = math.tan(math.radians(self.vfov) / 2)
+        d_cam = np.stack([(2 * x - 1) * th, (2 * y - 1) * tv, -np.ones_like(x, dtype=np.float64)], axis=1)
+        n = d_cam.shape[0]
+        if self.lens_radius > 0 and lens_u is not None:
+            # Thin lens (section 3.4): lens point L on the disc, focus point on z = -focal_distance.
+            rho = self.lens_radius * np.sqrt(lens_u[:, 0])
+            psi = 2 * np.pi * lens_u[:, 1]
+            lens = np.stack([rho * np.cos(psi), rho * np.sin(psi), np.zeros(n)], axis=1)
+            focus = d_cam * self.focal_distance
+            d_cam = focus - lens
+            origins = self.position + lens @ self.c2w.T
+        else:
+            origins = np.broadcast_to(self.position, (n, 3))
+        d = d_cam @ self.c2w.T
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        return np.ascontiguousarray(origins, np.float32), d.astype(np.float32)
+
+
+def cs184_fov(hfov: float, vfov: float, width: int, height: int) -> tuple[float, float]:
+    """Field of view after CS184's 800x600 configuration and the resize to `width` x `height`.
+
+    The narrow field of view is widened to the 4:3 screen, the focal length in pixels is fixed
+    there, and the final screen keeps it (section 3.2).
+    """
+    w0, h0 = CS184_SCREEN
+    ar = w0 / h0
+    th, tv = math.tan(math.radians(hfov) / 2), math.tan(math.radians(vfov) / 2)
+    if th / tv < ar:
+        hfov = math.degrees(2 * math.atan(tv * ar))
+    elif th / tv > ar:
+        vfov = math.degrees(2 * math.atan(th / ar))
+    screen_dist = h0 / (2 * math.tan(math.radians(vfov) / 2))
+    return (
+        math.degrees(2 * math.atan(width / (2 * screen_dist))),
+        math.degrees(2 * math.atan(height / (2 * screen_dist))),
+    )
+
+
+def _require_camera(scene: Scene) -> CameraInfo:
+    if scene.camera is None:
+        raise SceneError(f"{scene.source}: the scene has no camera")
+    return scene.camera

@@ -1,0 +1,199 @@
+"""`gi-render`: CS184's `pathtracer` command line (spec section 6), plus long options.
+
+User mistakes (bad flags, unreadable or invalid scenes, unusable output paths) print one line
+``gi-render: error: ...`` on stderr and exit with status 2, without a traceback and without
+creating an output file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+
+from . import __version__
+
+EPILOG = """\
+examples:
+  gi-render -t 2 -s 64 -l 16 -m 5 -r 480 360 -f spheres.png scenes/cbox_spheres.dae
+  gi-render --physical -s 256 -m 5 -r 320 240 -f physical.exr scenes/cbox_spheres.dae
+  gi-render -m 0 -s 4 -r 480 360 -f emission.exr scene.dae      (emission only)
+
+Defaults follow CS184: -s 1 -l 1 -t all cores (CS184: 1) -m 1 -r 800 600 -a 32 0.05 -d 4.7.
+Adaptive sampling is on as in CS184; '-a B 0' or a batch B larger than -s turns it off.
+"""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
+        sys.stderr.write(f"gi-render: error: {message} (see gi-render --help)\n")
+        raise SystemExit(2)
+
+
+def _positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got '{text}'") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
+        return v
+    return parse
+
+
+def _nonneg_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got '{text}'") from None
+        if v < 0:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 0, got {v}")
+        return v
+    return parse
+
+
+def _float(name: str, lo: float | None = None, strict: bool = False):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got '{text}'") from None
+        if v != v or v in (float("inf"), float("-inf")):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got '{text}'")
+        if lo is not None and (v < lo or (strict and v == lo)):
+            raise argparse.ArgumentTypeError(f"{name} must be {'>' if strict else '>='} {lo}, got {v}")
+        return v
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="gi-render",
+        description="Render a CS184 COLLADA scene (or a mesh) with global illumination.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scene", help="scene file (.dae in the CS184 format; .obj/.ply/.stl/.glb meshes)")
+    a = p.add_argument
+    a("-s", "--spp", type=_positive_int("-s"), default=1, help="camera rays per pixel (max with adaptive) [1]")
+    a("-l", "--light-samples", type=_positive_int("-l"), default=1, help="samples per area light; -H sample factor [1]")
+    a("-t", "--threads", type=_nonneg_int("-t"), default=0, help="worker threads, 0 = all cores [0]")
+    a("-m", "--max-depth", type=_nonneg_int("-m"), default=1, help="max ray depth = number of bounces [1]")
+    a("-o", "--accumulate", type=int, default=1, metavar="N",
+      help="N > 0: sum bounces 0..m; 0: only light of exactly m bounces [1]")
+    a("-e", "--envmap", metavar="EXR", help="environment map (OpenEXR)")
+    a("-b", "--lens-radius", type=_float("-b", 0.0), default=0.0, help="thin-lens aperture radius [0]")
+    a("-d", "--focal-distance", type=_float("-d", 0.0, strict=True), default=4.7, help="focal distance [4.7]")
+    a("-f", "--output", metavar="FILE", help="output image (.png/.exr/.hdr/.tif) [<scene name>.png]")
+    a("-r", "--resolution", nargs=2, type=_positive_int("-r"), metavar=("W", "H"), default=[800, 600],
+      help="frame size in pixels [800 600]")
+    a("-p", "--region", nargs=4, type=_nonneg_int("-p"), metavar=("X", "Y", "DX", "DY"),
+      help="render only this cell (Y from the bottom); the image written is DX x DY")
+    a("-c", "--camera-settings", metavar="FILE", help="CS184 camera settings file")
+    a("-a", "--adaptive", nargs=2, metavar=("BATCH", "TOL"), default=["32", "0.05"],
+      help="adaptive sampling: samples per batch, tolerance [32 0.05]; TOL 0 turns it off")
+    a("-H", "--hemisphere", action="store_true", help="uniform hemisphere sampling for direct light")
+    a("--physical", action="store_true", help="physically consistent mode (fixes CS184's quirks)")
+    a("--mode", choices=("cs184", "physical"), help="rendering mode (default cs184; --physical = --mode physical)")
+    a("--rr", default="0.7", help="Russian roulette: continuation probability, 'auto' or 'cs184' [0.7]")
+    a("--integrator", choices=("wavefront", "recursive"), default="wavefront",
+      help="wavefront (fast) or recursive (the readable reference; small images only) [wavefront]")
+    a("--camera", choices=("cs184", "file"), default="cs184",
+      help="cs184 framing rules, or the COLLADA camera as written [cs184]")
+    a("--seed", type=_nonneg_int("--seed"), default=0, help="random seed [0]")
+    a("--batch", type=_positive_int("--batch"), default=1 << 16, help="camera paths per wavefront batch [65536]")
+    a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
+    a("-q", "--quiet", action="store_true", help="no summary line")
+    a("--version", action="version", version=f"gi-render (gi_pathtracer) {__version__}")
+    return p
+
+
+def _fail(msg: str) -> int:
+    sys.stderr.write(f"gi-render: error: {msg}\n")
+    return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of `gi-render` and `python -m gi_pathtracer`; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    from .errors import SceneError, SceneWarning
+    from .output import check_output_path
+    from .render import RenderSettings, render, save
+    from .scene import load_scene
+
+    try:
+        batch_text, tol_text = args.adaptive
+        try:
+            adaptive = (int(batch_text), float(tol_text))
+        except ValueError:
+            return _fail(f"-a needs an integer batch and a number tolerance, got '{batch_text} {tol_text}'")
+        if args.envmap:
+            return _fail("-e: environment maps are not supported by this version yet")
+        mode = args.mode or ("physical" if args.physical else "cs184")
+        if args.physical and args.mode == "cs184":
+            return _fail("--physical contradicts --mode cs184")
+        output = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".png"
+        check_output_path(output)
+        settings = RenderSettings(
+            spp=args.spp, light_samples=args.light_samples, max_depth=args.max_depth,
+            accumulate=args.accumulate > 0, hemisphere=args.hemisphere, mode=mode, rr=args.rr,
+            resolution=tuple(args.resolution), seed=args.seed, threads=args.threads,
+            integrator=args.integrator, camera=args.camera, camera_settings=args.camera_settings,
+            lens_radius=args.lens_radius, focal_distance=args.focal_distance,
+            region=tuple(args.region) if args.region else None, adaptive=adaptive, batch=args.batch,
+        ).validate()
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", SceneWarning)
+            scene = load_scene(args.scene)
+        for w in caught:
+            if issubclass(w.category, SceneWarning):
+                sys.stderr.write(f"gi-render: warning: {w.message}\n")
+
+        bar = _progress_bar(args.quiet)
+        try:
+            result = render(scene, settings, progress=bar.update if bar else None)
+        finally:
+            if bar:
+                bar.close()
+        written = save(result, output, tonemap=args.tonemap)
+    except (SceneError, ValueError) as e:
+        return _fail(str(e))
+    except KeyboardInterrupt:
+        sys.stderr.write("gi-render: interrupted\n")
+        return 130
+    if not args.quiet:
+        w, h = settings.resolution
+        print(f"gi-render: {os.path.basename(args.scene)} {w}x{h} -s {settings.spp} -m {settings.max_depth} "
+              f"[{mode}]: {result.stats.line()} -> {', '.join(written)}")
+    return 0
+
+
+class _Bar:
+    def __init__(self) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=None, unit="tile", leave=False, file=sys.stderr)
+
+    def update(self, done: int, total: int) -> None:
+        if self._bar.total != total:
+            self._bar.total = total
+        self._bar.n = done
+        self._bar.refresh()
+
+    def close(self) -> None:
+        self._bar.close()
+
+
+def _progress_bar(quiet: bool):
+    """A tqdm bar with ETA on an interactive terminal, nothing otherwise."""
+    if quiet or not sys.stderr.isatty():
+        return None
+    return _Bar()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

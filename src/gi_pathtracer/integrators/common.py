@@ -1,0 +1,112 @@
+"""What both integrators share: the render context, shading frames and Russian roulette.
+
+The recursive and the wavefront integrator call the same BSDF, light, sampling and intersection
+code; they differ only in how they walk the paths (one at a time, or all at once).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import bsdfs
+from ..accel import Accel, Hits
+from ..lights import LightSet
+from ..modes import Mode
+from ..sampling import Frame, Sampler, illum
+from ..scene.model import Scene
+
+
+@dataclass
+class Context:
+    """Everything an integrator needs, built once per render (`make_context`)."""
+
+    scene: Scene  # as the mode renders it
+    accel: Accel
+    lights: LightSet
+    mode: Mode
+    sampler: Sampler
+    max_ray_depth: int = 1  # -m
+    ns_area_light: int = 1  # -l
+    direct_hemisphere_sample: bool = False  # -H
+    accumulate_bounces: bool = True  # -o
+    rr: float | str = 0.7  # continuation probability, "auto" or "cs184"
+    znear: float = 0.0
+    zfar: float = np.inf
+
+
+def make_context(scene: Scene, mode: Mode, seed: int = 0, **settings) -> Context:
+    """Prepare `scene` for `mode` and build the acceleration structure and light set."""
+    prepared = mode.prepare_scene(scene)
+    return Context(prepared, Accel(prepared), LightSet(prepared, mode), mode, Sampler(seed), **settings)
+
+
+def shading_frame(hits: Hits, d: np.ndarray, mode: Mode) -> tuple[Frame, np.ndarray, np.ndarray]:
+    """Local shading frames at hits of rays with directions `d`.
+
+    Returns (frame, wo_local, ng) where `wo = -d` in the frame. CS184 uses the interpolated
+    shading normal as is, even when the ray arrives from behind (spec 1.5); physical mode turns
+    the frame to the side the ray came from. `ng` is only used to push new rays off the surface,
+    which works with either orientation.
+    """
+    n, ng = hits.ns, hits.ng
+    wo_world = -d
+    if mode.flip_normals_to_wo:
+        # Turn by the shading normal: triangle winding (hence ng) is arbitrary in the course
+        # files -- the CB walls are wound outward and only CS184's normal rule turns them inward.
+        side = np.where(np.einsum("ij,ij->i", n, wo_world) < 0, -1, 1).astype(np.float32)[:, None]
+        n = n * side
+    frame = Frame(n)
+    return frame, frame.to_local(wo_world), ng
+
+
+def zero_bounce_radiance(ctx: Context, hits: Hits, d: np.ndarray) -> np.ndarray:
+    """Light emitted by the hit surfaces toward the viewer (spec 5.3): ``Le(p, -d)``."""
+    return bsdfs.Le(ctx.scene.materials, hits.material, hits.ng, -d)
+
+
+def continuation_probability(rule: float | str, f: np.ndarray, weight: np.ndarray, throughput: np.ndarray) -> np.ndarray:
+    """Russian-roulette continuation probability of each path (any rule is unbiased, since the
+    surviving paths are divided by it).
+
+    * a number p: constant p (the handout suggests 0.6-0.7; default 0.7);
+    * ``"cs184"``: the course reference's ``clamp(10 illum(f), 0, 1)`` (spec 5.5);
+    * ``"auto"``: throughput based, ``min(1, max channel of throughput x f cos / pdf)``: paths
+      that carry little keep going rarely, but their survivors are not boosted above ~1.
+    """
+    n = f.shape[0]
+    if rule == "cs184":
+        return np.clip(10 * illum(f), 0, 1).astype(np.float32)
+    if rule == "auto":
+        return np.minimum(1, np.max(throughput * weight, axis=1)).astype(np.float32)
+    return np.full(n, float(rule), np.float32)
+
+
+def check_rr(rule: float | str) -> float | str:
+    """Validate an RR rule (see `continuation_probability`)."""
+    if rule in ("auto", "cs184"):
+        return rule
+    try:
+        p = float(rule)
+    except (TypeError, ValueError):
+        raise ValueError(f"--rr must be a probability in (0, 1], 'auto' or 'cs184', got {rule!r}") from None
+    if not 0 < p <= 1:
+        raise ValueError(f"--rr must be a probability in (0, 1], 'auto' or 'cs184', got {rule!r}")
+    return p
+
+
+def shadow_ray(ctx: Context, p: np.ndarray, ng: np.ndarray, wi: np.ndarray, dist: np.ndarray):
+    """Shadow rays from surface points toward light samples at distance `dist` along `wi`.
+
+    The origin is pushed off the surface (`Accel.spawn`); the ray stops `epsilon` short of a finite
+    light sample and is unbounded toward lights at infinity.
+    """
+    o = ctx.accel.spawn(p, ng, wi)
+    finite = np.isfinite(dist)
+    target = p + wi * np.where(finite, dist, 0)[:, None]
+    to = target - o
+    length = np.linalg.norm(to, axis=1)
+    d = np.where(finite[:, None], to / np.maximum(length, 1e-30)[:, None], wi).astype(np.float32)
+    t_max = np.where(finite, length - ctx.accel.epsilon, np.inf).astype(np.float32)
+    return o, d, t_max

@@ -1,0 +1,178 @@
+"""The wavefront integrator: `recursive.py`'s estimator over whole batches of paths.
+
+The recursion is unrolled into a loop over the remaining depth. Each live path carries its
+`throughput` (the product of ``f cos / (pdf p_continue)`` so far); each step shades all live paths
+at once: direct lighting (every shadow ray of every light in one `occluded` call), a BSDF sample,
+the Russian-roulette mask, one `intersect` call for all continuing rays, and compaction of the
+live set. Step for step it is the recursive code; read the two side by side.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import bsdfs
+from ..sampling import Purpose, UNIFORM_HEMISPHERE_PDF, stream_key, uniform_hemisphere
+from .common import Context, continuation_probability, shading_frame, shadow_ray, zero_bounce_radiance
+
+
+def _sum_rows(values: np.ndarray, owner: np.ndarray, n: int) -> np.ndarray:
+    """(n, 3) sums of `values` rows grouped by `owner` index (a vectorized scatter-add)."""
+    out = np.empty((n, 3), np.float32)
+    for c in range(3):
+        out[:, c] = np.bincount(owner, weights=values[:, c], minlength=n)
+    return out
+
+
+class WavefrontIntegrator:
+    """The batched path tracer."""
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+        self.max_ray_depth = ctx.max_ray_depth
+
+    def Li(self, origins: np.ndarray, dirs: np.ndarray, path_ids: np.ndarray) -> np.ndarray:
+        """Radiance of each camera ray, (N, 3) float32: `est_radiance_global_illumination`."""
+        ctx = self.ctx
+        m = self.max_ray_depth
+        n = origins.shape[0]
+        L = np.zeros((n, 3), np.float32)
+        isect = ctx.accel.intersect(origins, dirs, ctx.znear, ctx.zfar)
+        miss = ~isect.hit
+        if np.any(miss):
+            L[miss] += ctx.lights.background(dirs[miss])
+
+        # Live paths: indices into the batch, with their hit, incoming direction and throughput.
+        live = np.nonzero(isect.hit)[0]
+        isect = isect.take(live)
+        d = dirs[live]
+        if ctx.accumulate_bounces or m == 0:
+            L[live] += self.zero_bounce_radiance(isect, d)
+        throughput = np.ones((live.size, 3), np.float32)
+
+        # at_least_one_bounce_radiance, unrolled: `depth` is the remaining depth of the live rays.
+        for depth in range(m, 0, -1):
+            if live.size == 0:
+                break
+            bounce = m - depth
+            pid = path_ids[live]
+            frame, wo, ng = shading_frame(isect, d, ctx.mode)
+            is_delta = bsdfs.is_delta(ctx.scene.materials, isect.material)
+            last_bounce = depth == 1
+            count_here = ctx.accumulate_bounces or last_bounce
+
+            if count_here:
+                lit = np.nonzero(~is_delta)[0]
+                if lit.size:
+                    L_direct = self.one_bounce_radiance(isect.take(lit), frame.take(lit), wo[lit], ng[lit],
+                                                        pid[lit], bounce)
+                    np.add.at(L, live[lit], throughput[lit] * L_direct)
+
+            u = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.BSDF), 2)
+            w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo, u)
+            cos_theta = np.abs(w_in[:, 2])
+            ok = (pdf > 0) & np.any(f > 0, axis=1)
+            weight = np.where(ok[:, None], f * (cos_theta / np.where(ok, pdf, 1))[:, None], 0).astype(np.float32)
+
+            # Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5).
+            forced = m > 1 and depth == m
+            if forced:
+                p_continue = np.ones(live.size, np.float32)
+                survive = ok
+            else:
+                p_continue = continuation_probability(ctx.rr, f, weight, throughput)
+                u_rr = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.RR), 1)[:, 0]
+                survive = ok & (u_rr < p_continue)
+            if last_bounce:
+                survive &= is_delta  # a depth-0 vertex adds nothing unless reached through a delta
+
+            keep = np.nonzero(survive)[0]
+            if keep.size == 0:
+                break
+            wi = frame.take(keep).to_world(w_in[keep])
+            throughput = throughput[keep] * weight[keep] / p_continue[keep][:, None]
+            origin = ctx.accel.spawn(isect.p[keep], ng[keep], wi)
+            live, is_delta = live[keep], is_delta[keep]
+            next_isect = ctx.accel.intersect(origin, wi)
+
+            if count_here and np.any(is_delta):
+                # After a delta bounce the next hit's emission (or the sky) is this path's light.
+                dl = np.nonzero(is_delta)[0]
+                hit_dl = next_isect.hit[dl]
+                Le = np.zeros((dl.size, 3), np.float32)
+                if np.any(hit_dl):
+                    Le[hit_dl] = self.zero_bounce_radiance(next_isect.take(dl[hit_dl]), wi[dl[hit_dl]])
+                if np.any(~hit_dl):
+                    Le[~hit_dl] = ctx.lights.background(wi[dl[~hit_dl]])
+                np.add.at(L, live[dl], throughput[dl] * Le)
+
+            cont = np.nonzero(next_isect.hit)[0]  # compaction: missed rays leave the wavefront
+            live, isect, d, throughput = live[cont], next_isect.take(cont), wi[cont], throughput[cont]
+        return L
+
+    # ------------------------------------------------------------------------------------------
+    def zero_bounce_radiance(self, isect, d: np.ndarray) -> np.ndarray:
+        return zero_bounce_radiance(self.ctx, isect, d)
+
+    def one_bounce_radiance(self, isect, frame, wo, ng, pid, bounce) -> np.ndarray:
+        if self.ctx.direct_hemisphere_sample:
+            return self.estimate_direct_lighting_hemisphere(isect, frame, wo, ng, pid, bounce)
+        return self.estimate_direct_lighting_importance(isect, frame, wo, ng, pid, bounce)
+
+    def estimate_direct_lighting_hemisphere(self, isect, frame, wo, ng, pid, bounce) -> np.ndarray:
+        ctx = self.ctx
+        k = len(isect)
+        num_samples = ctx.mode.hemisphere_sample_count(len(ctx.lights), ctx.ns_area_light)
+        if num_samples == 0:
+            return np.zeros((k, 3), np.float32)
+        owner = np.repeat(np.arange(k), num_samples)
+        sample = np.tile(np.arange(num_samples), k)
+        u = ctx.sampler.uniform(pid[owner], stream_key(bounce, Purpose.HEMISPHERE, sample), 2)
+        w_in = uniform_hemisphere(u)
+        fr = frame.repeat(num_samples)
+        wi = fr.to_world(w_in)
+        light_hit = ctx.accel.intersect(ctx.accel.spawn(isect.p[owner], ng[owner], wi), wi)
+        Le = np.zeros((owner.size, 3), np.float32)
+        h = light_hit.hit
+        if np.any(h):
+            Le[h] = zero_bounce_radiance(ctx, light_hit.take(h), wi[h])
+        if np.any(~h):
+            Le[~h] = ctx.lights.background(wi[~h])
+        f = bsdfs.f(ctx.scene.materials, isect.material[owner], wo[owner], w_in)
+        contrib = f * Le * (w_in[:, 2] / UNIFORM_HEMISPHERE_PDF)[:, None]
+        return _sum_rows(contrib, owner, k) / np.float32(num_samples)
+
+    def estimate_direct_lighting_importance(self, isect, frame, wo, ng, pid, bounce) -> np.ndarray:
+        """All lights x all their samples for all points; one `occluded` call for every shadow ray."""
+        ctx = self.ctx
+        k = len(isect)
+        owners, contribs, origins, dirs, t_maxs = [], [], [], [], []
+        for i in range(len(ctx.lights)):
+            if not ctx.lights.emits(i):
+                continue
+            n = ctx.lights.n_samples(i, ctx.ns_area_light)
+            owner = np.repeat(np.arange(k), n)
+            sample = np.tile(np.arange(n), k)
+            u = ctx.sampler.uniform(pid[owner], stream_key(bounce, Purpose.LIGHT, i * 65536 + sample), 3)
+            p = isect.p[owner]
+            Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
+            cos_theta = np.einsum("ij,ij->i", wi, frame.z[owner])
+            valid = np.nonzero((cos_theta > 0) & np.any(Li > 0, axis=1) & (pdf > 0))[0]
+            if valid.size == 0:
+                continue
+            owner, wi = owner[valid], wi[valid]
+            f = bsdfs.f(ctx.scene.materials, isect.material[owner], wo[owner], frame.take(owner).to_local(wi))
+            contribs.append(f * Li[valid] * (cos_theta[valid] / (n * pdf[valid]))[:, None])
+            o, dd, t_max = shadow_ray(ctx, p[valid], ng[owner], wi, dist[valid])
+            owners.append(owner)
+            origins.append(o)
+            dirs.append(dd)
+            t_maxs.append(t_max)
+        if not owners:
+            return np.zeros((k, 3), np.float32)
+        owner = np.concatenate(owners)
+        blocked = ctx.accel.occluded(np.concatenate(origins), np.concatenate(dirs), np.concatenate(t_maxs))
+        contrib = np.concatenate(contribs)
+        contrib[blocked] = 0
+        return _sum_rows(contrib, owner, k)
+

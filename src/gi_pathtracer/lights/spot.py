@@ -1,0 +1,22 @@
+"""Spot light. CS184 parses it but it emits nothing (spec 2.4); physical mode makes it a point
+light of intensity ``color cos(alpha)^falloff_exponent / dist^2`` inside the cone of full angle
+`falloff_angle` (degrees) around its axis, zero outside."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def sample_L(light, p: np.ndarray, u: np.ndarray, mode):
+    d = light.position.astype(np.float32) - p
+    dist = np.linalg.norm(d, axis=1).astype(np.float32)
+    wi = (d / np.maximum(dist, np.float32(1e-30))[:, None]).astype(np.float32)
+    k = p.shape[0]
+    if not mode.spot_emits:
+        return np.zeros((k, 3), np.float32), wi, dist, np.ones(k, np.float32)
+    cos_axis = -(wi @ light.direction.astype(np.float32))
+    inside = cos_axis >= math.cos(math.radians(min(light.falloff_angle, 360.0) / 2))
+    scale = np.where(inside, np.power(np.maximum(cos_axis, 0), light.falloff_exponent), 0) / (dist * dist)
+    return (light.color[None] * scale[:, None]).astype(np.float32), wi, dist, np.ones(k, np.float32)

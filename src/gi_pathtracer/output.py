@@ -1,0 +1,171 @@
+"""Tone mapping and image files (OpenImageIO), written atomically.
+
+* PNG: CS184's tone map (spec 5.7) ``v = clamp((c sqrt 2)^(1/2.2), 0, 1)``, ``byte = floor(255 v)``,
+  8-bit RGBA with alpha 255, or the sRGB transfer function (colour-science) with ``tonemap="srgb"``.
+* EXR / HDR / TIFF: linear float radiance.
+
+Images are top row first (the renderer's buffer has row 0 at the bottom; the film flips it).
+A file is written to a temporary name in the target folder and renamed into place, so a failed or
+interrupted write never leaves a truncated image behind.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import warnings
+
+import numpy as np
+
+from .errors import SceneError
+
+LDR_FORMATS = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".bmp": "bmp"}
+HDR_FORMATS = {".exr": "openexr", ".hdr": "hdr", ".tif": "tiff", ".tiff": "tiff"}
+TONEMAPS = ("cs184", "srgb")
+
+
+class OutputError(SceneError):
+    """The output path or format is unusable."""
+
+
+def cs184_tonemap(rgb: np.ndarray) -> np.ndarray:
+    """CS184's conversion to bytes: exposure sqrt(2), gamma 2.2, truncation (spec 5.7).
+
+    Negative and NaN values map to 0. Reference points: 0.01 -> 36, 0.1 -> 104, 0.5 -> 217.
+    """
+    c = np.nan_to_num(np.asarray(rgb, np.float64), nan=0.0, posinf=1e30, neginf=0.0)
+    v = np.clip(np.power(np.maximum(c, 0) * np.sqrt(2.0), 1 / 2.2), 0, 1)
+    return np.floor(255 * v).astype(np.uint8)
+
+
+def srgb_tonemap(rgb: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function (IEC 61966-2-1, via colour-science), clipped, rounded."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # colour warns about optional SciPy/Matplotlib on import
+        import colour
+    c = np.clip(np.nan_to_num(np.asarray(rgb, np.float64), nan=0.0), 0, 1)
+    return np.round(255 * np.clip(colour.cctf_encoding(c, function="sRGB"), 0, 1)).astype(np.uint8)
+
+
+def check_output_path(path: str | os.PathLike) -> str:
+    """Validate an output path before rendering: known extension, existing writable folder."""
+    p = os.fspath(path)
+    ext = os.path.splitext(p)[1].lower()
+    if ext not in LDR_FORMATS and ext not in HDR_FORMATS:
+        known = ", ".join(sorted(set(LDR_FORMATS) | set(HDR_FORMATS)))
+        raise OutputError(f"{p}: unknown image extension '{ext}' (use one of {known})")
+    folder = os.path.dirname(os.path.abspath(p))
+    if not os.path.isdir(folder):
+        raise OutputError(f"{p}: folder '{folder}' does not exist")
+    if not os.access(folder, os.W_OK):
+        raise OutputError(f"{p}: folder '{folder}' is not writable")
+    if os.path.isdir(p):
+        raise OutputError(f"{p}: is a folder")
+    return p
+
+
+def _write_atomic(path: str, fmt: str, pixels: np.ndarray, oiio_type, channel_names: tuple[str, ...]) -> None:
+    import OpenImageIO as oiio
+
+    h, w, c = pixels.shape
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        spec = oiio.ImageSpec(w, h, c, oiio_type)
+        spec.channelnames = channel_names
+        out = oiio.ImageOutput.create(fmt)
+        if out is None or not out.open(tmp, spec):
+            raise OutputError(f"{path}: cannot write ({(out.geterror() if out else oiio.geterror()) or 'unknown error'})")
+        ok = out.write_image(np.ascontiguousarray(pixels))
+        err = out.geterror()
+        out.close()
+        if not ok:
+            raise OutputError(f"{path}: write failed ({err})")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_image(
+    path: str | os.PathLike,
+    rgb: np.ndarray,
+    tonemap: str = "cs184",
+    extra: dict[str, np.ndarray] | None = None,
+) -> str:
+    """Write a linear HxWx3 image (top row first).
+
+    Parameters
+    ----------
+    path : output file; its extension picks the format.
+    rgb : (H, W, 3) linear radiance.
+    tonemap : "cs184" or "srgb", for 8-bit formats.
+    extra : for EXR, additional named channels ``{"albedo": (H, W, 3), "depth": (H, W), ...}``.
+    """
+    p = check_output_path(path)
+    ext = os.path.splitext(p)[1].lower()
+    import OpenImageIO as oiio
+
+    if ext in LDR_FORMATS:
+        if tonemap not in TONEMAPS:
+            raise OutputError(f"unknown tone map '{tonemap}' (use one of {', '.join(TONEMAPS)})")
+        rgb8 = cs184_tonemap(rgb) if tonemap == "cs184" else srgb_tonemap(rgb)
+        if ext == ".png":
+            alpha = np.full(rgb8.shape[:2] + (1,), 255, np.uint8)
+            _write_atomic(p, "png", np.concatenate([rgb8, alpha], axis=2), oiio.UINT8, ("R", "G", "B", "A"))
+        else:
+            _write_atomic(p, LDR_FORMATS[ext], rgb8, oiio.UINT8, ("R", "G", "B"))
+        return p
+    planes = [np.asarray(rgb, np.float32)]
+    names = ["R", "G", "B"]
+    if extra and ext == ".exr":
+        for name, arr in extra.items():
+            a = np.asarray(arr, np.float32)
+            if a.ndim == 2:
+                a = a[..., None]
+            planes.append(a)
+            suffixes = ("R", "G", "B") if a.shape[2] == 3 else ("X", "Y", "Z") if name == "normal" else ("Y",)
+            names += [f"{name}.{s}" for s in suffixes[: a.shape[2]]] if a.shape[2] > 1 else [f"{name}.Y"]
+    _write_atomic(p, HDR_FORMATS[ext], np.concatenate(planes, axis=2), oiio.FLOAT, tuple(names))
+    return p
+
+
+def rate_image(counts: np.ndarray, ns_aa: int) -> np.ndarray:
+    """CS184's sample-rate colour ramp (spec 5.9): blue (few samples) - green - red (all)."""
+    rho = np.asarray(counts, np.float64) / max(ns_aa, 1)
+    blue, green, red = np.array([0, 0, 1.0]), np.array([0, 1.0, 0]), np.array([1.0, 0, 0])
+    lo = rho <= 0.5
+    t_lo = ((0.5 - rho) / 0.5)[..., None]
+    t_hi = ((1 - rho) / 0.5)[..., None]
+    c = np.where(lo[..., None], t_lo * blue + (1 - t_lo) * green, t_hi * green + (1 - t_hi) * red)
+    return np.floor(255 * np.clip(c, 0, 1)).astype(np.uint8)
+
+
+def rate_path(path: str) -> str:
+    """CS184's name: output name minus its last 4 characters, plus ``_rate.png``."""
+    return path[:-4] + "_rate.png"
+
+
+def write_rate_image(path: str, counts: np.ndarray, ns_aa: int) -> str:
+    import OpenImageIO as oiio
+
+    rgb8 = rate_image(counts, ns_aa)
+    alpha = np.full(rgb8.shape[:2] + (1,), 255, np.uint8)
+    _write_atomic(path, "png", np.concatenate([rgb8, alpha], axis=2), oiio.UINT8, ("R", "G", "B", "A"))
+    return path
+
+
+def read_image(path: str | os.PathLike) -> np.ndarray:
+    """Read an image as float32 HxWxC (for tests, environment maps and resume)."""
+    import OpenImageIO as oiio
+
+    p = os.fspath(path)
+    inp = oiio.ImageInput.open(p)
+    if inp is None:
+        raise SceneError(f"{p}: cannot read image ({oiio.geterror()})")
+    try:
+        return np.asarray(inp.read_image(format="float"), np.float32)
+    finally:
+        inp.close()

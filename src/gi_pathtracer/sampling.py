@@ -1,0 +1,179 @@
+"""Random streams and the warps that turn uniform numbers into directions and points.
+
+Random numbers are *counter based*: every number is a hash of (seed, path id, stream key, dim),
+where the path id names one camera sample (pixel x samples + sample index) and the stream key
+names what the number is for (bounce, purpose, index). A path therefore sees the same numbers
+whatever batch, tile or thread it is traced in, which makes renders bit-reproducible for any
+``--threads`` and ``--batch``. The hash is SplitMix64's finalizer (Steele, Lea & Flood 2014),
+a well-tested 64-bit mixer; numbers are its top 24 bits, so they are exact float32 in [0, 1).
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+_M64 = (1 << 64) - 1
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_K1 = np.uint64(0xBF58476D1CE4E5B9)
+_K2 = np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31 = np.uint64(30), np.uint64(27), np.uint64(31)
+_S40 = np.uint64(40)
+_INV24 = np.float32(1.0 / (1 << 24))
+
+
+class Purpose(enum.IntEnum):
+    """What a stream of numbers is used for (part of the stream key)."""
+
+    PIXEL = 0  # position inside the pixel
+    LENS = 1  # thin-lens point
+    LIGHT = 2  # light sample (index = light * 65536 + sample)
+    HEMISPHERE = 3  # uniform-hemisphere direct lighting sample
+    BSDF = 4  # BSDF direction sample
+    RR = 5  # Russian roulette decision
+    LIGHT_PICK = 6  # discrete choices inside a light (triangle of an emissive mesh)
+
+
+def _mix(x: np.ndarray) -> np.ndarray:
+    """SplitMix64 finalizer on a uint64 array (wrapping arithmetic)."""
+    x = x ^ (x >> _S30)
+    x = x * _K1
+    x = x ^ (x >> _S27)
+    x = x * _K2
+    return x ^ (x >> _S31)
+
+
+def stream_key(bounce: int, purpose: Purpose, index: int | np.ndarray = 0) -> np.ndarray:
+    """Stream key of (bounce, purpose, index) as uint64 (index may be an array)."""
+    base = (int(bounce) & 0xFFFF) << 48 | (int(purpose) & 0xFF) << 40
+    return np.uint64(base) + np.asarray(index, dtype=np.uint64)
+
+
+class Sampler:
+    """Counter-based uniform numbers keyed by seed, path id and stream.
+
+    Parameters
+    ----------
+    seed : int
+        Any integer; different seeds give independent images.
+    """
+
+    def __init__(self, seed: int = 0) -> None:
+        self.seed = int(seed)
+        self._seed_key = _mix(np.array([(self.seed * 0x632BE59BD9B4E019 + 1) & _M64], dtype=np.uint64))
+
+    def uniform(self, path_id: np.ndarray, stream: int | np.ndarray, dims: int) -> np.ndarray:
+        """(N, dims) float32 uniforms in [0, 1) for paths `path_id` (N,) and stream key(s).
+
+        `stream` is a scalar or an (N,) array of `stream_key` values.
+        """
+        pid = np.asarray(path_id, dtype=np.uint64)
+        with np.errstate(over="ignore"):
+            h = _mix(self._seed_key ^ (pid * _GOLDEN))
+            h = _mix(h ^ (np.asarray(stream, dtype=np.uint64) * _K2 + _GOLDEN))
+            out = np.empty((pid.shape[0], dims), np.float32)
+            for k in range(dims):
+                out[:, k] = (_mix(h + np.uint64(k + 1) * _GOLDEN) >> _S40).astype(np.float32) * _INV24
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# warps (local shading frame: normal = +z)
+
+
+def uniform_hemisphere(u: np.ndarray) -> np.ndarray:
+    """Uniform directions on the +z hemisphere: ``cos(theta) = u0``, ``phi = 2 pi u1``; pdf 1/(2 pi)."""
+    z = u[:, 0]
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = np.float32(2 * np.pi) * u[:, 1]
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1).astype(np.float32)
+
+
+UNIFORM_HEMISPHERE_PDF = np.float32(1.0 / (2.0 * np.pi))
+
+
+def cosine_hemisphere(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cosine-weighted +z hemisphere (CS184's warp): ``r = sqrt(u0)``, ``phi = 2 pi u1``.
+
+    Returns the directions and their pdf ``cos(theta) / pi``.
+    """
+    r = np.sqrt(u[:, 0])
+    phi = np.float32(2 * np.pi) * u[:, 1]
+    z = np.sqrt(np.maximum(0.0, 1.0 - u[:, 0]))
+    w = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1).astype(np.float32)
+    return w, (z / np.float32(np.pi)).astype(np.float32)
+
+
+def uniform_sphere(u: np.ndarray) -> np.ndarray:
+    """Uniform directions on the unit sphere; pdf 1/(4 pi)."""
+    z = 1.0 - 2.0 * u[:, 0]
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = np.float32(2 * np.pi) * u[:, 1]
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1).astype(np.float32)
+
+
+def uniform_parallelogram(center: np.ndarray, dim_x: np.ndarray, dim_y: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Uniform points ``center + (u0 - 1/2) dim_x + (u1 - 1/2) dim_y``; pdf 1/area."""
+    return (center + (u[:, 0:1] - 0.5) * dim_x + (u[:, 1:2] - 0.5) * dim_y).astype(np.float32)
+
+
+def uniform_triangle(u: np.ndarray) -> np.ndarray:
+    """Uniform barycentric coordinates (b0, b1, b2) on a triangle; pdf 1/area."""
+    s = np.sqrt(u[:, 0])
+    b0 = 1.0 - s
+    b1 = u[:, 1] * s
+    return np.stack([b0, b1, 1.0 - b0 - b1], axis=1).astype(np.float32)
+
+
+# --------------------------------------------------------------------------------------------
+# shading frames
+
+
+class Frame:
+    """Orthonormal frames (x, y, z) for a batch of normals; z is the normal.
+
+    Built as CS184 does: copy n, set its smallest-magnitude component to 1, ``y = normalize(t x z)``,
+    ``x = normalize(z x y)``. Any orthonormal frame gives the same distributions.
+    """
+
+    __slots__ = ("x", "y", "z")
+
+    def __init__(self, n: np.ndarray) -> None:
+        z = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), np.float32(1e-30))
+        t = z.copy()
+        smallest = np.argmin(np.abs(z), axis=1)
+        t[np.arange(z.shape[0]), smallest] = 1.0
+        y = np.cross(t, z)
+        y /= np.maximum(np.linalg.norm(y, axis=1, keepdims=True), np.float32(1e-30))
+        x = np.cross(z, y)
+        self.x, self.y, self.z = x.astype(np.float32), y.astype(np.float32), z.astype(np.float32)
+
+    def to_local(self, w: np.ndarray) -> np.ndarray:
+        return np.stack([np.einsum("ij,ij->i", w, self.x), np.einsum("ij,ij->i", w, self.y),
+                         np.einsum("ij,ij->i", w, self.z)], axis=1)
+
+    def to_world(self, w: np.ndarray) -> np.ndarray:
+        return w[:, 0:1] * self.x + w[:, 1:2] * self.y + w[:, 2:3] * self.z
+
+    def cos_theta(self, w_world: np.ndarray) -> np.ndarray:
+        """cos(theta) = w . n of world directions (the local z coordinate)."""
+        return np.einsum("ij,ij->i", w_world, self.z)
+
+    def take(self, idx: np.ndarray) -> "Frame":
+        """The frames of a subset of points (index or mask)."""
+        f = Frame.__new__(Frame)
+        f.x, f.y, f.z = self.x[idx], self.y[idx], self.z[idx]
+        return f
+
+    def repeat(self, n: int) -> "Frame":
+        """Each frame repeated n times consecutively (for n samples per shading point)."""
+        f = Frame.__new__(Frame)
+        f.x, f.y, f.z = (np.repeat(a, n, axis=0) for a in (self.x, self.y, self.z))
+        return f
+
+
+def illum(c: np.ndarray) -> np.ndarray:
+    """Illuminance (Rec. 709 luminance) of RGB rows, in single precision as CS184 computes it."""
+    c = np.asarray(c, np.float32)
+    return c[..., 0] * np.float32(0.2126) + c[..., 1] * np.float32(0.7152) + c[..., 2] * np.float32(0.0722)

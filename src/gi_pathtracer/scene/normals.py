@@ -1,0 +1,94 @@
+"""Per-vertex shading normals by the CS184 half-edge rule (scene-format.md section 1.5).
+
+The file's NORMAL arrays are not used by CS184: it recomputes vertex normals from its half-edge
+mesh. Interior vertices get the area-weighted sum of the face normals around them. Boundary
+vertices get an odd sum that walks around a *neighbour* `u = pred(v)` instead of `v`; for a flat
+open quad this yields the negation of the winding normal, which is what turns the outward-wound
+Cornell-box walls of the course files into inward-facing ones. Reproducing the rule exactly is
+what makes CS184 walls light up on the correct side.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _normalize_rows(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+
+def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Unit winding normals ``(b - a) x (c - a)`` of triangles (zero for degenerate ones)."""
+    v = vertices.astype(np.float64)
+    a, b, c = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]
+    return _normalize_rows(np.cross(b - a, c - a))
+
+
+def cs184_vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Vertex normals (V, 3) float32 of one triangle mesh, by the CS184 half-edge rule.
+
+    Parameters
+    ----------
+    vertices : (V, 3) array
+        World-space positions of one mesh.
+    faces : (F, 3) int array
+        Triangles, in file winding order.
+
+    Returns
+    -------
+    (V, 3) float32 array of unit normals. Vertices used by no face, and vertices whose sum
+    vanishes (degenerate geometry), fall back to the plain area-weighted face normal sum and,
+    failing that, to +Y, so that the renderer never sees a zero normal.
+    """
+    p = vertices.astype(np.float64)
+    nv = p.shape[0]
+    if faces.shape[0] == 0:
+        out = np.zeros((nv, 3), np.float32)
+        out[:, 1] = 1.0
+        return out
+
+    # Interior rule: sum over faces around v of (b - v) x (c - v), b and c following v in the
+    # winding order. For a triangle (a, b, c) every corner gets the same face cross product.
+    fa, fb, fc = faces[:, 0], faces[:, 1], faces[:, 2]
+    cross = np.cross(p[fb] - p[fa], p[fc] - p[fa])
+    area_sum = np.zeros((nv, 3))
+    for corner in (fa, fb, fc):
+        np.add.at(area_sum, corner, cross)
+
+    # Directed face edges s -> q. An edge is open (boundary) when its twin q -> s is no face edge.
+    src = np.concatenate([fa, fb, fc])
+    dst = np.concatenate([fb, fc, fa])
+    key = src.astype(np.int64) * nv + dst
+    twin = dst.astype(np.int64) * nv + src
+    open_edge = ~np.isin(twin, key)
+
+    # pred(x) = w for the open edge w -> x (unique on a manifold boundary; last one wins otherwise).
+    pred = np.full(nv, -1, dtype=np.int64)
+    pred[dst[open_edge]] = src[open_edge]
+
+    # For every vertex u: S[u] = sum of q over face edges u -> q leaving u, K[u] = their count.
+    out_sum = np.zeros((nv, 3))
+    np.add.at(out_sum, src, p[dst])
+    out_count = np.bincount(src, minlength=nv).astype(np.float64)
+
+    # Boundary rule, with the cross product's linearity in its second argument:
+    #   sum_q (u - v) x (q - v) + (u - v) x (pred(u) - v)
+    #   = (u - v) x (S[u] - K[u] v + pred(u) - v)
+    normals = area_sum.copy()
+    boundary = np.nonzero(pred >= 0)[0]
+    if boundary.size:
+        v = boundary
+        u = pred[v]
+        pu = pred[u]
+        rhs = out_sum[u] - out_count[u][:, None] * p[v]
+        has_pu = pu >= 0
+        rhs[has_pu] += p[pu[has_pu]] - p[v[has_pu]]
+        normals[v] = np.cross(p[u] - p[v], rhs)
+
+    bad = np.linalg.norm(normals, axis=1) < 1e-30
+    normals[bad] = area_sum[bad]
+    result = _normalize_rows(normals)
+    still_bad = np.linalg.norm(result, axis=1) < 0.5
+    result[still_bad] = (0.0, 1.0, 0.0)
+    return result.astype(np.float32)

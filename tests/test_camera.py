@@ -1,0 +1,88 @@
+"""CS184 camera framing (spec 3.1-3.3) and ray generation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import gi_pathtracer as gp
+from gi_pathtracer.camera import Camera, cs184_fov
+
+from conftest import SCENES, shared_path
+
+
+@pytest.mark.parametrize("name, target, r, pos, right", [
+    ("CBspheres_lambertian.dae", (0, 0.75, 0), 4.8023, (0, 0.75, 4.8023), (1, 0, 0)),
+    ("CBempty.dae", (0, 0.75, 0), 4.8023, (0, 0.75, 4.8023), (1, 0, 0)),
+    ("CBbunny.dae", (0, 0.75, 0), 4.8023, (0, 0.75, -4.8023), (-1, 0, 0)),
+    ("cube.dae", (-0.1298, 0.0216, -2.5714), 1.1148, (-0.1298, 0.0216, -1.4566), (1, 0, 0)),
+    ("plane.dae", (0, 0.25, -0.9957), 3.75, (0, 0.25, 2.7543), (1, 0, 0)),
+])
+def test_cs184_framing_worked_values(name, target, r, pos, right):
+    scene = gp.load_scene(shared_path(name))
+    cam = Camera.cs184(scene, 800, 600)
+    np.testing.assert_allclose(cam.position, pos, atol=2e-4)
+    np.testing.assert_allclose(cam.c2w[:, 0], right, atol=1e-4)
+    # the view direction -back points at the target
+    to_target = np.asarray(target) - cam.position
+    np.testing.assert_allclose(-cam.c2w[:, 2], to_target / np.linalg.norm(to_target), atol=1e-4)
+    assert np.linalg.norm(to_target) == pytest.approx(r, abs=2e-4)
+
+
+def test_fov_after_800x600_configuration():
+    # Blender's 49.13434 deg lens: screenDist 875 px, so -r changes the view (a centred crop).
+    vfov = math.degrees(2 * math.atan(math.tan(math.radians(49.13434) / 2) / 1.333333))
+    for (w, h), (hf, vf) in {(800, 600): (49.134, 37.849), (480, 360): (30.676, 23.249),
+                             (480, 480): (30.676, 30.676), (640, 480): (40.176, 30.676)}.items():
+        got = cs184_fov(49.13434, vfov, w, h)
+        assert got == pytest.approx((hf, vf), abs=1e-3)
+    # A 16:9 file camera (CBempty) gets the same 875 px focal length.
+    cbempty_v = math.degrees(2 * math.atan(math.tan(math.radians(49.13434) / 2) / (16 / 9)))
+    assert cs184_fov(49.13434, cbempty_v, 480, 360) == pytest.approx((30.676, 23.249), abs=1e-3)
+
+
+def test_ray_generation_bottom_left_origin_and_centre(cbox_spheres):
+    cam = Camera.cs184(cbox_spheres, 480, 360)
+    assert cam.screen_distance == pytest.approx(875.0, abs=0.05)
+    o, d = cam.generate_rays(np.array([240]), np.array([180]), np.array([[0.0, 0.0]]))
+    np.testing.assert_allclose(d[0], (0, 0, -1), atol=1e-6)  # the image centre looks at the target
+    _, d = cam.generate_rays(np.array([0, 479]), np.array([0, 359]), np.zeros((2, 2)))
+    assert d[0, 0] < 0 and d[0, 1] < 0  # pixel (0, 0) is bottom-left
+    assert d[1, 0] > 0 and d[1, 1] > 0
+    # Pixel-space mapping: ((px - W/2)/screenDist, (py - H/2)/screenDist, -1).
+    px, py = np.array([10]), np.array([300])
+    _, d = cam.generate_rays(px, py, np.array([[0.25, 0.75]]))
+    x, y = (10.25 - 240) / 875.0, (300.75 - 180) / 875.0
+    expected = np.array([x, y, -1]) / np.linalg.norm([x, y, -1])
+    np.testing.assert_allclose(d[0], expected, atol=1e-5)
+
+
+def test_thin_lens_rays_converge_on_the_focal_plane(cbox_spheres):
+    cam = Camera.cs184(cbox_spheres, 100, 100, lens_radius=0.2, focal_distance=3.0)
+    rng = np.random.default_rng(0)
+    n = 256
+    o, d = cam.generate_rays(np.full(n, 30), np.full(n, 70), np.full((n, 2), 0.5), rng.uniform(size=(n, 2)))
+    # Every ray passes through the same focus point at camera-space depth -3.
+    local_o = (o - cam.position) @ cam.c2w
+    local_d = d @ cam.c2w
+    t = (-3.0 - local_o[:, 2]) / local_d[:, 2]
+    focus = local_o + t[:, None] * local_d
+    np.testing.assert_allclose(focus, np.broadcast_to(focus[0], focus.shape), atol=1e-4)
+    assert np.ptp(local_o[:, 0]) > 0.1  # the origins really spread over the lens
+
+
+def test_literal_camera_and_settings_file(tmp_path):
+    scene = gp.load_scene(SCENES / "cbox_spheres.dae")
+    cam = Camera.literal(scene, 400, 300)
+    np.testing.assert_allclose(cam.position, (0, 0, 4.8), atol=1e-6)
+    np.testing.assert_allclose(-cam.c2w[:, 2], (0, 0, -1), atol=1e-6)
+    settings = tmp_path / "cam.txt"
+    settings.write_text("40 30 1.333 0.1 100\n1 2 3 0 0 0\n0 0 5 1 10\n1 0 0 0 1 0 0 0 1\n800 600 875\n4.7 0\n")
+    cam = Camera.from_settings_file(settings, 320, 240)
+    assert (cam.hfov, cam.vfov) == (40, 30)
+    np.testing.assert_allclose(cam.position, (1, 2, 3))
+    settings.write_text("40 30 nonsense")
+    with pytest.raises(gp.SceneError, match="non-number"):
+        Camera.from_settings_file(settings, 320, 240)
