@@ -47,7 +47,7 @@ class RenderSettings:
     seed: int = 0
     threads: int = 0  # 0 = all cores
     integrator: str = "wavefront"  # or "recursive"
-    camera: str = "cs184"  # CS184 framing, or "file" for the literal COLLADA camera
+    camera: "str | Camera" = "cs184"  # CS184 framing, "file" (literal COLLADA camera) or a Camera
     camera_settings: str | None = None  # -c file
     lens_radius: float = 0.0  # -b
     focal_distance: float = 4.7  # -d
@@ -75,8 +75,11 @@ class RenderSettings:
         self.rr = check_rr(self.rr)
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {self.integrator!r}")
-        if self.camera not in ("cs184", "file"):
-            raise ValueError(f"camera must be 'cs184' or 'file', got {self.camera!r}")
+        if isinstance(self.camera, Camera):
+            if (self.camera.width, self.camera.height) != (w, h):
+                raise ValueError(f"the camera is {self.camera.width}x{self.camera.height} but the resolution is {w}x{h}")
+        elif self.camera not in ("cs184", "file"):
+            raise ValueError(f"camera must be 'cs184', 'file' or a Camera, got {self.camera!r}")
         if not (math.isfinite(self.lens_radius) and self.lens_radius >= 0):
             raise ValueError(f"lens radius (-b) must be >= 0, got {self.lens_radius!r}")
         if not (math.isfinite(self.focal_distance) and self.focal_distance > 0):
@@ -187,6 +190,8 @@ class _Counter:
 def make_camera(scene: Scene, s: RenderSettings) -> Camera:
     w, h = s.resolution
     lens = dict(lens_radius=s.lens_radius, focal_distance=s.focal_distance)
+    if isinstance(s.camera, Camera):
+        return s.camera
     if s.camera_settings:
         return Camera.from_settings_file(s.camera_settings, w, h, **lens)
     if s.camera == "file":
