@@ -16,6 +16,7 @@ Shadow rays stop `epsilon` short of the light sample point.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,6 +80,9 @@ class Accel:
         size = float(max(np.max(np.abs(lo)), np.max(np.abs(hi)), 1.0))
         #: Spawn/shadow offset, relative to the scene's coordinate magnitude (float32 safety).
         self.epsilon = np.float32(1e-4 * size)
+        #: Rays traced so far (intersect + occluded), for the summary line and benchmarks.
+        self.rays_traced = 0
+        self._count_lock = threading.Lock()
         self._embree = None
         if self.n_tri:
             from embreex import mesh_construction, rtcore_scene
@@ -110,11 +114,8 @@ class Accel:
         -------
         Hits
         """
-        o = np.ascontiguousarray(origins, np.float32)
-        d = np.ascontiguousarray(dirs, np.float32)
+        o, d, t_min, t_max = self._rays(origins, dirs, t_min, t_max)
         n = o.shape[0]
-        t_min = np.broadcast_to(np.asarray(t_min, np.float32), (n,))
-        t_max = np.broadcast_to(np.asarray(t_max, np.float32), (n,))
         t = np.full(n, np.inf, np.float32)
         prim = np.full(n, -1, np.int32)
         ng = np.zeros((n, 3), np.float32)
@@ -122,9 +123,7 @@ class Accel:
         material = np.full(n, -1, np.int32)
 
         if self._embree is not None and n:
-            shifted = o + t_min[:, None] * d if np.any(t_min) else o
-            dists = np.minimum(t_max - t_min, _FAR).astype(np.float32)
-            r = self._embree.run(np.ascontiguousarray(shifted, np.float32), d, dists=dists.copy(), output=1)
+            r = self._embree_query(o, d, t_min, t_max, output=1)
             tri = r["primID"]
             got = (tri >= 0) & (r["geomID"] >= 0)
             idx = np.nonzero(got)[0]
@@ -198,17 +197,11 @@ class Accel:
         t_min: float | np.ndarray = 0.0,
     ) -> np.ndarray:
         """(N,) bool: does anything lie on the segment ``o + t d``, ``t_min <= t <= t_max``?"""
-        o = np.ascontiguousarray(origins, np.float32)
-        d = np.ascontiguousarray(dirs, np.float32)
+        o, d, t_min, t_max = self._rays(origins, dirs, t_min, t_max)
         n = o.shape[0]
-        t_min = np.broadcast_to(np.asarray(t_min, np.float32), (n,))
-        t_max = np.broadcast_to(np.asarray(t_max, np.float32), (n,))
         blocked = np.zeros(n, bool)
         if self._embree is not None and n:
-            shifted = o + t_min[:, None] * d if np.any(t_min) else o
-            dists = np.minimum(t_max - t_min, _FAR).astype(np.float32)
-            r = self._embree.run(np.ascontiguousarray(shifted, np.float32), d, dists=dists, query="OCCLUDED")
-            blocked |= r != -1
+            blocked |= self._embree_query(o, d, t_min, t_max, query="OCCLUDED") != -1
         if self.sphere_radius.size and n:
             for s in range(self.sphere_radius.size):
                 todo = ~blocked
@@ -218,6 +211,22 @@ class Accel:
                 root = self._sphere_roots(o[idx], d[idx], s, t_min[idx], t_max[idx])
                 blocked[idx[np.isfinite(root)]] = True
         return blocked
+
+    def _rays(self, origins, dirs, t_min, t_max):
+        """float32 contiguous rays and (N,) segment bounds; counts the rays."""
+        o = np.ascontiguousarray(origins, np.float32)
+        d = np.ascontiguousarray(dirs, np.float32)
+        n = o.shape[0]
+        with self._count_lock:
+            self.rays_traced += n
+        return (o, d, np.broadcast_to(np.asarray(t_min, np.float32), (n,)),
+                np.broadcast_to(np.asarray(t_max, np.float32), (n,)))
+
+    def _embree_query(self, o, d, t_min, t_max, **kwargs):
+        """embreex rays start at t = 0: trace the segment from o + t_min d over t_max - t_min."""
+        shifted = np.ascontiguousarray(o + t_min[:, None] * d, np.float32) if np.any(t_min) else o
+        dists = np.minimum(t_max - t_min, _FAR).astype(np.float32)  # a fresh array: embreex writes into it
+        return self._embree.run(shifted, d, dists=dists, **kwargs)
 
     def spawn(self, p: np.ndarray, ng: np.ndarray, w: np.ndarray) -> np.ndarray:
         """Origins for rays leaving surface points `p` along `w`: pushed off the surface along

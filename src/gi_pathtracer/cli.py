@@ -31,26 +31,15 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _positive_int(name: str):
+def _int(name: str, lo: int):
+    """An argparse type: an integer >= lo, with a message naming the flag."""
     def parse(text: str) -> int:
         try:
             v = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be an integer, got '{text}'") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
-        return v
-    return parse
-
-
-def _nonneg_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer, got '{text}'") from None
-        if v < 0:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 0, got {v}")
+        if v < lo:
+            raise argparse.ArgumentTypeError(f"{name} must be >= {lo}, got {v}")
         return v
     return parse
 
@@ -78,19 +67,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("scene", help="scene file (.dae in the CS184 format; .obj/.ply/.stl/.glb meshes)")
     a = p.add_argument
-    a("-s", "--spp", type=_positive_int("-s"), default=1, help="camera rays per pixel (max with adaptive) [1]")
-    a("-l", "--light-samples", type=_positive_int("-l"), default=1, help="samples per area light; -H sample factor [1]")
-    a("-t", "--threads", type=_nonneg_int("-t"), default=0, help="worker threads, 0 = all cores [0]")
-    a("-m", "--max-depth", type=_nonneg_int("-m"), default=1, help="max ray depth = number of bounces [1]")
+    a("-s", "--spp", type=_int("-s", 1), default=1, help="camera rays per pixel (max with adaptive) [1]")
+    a("-l", "--light-samples", type=_int("-l", 1), default=1, help="samples per area light; -H sample factor [1]")
+    a("-t", "--threads", type=_int("-t", 0), default=0, help="worker threads, 0 = all cores [0]")
+    a("-m", "--max-depth", type=_int("-m", 0), default=1, help="max ray depth = number of bounces [1]")
     a("-o", "--accumulate", type=int, default=1, metavar="N",
       help="N > 0: sum bounces 0..m; 0: only light of exactly m bounces [1]")
     a("-e", "--envmap", metavar="EXR", help="environment map (OpenEXR)")
     a("-b", "--lens-radius", type=_float("-b", 0.0), default=0.0, help="thin-lens aperture radius [0]")
     a("-d", "--focal-distance", type=_float("-d", 0.0, strict=True), default=4.7, help="focal distance [4.7]")
     a("-f", "--output", metavar="FILE", help="output image (.png/.exr/.hdr/.tif) [<scene name>.png]")
-    a("-r", "--resolution", nargs=2, type=_positive_int("-r"), metavar=("W", "H"), default=[800, 600],
+    a("-r", "--resolution", nargs=2, type=_int("-r", 1), metavar=("W", "H"), default=[800, 600],
       help="frame size in pixels [800 600]")
-    a("-p", "--region", nargs=4, type=_nonneg_int("-p"), metavar=("X", "Y", "DX", "DY"),
+    a("-p", "--region", nargs=4, type=_int("-p", 0), metavar=("X", "Y", "DX", "DY"),
       help="render only this cell (Y from the bottom); the image written is DX x DY")
     a("-c", "--camera-settings", metavar="FILE", help="CS184 camera settings file")
     a("-a", "--adaptive", nargs=2, metavar=("BATCH", "TOL"), default=["32", "0.05"],
@@ -103,8 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
       help="wavefront (fast) or recursive (the readable reference; small images only) [wavefront]")
     a("--camera", choices=("cs184", "file"), default="cs184",
       help="cs184 framing rules, or the COLLADA camera as written [cs184]")
-    a("--seed", type=_nonneg_int("--seed"), default=0, help="random seed [0]")
-    a("--batch", type=_positive_int("--batch"), default=1 << 16, help="camera paths per wavefront batch [65536]")
+    a("--seed", type=_int("--seed", 0), default=0, help="random seed [0]")
+    a("--batch", type=_int("--batch", 1), default=1 << 16, help="camera paths per wavefront batch [65536]")
     a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
     a("-q", "--quiet", action="store_true", help="no summary line")
     a("--version", action="version", version=f"gi-render (gi_pathtracer) {__version__}")

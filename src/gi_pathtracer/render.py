@@ -164,29 +164,6 @@ def _crop(img: np.ndarray, s: RenderSettings) -> np.ndarray:
     return img[h - (y + dy):h - y, x:x + dx]
 
 
-class _Counter:
-    """Counts rays traced through an `Accel` (thread-safe)."""
-
-    def __init__(self, accel) -> None:
-        self.n = 0
-        self._lock = threading.Lock()
-        inter, occl = accel.intersect, accel.occluded
-
-        def intersect(o, *a, **k):
-            self.add(len(o))
-            return inter(o, *a, **k)
-
-        def occluded(o, *a, **k):
-            self.add(len(o))
-            return occl(o, *a, **k)
-
-        accel.intersect, accel.occluded = intersect, occluded
-
-    def add(self, n: int) -> None:
-        with self._lock:
-            self.n += n
-
-
 def make_camera(scene: Scene, s: RenderSettings) -> Camera:
     w, h = s.resolution
     lens = dict(lens_radius=s.lens_radius, focal_distance=s.focal_distance)
@@ -236,7 +213,6 @@ def render(scene: Scene, settings: RenderSettings | None = None, progress: Calla
             raise SceneError(f"{scene.source}: material '{name}' uses the {kind} BSDF, which this version "
                              f"cannot shade yet (only diffuse and emission); -m 0 renders emission only")
     integrator = INTEGRATORS[s.integrator](ctx)
-    counter = _Counter(ctx.accel)
 
     film_sum = np.zeros((h, w, 3), np.float64)  # row 0 = bottom, as CS184's buffer
     film_s1 = np.zeros((h, w), np.float64)
@@ -322,7 +298,7 @@ def render(scene: Scene, settings: RenderSettings | None = None, progress: Calla
 
     mean = np.divide(film_sum, film_n[..., None], out=np.zeros_like(film_sum), where=film_n[..., None] > 0)
     flip = slice(None, None, -1)  # buffer row 0 is the bottom; images are top row first
-    stats = RenderStats(seconds, int(film_n.sum()), counter.n)
+    stats = RenderStats(seconds, int(film_n.sum()), ctx.accel.rays_traced)
     return RenderResult(mean[flip].astype(np.float32), film_n[flip].copy(), s, stats,
                         film_sum[flip].copy(), film_s1[flip].copy(), film_s2[flip].copy())
 

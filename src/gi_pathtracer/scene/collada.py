@@ -94,13 +94,16 @@ class _Context:
             self.warned.add(msg)
             warnings.warn(f"{self.source}: {msg}", SceneWarning, stacklevel=4)
 
-    def resolve(self, ref: str | None, what: str, owner: str) -> ET.Element:
+    def resolve(self, ref: str | None, what: str, owner: str, expect: str | None = None) -> ET.Element:
+        """The element a ``#id`` reference names; `expect` is the element name it must have."""
         if not ref:
             raise self.error(f"{owner} has no {what} reference")
         key = ref[1:] if ref.startswith("#") else ref
         el = self.ids.get(key)
         if el is None:
             raise self.error(f"{owner} references missing id '{ref}' ({what})")
+        if expect is not None and _tag(el) != expect:
+            raise self.error(f"{owner}: '{ref}' is a <{_tag(el)}>, not a <{expect}>")
         return el
 
 
@@ -294,18 +297,14 @@ def _material_id(ctx: _Context, inst_geom: ET.Element, node_name: str) -> int:
             ctx.material_index[key] = len(ctx.materials)
             ctx.materials.append(Material(key))
         return ctx.material_index[key]
-    mat = ctx.resolve(inst.get("target"), "material", f"node '{node_name}'")
-    if _tag(mat) != "material":
-        raise ctx.error(f"node '{node_name}': '{inst.get('target')}' is a <{_tag(mat)}>, not a <material>")
+    mat = ctx.resolve(inst.get("target"), "material", f"node '{node_name}'", expect="material")
     key = mat.get("id", "")
     if key in ctx.material_index:
         return ctx.material_index[key]
     ie = _child(mat, "instance_effect")
     if ie is None:
         raise ctx.error(f"material '{key}' has no <instance_effect>")
-    effect = ctx.resolve(ie.get("url"), "effect", f"material '{key}'")
-    if _tag(effect) != "effect":
-        raise ctx.error(f"material '{key}': '{ie.get('url')}' is a <{_tag(effect)}>, not an <effect>")
+    effect = ctx.resolve(ie.get("url"), "effect", f"material '{key}'", expect="effect")
     material = _effect_material(ctx, effect, mat.get("name") or key)
     ctx.material_index[key] = len(ctx.materials)
     ctx.materials.append(material)
@@ -561,33 +560,25 @@ def _visit(ctx: _Context, node: ET.Element, parent: np.ndarray, depth: int = 0) 
         if _tag(c) not in KNOWN_NODE_CHILDREN:
             ctx.warn(f"unsupported element <{_tag(c)}> in node '{name}' ignored")
 
-    inst = _child(node, "instance_camera")
-    if inst is not None:
-        cam = ctx.resolve(inst.get("url"), "camera", f"node '{name}'")
-        if _tag(cam) != "camera":
-            raise ctx.error(f"node '{name}': '{inst.get('url')}' is a <{_tag(cam)}>, not a <camera>")
-        _camera(ctx, cam, world, name)
-        return
-    inst = _child(node, "instance_light")
-    if inst is not None:
-        light = ctx.resolve(inst.get("url"), "light", f"node '{name}'")
-        if _tag(light) != "light":
-            raise ctx.error(f"node '{name}': '{inst.get('url')}' is a <{_tag(light)}>, not a <light>")
-        _light(ctx, light, world, name)
-        return
-    inst = _child(node, "instance_geometry")
-    if inst is not None:
-        geom = ctx.resolve(inst.get("url"), "geometry", f"node '{name}'")
-        if _tag(geom) != "geometry":
-            raise ctx.error(f"node '{name}': '{inst.get('url')}' is a <{_tag(geom)}>, not a <geometry>")
-        mat_id = _material_id(ctx, inst, name)
-        gid = geom.get("id", name)
-        mesh = _child(geom, "mesh")
-        if mesh is not None:
-            _mesh(ctx, mesh, gid, world, mat_id, name)
+    # At most one instance per node, checked in CS184's order (section 1.3).
+    for inst_name, tag in (("instance_camera", "camera"), ("instance_light", "light"), ("instance_geometry", "geometry")):
+        inst = _child(node, inst_name)
+        if inst is None:
+            continue
+        target = ctx.resolve(inst.get("url"), tag, f"node '{name}'", expect=tag)
+        if tag == "camera":
+            _camera(ctx, target, world, name)
+        elif tag == "light":
+            _light(ctx, target, world, name)
         else:
-            _sphere(ctx, geom, gid, world, mat_id, name)
-
+            mat_id = _material_id(ctx, inst, name)
+            gid = target.get("id", name)
+            mesh = _child(target, "mesh")
+            if mesh is not None:
+                _mesh(ctx, mesh, gid, world, mat_id, name)
+            else:
+                _sphere(ctx, target, gid, world, mat_id, name)
+        return
 
 def load_collada(path: str | os.PathLike) -> Scene:
     """Load a CS184 COLLADA scene.
@@ -644,9 +635,7 @@ def load_collada(path: str | os.PathLike) -> Scene:
     ivs = _path(root, "scene", "instance_visual_scene")
     if ivs is None:
         raise ctx.error("no scene/instance_visual_scene")
-    vs = ctx.resolve(ivs.get("url"), "visual scene", "scene/instance_visual_scene")
-    if _tag(vs) != "visual_scene":
-        raise ctx.error(f"scene/instance_visual_scene points to a <{_tag(vs)}>, not a <visual_scene>")
+    vs = ctx.resolve(ivs.get("url"), "visual scene", "scene/instance_visual_scene", expect="visual_scene")
     for node in _children(vs, "node"):
         _visit(ctx, node, entry)
 
