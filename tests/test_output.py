@@ -55,3 +55,21 @@ def test_bad_output_paths(tmp_path, name, message):
 def test_rate_ramp():
     rgb = rate_image(np.array([[0, 16, 32]]), 32)
     assert rgb[0].tolist() == [[0, 0, 255], [0, 255, 0], [255, 0, 0]]
+
+
+@pytest.mark.parametrize("ext", [".hdr", ".tif"])
+def test_other_float_formats_round_trip(tmp_path, ext):
+    img = np.random.default_rng(0).uniform(0, 4, (5, 7, 3)).astype(np.float32)
+    write_image(tmp_path / f"a{ext}", img)
+    back = read_image(tmp_path / f"a{ext}")[..., :3]
+    if ext == ".tif":
+        np.testing.assert_array_equal(back, img)
+    else:  # RGBE: one shared 8-bit exponent, so the error is relative to the pixel's largest channel
+        assert np.all(np.abs(back - img) <= img.max(axis=2, keepdims=True) / 128)
+
+
+def test_repr_png_for_jupyter():
+    scene = gp.load_scene(os.path.join(os.path.dirname(__file__), "..", "scenes", "cbox_spheres.dae"))
+    r = gp.render(scene, resolution=(32, 24), max_depth=0)
+    png = r._repr_png_()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"

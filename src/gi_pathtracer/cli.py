@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 import warnings
 
 from . import __version__
@@ -65,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scene", help="scene file (.dae in the CS184 format; .obj/.ply/.stl/.glb meshes)")
+    p.add_argument("scene", nargs="?", help="scene file (.dae in the CS184 format; .obj/.ply/.stl/.glb meshes)")
     a = p.add_argument
     a("-s", "--spp", type=_int("-s", 1), default=1, help="camera rays per pixel (max with adaptive) [1]")
     a("-l", "--light-samples", type=_int("-l", 1), default=1, help="samples per area light; -H sample factor [1]")
@@ -95,6 +97,12 @@ def build_parser() -> argparse.ArgumentParser:
     a("--seed", type=_int("--seed", 0), default=0, help="random seed [0]")
     a("--batch", type=_int("--batch", 1), default=1 << 16, help="camera paths per wavefront batch [65536]")
     a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
+    a("--aov", default="", metavar="LIST", help="extra EXR channels: comma list of albedo,normal,depth,spp")
+    a("--checkpoint", metavar="NPZ", help="save per-pixel sums here periodically, on interrupt and at the end")
+    a("--checkpoint-every", type=_float("--checkpoint-every", 0.0, strict=True), default=60.0, metavar="SECONDS",
+      help="seconds between checkpoints [60]")
+    a("--resume", metavar="NPZ", help="continue a checkpointed render up to -s (same settings; keeps checkpointing there)")
+    a("--merge", nargs="+", metavar="NPZ", help="merge checkpoints of independent runs into -f (no scene, no render)")
     a("-q", "--quiet", action="store_true", help="no summary line")
     a("--version", action="version", version=f"gi-render (gi_pathtracer) {__version__}")
     return p
@@ -109,10 +117,15 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of `gi-render` and `python -m gi_pathtracer`; returns the exit status."""
     args = build_parser().parse_args(argv)
     from .errors import SceneError, SceneWarning
+    from .film import Film
     from .output import check_output_path
     from .render import RenderSettings, render, save
     from .scene import load_scene
 
+    if args.merge:
+        return _merge(args)
+    if not args.scene:
+        return _fail("the scene file is missing (gi-render [options] scene.dae)")
     try:
         batch_text, tol_text = args.adaptive
         try:
@@ -126,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
             return _fail("--physical contradicts --mode cs184")
         output = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".png"
         check_output_path(output)
+        resume = Film.load(args.resume) if args.resume else None
         settings = RenderSettings(
             spp=args.spp, light_samples=args.light_samples, max_depth=args.max_depth,
             accumulate=args.accumulate > 0, hemisphere=args.hemisphere, mode=mode, rr=args.rr,
@@ -133,7 +147,11 @@ def main(argv: list[str] | None = None) -> int:
             integrator=args.integrator, camera=args.camera, camera_settings=args.camera_settings,
             lens_radius=args.lens_radius, focal_distance=args.focal_distance,
             region=tuple(args.region) if args.region else None, adaptive=adaptive, batch=args.batch,
+            aovs=tuple(a for a in args.aov.split(",") if a), checkpoint=args.checkpoint or args.resume,
+            checkpoint_every=args.checkpoint_every,
         ).validate()
+        if settings.aovs and not output.lower().endswith(".exr"):
+            return _fail("--aov needs an .exr output")
 
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", SceneWarning)
@@ -142,22 +160,70 @@ def main(argv: list[str] | None = None) -> int:
             if issubclass(w.category, SceneWarning):
                 sys.stderr.write(f"gi-render: warning: {w.message}\n")
 
+        stop, received = _install_signal_handlers()
         bar = _progress_bar(args.quiet)
         try:
-            result = render(scene, settings, progress=bar.update if bar else None)
+            result = render(scene, settings, progress=bar.update if bar else None, stop=stop, resume=resume)
         finally:
             if bar:
                 bar.close()
         written = save(result, output, tonemap=args.tonemap)
     except (SceneError, ValueError) as e:
         return _fail(str(e))
-    except KeyboardInterrupt:
-        sys.stderr.write("gi-render: interrupted\n")
-        return 130
+    w, h = settings.resolution
+    if result.interrupted:
+        signum = received[0] if received else signal.SIGINT
+        total = int(result.counts.size if settings.region is None else settings.region[2] * settings.region[3]) * settings.spp
+        sys.stderr.write(f"gi-render: interrupted by {signal.Signals(signum).name}: saved {int(result.counts.sum())} of "
+                         f"{total} samples to {', '.join(written)}"
+                         + (f" (resume with --resume {settings.checkpoint})" if settings.checkpoint else "") + "\n")
+        return 128 + int(signum)
     if not args.quiet:
-        w, h = settings.resolution
         print(f"gi-render: {os.path.basename(args.scene)} {w}x{h} -s {settings.spp} -m {settings.max_depth} "
               f"[{mode}]: {result.stats.line()} -> {', '.join(written)}")
+    return 0
+
+
+def _install_signal_handlers():
+    """SIGINT and SIGTERM ask the render to stop after the passes in flight (the image of the
+    samples taken so far is then saved); a second signal ends the process at once."""
+    stop = threading.Event()
+    received: list[int] = []
+
+    def handler(signum, frame):
+        if stop.is_set():
+            os._exit(128 + signum)
+        received.append(signum)
+        stop.set()
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, handler)
+        signal.signal(signal.SIGTERM, handler)
+    return stop, received
+
+
+def _merge(args) -> int:
+    """Merge checkpoints of independent runs (e.g. different --seed) into one image."""
+    from .errors import SceneError
+    from .film import Film, merge
+    from .output import check_output_path
+    from .render import RenderResult, RenderSettings, save
+
+    try:
+        output = args.output or "merged.png"
+        check_output_path(output)
+        films = [Film.load(p) for p in args.merge]
+        film = merge(films)
+        meta = film.meta.get("settings", {})
+        region = tuple(meta["region"]) if meta.get("region") else None
+        settings = RenderSettings(resolution=(film.width, film.height), region=region, spp=max(1, int(film.count.max())),
+                                  aovs=tuple(meta.get("aovs", ())), adaptive=(1, 0.0))
+        result = RenderResult(film.image(), film.counts(), settings, film=film, aovs=film.aovs())
+        written = save(result, output, tonemap=args.tonemap)
+    except (SceneError, ValueError) as e:
+        return _fail(str(e))
+    if not args.quiet:
+        print(f"gi-render: merged {len(args.merge)} checkpoints ({int(film.count.sum())} samples) -> {', '.join(written)}")
     return 0
 
 
@@ -178,8 +244,8 @@ class _Bar:
 
 
 def _progress_bar(quiet: bool):
-    """A tqdm bar with ETA on an interactive terminal, nothing otherwise."""
-    if quiet or not sys.stderr.isatty():
+    """A tqdm bar with ETA (on stderr) when run on an interactive terminal, nothing otherwise."""
+    if quiet or not (sys.stdout.isatty() and sys.stderr.isatty()):
         return None
     return _Bar()
 

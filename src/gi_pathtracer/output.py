@@ -11,6 +11,7 @@ interrupted write never leaves a truncated image behind.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 import warnings
@@ -18,6 +19,15 @@ import warnings
 import numpy as np
 
 from .errors import SceneError
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_FILE_MODE = 0o666 & ~_umask()
 
 LDR_FORMATS = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".bmp": "bmp"}
 HDR_FORMATS = {".exr": "openexr", ".hdr": "hdr", ".tif": "tiff", ".tiff": "tiff"}
@@ -64,14 +74,28 @@ def check_output_path(path: str | os.PathLike) -> str:
     return p
 
 
-def _write_atomic(path: str, fmt: str, pixels: np.ndarray, oiio_type, channel_names: tuple[str, ...]) -> None:
-    import OpenImageIO as oiio
-
-    h, w, c = pixels.shape
+@contextlib.contextmanager
+def atomic_path(path: str):
+    """Yield a temporary path beside `path`; on success it is renamed onto `path`, on any error
+    (or interruption) it is removed, so `path` is either untouched or complete."""
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
     os.close(fd)
     try:
+        yield tmp
+        os.chmod(tmp, _FILE_MODE)  # mkstemp makes 0600 files; give the umask's usual mode
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _write_atomic(path: str, fmt: str, pixels: np.ndarray, oiio_type, channel_names: tuple[str, ...]) -> None:
+    import OpenImageIO as oiio
+
+    h, w, c = pixels.shape
+    with atomic_path(path) as tmp:
         spec = oiio.ImageSpec(w, h, c, oiio_type)
         spec.channelnames = channel_names
         out = oiio.ImageOutput.create(fmt)
@@ -82,11 +106,6 @@ def _write_atomic(path: str, fmt: str, pixels: np.ndarray, oiio_type, channel_na
         out.close()
         if not ok:
             raise OutputError(f"{path}: write failed ({err})")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def write_image(
@@ -126,8 +145,11 @@ def write_image(
             if a.ndim == 2:
                 a = a[..., None]
             planes.append(a)
-            suffixes = ("R", "G", "B") if a.shape[2] == 3 else ("X", "Y", "Z") if name == "normal" else ("Y",)
-            names += [f"{name}.{s}" for s in suffixes[: a.shape[2]]] if a.shape[2] > 1 else [f"{name}.Y"]
+            if a.shape[2] == 1:
+                suffixes = ("Y",)
+            else:
+                suffixes = ("X", "Y", "Z") if name == "normal" else ("R", "G", "B")
+            names += [f"{name}.{s}" for s in suffixes]
     _write_atomic(p, HDR_FORMATS[ext], np.concatenate(planes, axis=2), oiio.FLOAT, tuple(names))
     return p
 

@@ -1,10 +1,11 @@
-"""The render driver: tiles, sample passes, adaptive stopping, threads, and the result.
+"""The render driver: tiles, sample passes, adaptive stopping, threads, checkpoints, the result.
 
-The frame (or the ``region``) is cut into 32x32 tiles; a thread renders a tile in passes of
-``adaptive[0]`` samples per pixel, each pass one or more wavefront batches of at most ``batch``
-camera paths. Per-pixel sums are reduced pass by pass in a fixed order, and every random number
-is keyed by the path it belongs to, so the image is bit-identical for any thread count and batch
-size. Memory is bounded by the batch and the film (a few arrays of the image size), not by spp.
+The frame (or the ``region``) is cut into 32x32 tiles; one thread owns a tile and renders it in
+passes of ``adaptive[0]`` samples per pixel, each pass in wavefront batches of at most ``batch``
+camera paths. A path's random numbers are keyed by its pixel and sample index, and each pass is
+reduced per pixel in a fixed order, so the image is bit-identical for any thread count and batch
+size, and a run resumed from a checkpoint continues exactly where it stopped. Memory is the film
+(a few arrays of the image size) plus one batch, whatever the number of samples.
 """
 
 from __future__ import annotations
@@ -14,8 +15,8 @@ import os
 import threading
 import time
 import warnings
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from dataclasses import dataclass, field, fields
 from typing import Callable
 
 import numpy as np
@@ -23,6 +24,7 @@ import numpy as np
 from . import bsdfs
 from .camera import Camera
 from .errors import SceneError
+from .film import AOV_CHANNELS, Film, merge
 from .integrators import INTEGRATORS, make_context
 from .integrators.common import check_rr
 from .modes import get_mode
@@ -30,6 +32,12 @@ from .sampling import Purpose, illum, stream_key
 from .scene.model import Scene
 
 TILE = 32
+PIXEL_STRIDE = 1 << 24  # path id = pixel index x PIXEL_STRIDE + sample index
+MAX_SPP = PIXEL_STRIDE
+
+# Settings that must match for a checkpoint to be resumed (spp, threads, batch may change).
+RESUME_KEYS = ("resolution", "max_depth", "light_samples", "accumulate", "hemisphere", "mode", "rr", "seed",
+               "integrator", "lens_radius", "focal_distance", "region", "adaptive", "aovs")
 
 
 @dataclass
@@ -54,6 +62,9 @@ class RenderSettings:
     region: tuple[int, int, int, int] | None = None  # -p X Y DX DY (Y from the bottom)
     adaptive: tuple[int, float] = (32, 0.05)  # -a BATCH TOL; TOL 0 or BATCH > spp turns it off
     batch: int = 1 << 16  # camera paths per wavefront batch
+    aovs: tuple[str, ...] = ()  # any of "albedo", "normal", "depth", "spp"
+    checkpoint: str | None = None  # write the film here periodically and at the end
+    checkpoint_every: float = 60.0  # seconds between checkpoints
 
     def validate(self) -> "RenderSettings":
         """Check every value; raises `ValueError` naming the offending setting."""
@@ -62,7 +73,7 @@ class RenderSettings:
                 rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
                 raise ValueError(f"{name} must be an integer {rng}, got {v!r}")
 
-        need_int("spp (-s)", self.spp, 1)
+        need_int("spp (-s)", self.spp, 1, MAX_SPP)
         need_int("light samples (-l)", self.light_samples, 1, 65535)
         need_int("max depth (-m)", self.max_depth, 0, 10000)
         need_int("threads (-t)", self.threads, 0, 4096)
@@ -96,12 +107,26 @@ class RenderSettings:
                 need_int(f"region {name} (-p)", v, 1)
             if x + dx > w or y + dy > h:
                 raise ValueError(f"region (-p) {x} {y} {dx} {dy} does not fit in the {w}x{h} frame")
+        self.aovs = tuple(self.aovs)
+        for a in self.aovs:
+            if a not in AOV_CHANNELS:
+                raise ValueError(f"unknown AOV '{a}' (choose from {', '.join(AOV_CHANNELS)})")
+        if not (math.isfinite(self.checkpoint_every) and self.checkpoint_every > 0):
+            raise ValueError(f"checkpoint interval must be > 0 seconds, got {self.checkpoint_every!r}")
         return self
 
     @property
     def adaptive_on(self) -> bool:
         b, tol = self.adaptive
         return tol > 0 and b <= self.spp
+
+    def resume_key(self) -> dict:
+        """The settings a checkpoint records (JSON-friendly)."""
+        out = {}
+        for k in RESUME_KEYS:
+            v = getattr(self, k)
+            out[k] = list(v) if isinstance(v, tuple) else v
+        return out
 
 
 @dataclass
@@ -118,21 +143,20 @@ class RenderStats:
 
 @dataclass
 class RenderResult:
-    """A finished render. Images are top row first (like the PNG)."""
+    """A finished (or interrupted) render. Images are top row first, like the files."""
 
     image: np.ndarray  # (H, W, 3) float32 linear radiance, mean of the samples
     counts: np.ndarray  # (H, W) int32 samples taken per pixel
     settings: RenderSettings
     stats: RenderStats = field(default_factory=RenderStats)
-    #: Per-pixel sums (H, W, 3) float64 and sums of squared illuminance (H, W): for merging runs.
-    sum: np.ndarray | None = None
-    sum_illum: np.ndarray | None = None
-    sum_illum_sq: np.ndarray | None = None
+    film: Film | None = None  # the sums behind the image (for checkpoints and merging)
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (H, W[, 3]) float32
+    interrupted: bool = False  # stopped early (Ctrl-C, SIGTERM, stop event)
 
     @property
     def region_image(self) -> np.ndarray:
         """The image cropped to the rendered region (the whole frame without ``-p``)."""
-        return _crop(self.image, self.settings)
+        return crop(self.image, self.settings.region)
 
     def _repr_png_(self) -> bytes:
         import tempfile
@@ -156,19 +180,20 @@ class RenderResult:
             return data
 
 
-def _crop(img: np.ndarray, s: RenderSettings) -> np.ndarray:
-    if s.region is None:
+def crop(img: np.ndarray, region: tuple[int, int, int, int] | None) -> np.ndarray:
+    """Crop a top-row-first image to a CS184 region (X, Y from the bottom, DX, DY)."""
+    if region is None:
         return img
-    x, y, dx, dy = s.region
+    x, y, dx, dy = region
     h = img.shape[0]
     return img[h - (y + dy):h - y, x:x + dx]
 
 
 def make_camera(scene: Scene, s: RenderSettings) -> Camera:
     w, h = s.resolution
-    lens = dict(lens_radius=s.lens_radius, focal_distance=s.focal_distance)
     if isinstance(s.camera, Camera):
         return s.camera
+    lens = dict(lens_radius=s.lens_radius, focal_distance=s.focal_distance)
     if s.camera_settings:
         return Camera.from_settings_file(s.camera_settings, w, h, **lens)
     if s.camera == "file":
@@ -176,8 +201,14 @@ def make_camera(scene: Scene, s: RenderSettings) -> Camera:
     return Camera.cs184(scene, w, h, **lens)
 
 
-def render(scene: Scene, settings: RenderSettings | None = None, progress: Callable[[int, int], None] | None = None,
-           **kwargs) -> RenderResult:
+def render(
+    scene: Scene,
+    settings: RenderSettings | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    stop: threading.Event | None = None,
+    resume: Film | None = None,
+    **kwargs,
+) -> RenderResult:
     """Render `scene`.
 
     Parameters
@@ -187,7 +218,13 @@ def render(scene: Scene, settings: RenderSettings | None = None, progress: Calla
     settings : RenderSettings, optional
         All settings; keyword arguments override its fields (``render(scene, spp=16, max_depth=5)``).
     progress : callable(done_tiles, total_tiles), optional
-        Called after each finished tile (from worker threads).
+        Called after each finished tile.
+    stop : threading.Event, optional
+        Set it (e.g. from a signal handler) to stop after the passes in flight; the result then
+        holds the samples taken so far and ``interrupted=True``.
+    resume : Film, optional
+        A checkpoint (`Film.load`) of a run with the same settings: its samples are kept and each
+        pixel continues from its sample count up to ``spp``.
 
     Returns
     -------
@@ -198,11 +235,11 @@ def render(scene: Scene, settings: RenderSettings | None = None, progress: Calla
     ValueError
         A setting is out of range. `SceneError` if the scene cannot be rendered as asked.
     """
-    s = RenderSettings(**{**(settings.__dict__ if settings else {}), **kwargs}).validate()
-    mode = get_mode(s.mode)
+    base = {f.name: getattr(settings, f.name) for f in fields(RenderSettings)} if settings else {}
+    s = RenderSettings(**{**base, **kwargs}).validate()
     w, h = s.resolution
     camera = make_camera(scene, s)  # framed on the scene as loaded, as CS184 frames it
-    ctx = make_context(scene, mode, seed=s.seed, max_ray_depth=s.max_depth, ns_area_light=s.light_samples,
+    ctx = make_context(scene, get_mode(s.mode), seed=s.seed, max_ray_depth=s.max_depth, ns_area_light=s.light_samples,
                        direct_hemisphere_sample=s.hemisphere, accumulate_bounces=s.accumulate, rr=s.rr,
                        znear=camera.znear, zfar=camera.zfar)
     if s.max_depth > 0:
@@ -213,103 +250,151 @@ def render(scene: Scene, settings: RenderSettings | None = None, progress: Calla
             raise SceneError(f"{scene.source}: material '{name}' uses the {kind} BSDF, which this version "
                              f"cannot shade yet (only diffuse and emission); -m 0 renders emission only")
     integrator = INTEGRATORS[s.integrator](ctx)
-
-    film_sum = np.zeros((h, w, 3), np.float64)  # row 0 = bottom, as CS184's buffer
-    film_s1 = np.zeros((h, w), np.float64)
-    film_s2 = np.zeros((h, w), np.float64)
-    film_n = np.zeros((h, w), np.int32)
+    film = _start_film(s, resume)
+    stop = stop or threading.Event()
 
     x0, y0, dx, dy = s.region if s.region else (0, 0, w, h)
     tiles = [(tx, ty, min(TILE, x0 + dx - tx), min(TILE, y0 + dy - ty))
              for ty in range(y0, y0 + dy, TILE) for tx in range(x0, x0 + dx, TILE)]
     pass_size, tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
     jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
+    aov_names = [a for a in s.aovs if a != "spp"]
 
-    def render_tile(tile) -> None:
-        tx, ty, tw, th = tile
-        py, px = np.mgrid[ty:ty + th, tx:tx + tw]
-        px, py = px.ravel(), py.ravel()
-        gid = (py.astype(np.uint64) * np.uint64(w) + px.astype(np.uint64)) * np.uint64(s.spp)
-        npx = px.size
-        t_sum = np.zeros((npx, 3), np.float64)
-        t_s1 = np.zeros(npx, np.float64)
-        t_s2 = np.zeros(npx, np.float64)
-        t_n = np.zeros(npx, np.int64)
-        active = np.arange(npx)
-        done = 0
-        while done < s.spp and active.size:
-            k = min(pass_size, s.spp - done)
-            owner = np.repeat(active, k)
-            pid = gid[owner] + np.tile(np.arange(done, done + k, dtype=np.uint64), active.size)
-            L = np.empty((owner.size, 3), np.float32)
-            for b0 in range(0, owner.size, s.batch):
-                sl = slice(b0, b0 + s.batch)
-                L[sl] = trace_camera_paths(px[owner[sl]], py[owner[sl]], pid[sl])
-            L = L.reshape(active.size, k, 3).astype(np.float64)
-            x = illum(L.astype(np.float32)).astype(np.float64)
-            t_sum[active] += L.sum(axis=1)
-            t_s1[active] += x.sum(axis=1)
-            t_s2[active] += (x * x).sum(axis=1)
-            t_n[active] += k
-            done += k
-            if tol > 0:  # CS184's adaptive test (spec 5.1), after every pass of `pass_size` samples
-                n = t_n[active].astype(np.float64)
-                mu = t_s1[active] / n
-                var = np.maximum(t_s2[active] - t_s1[active] ** 2 / n, 0) / np.maximum(n - 1, 1)
-                converged = (n > 1) & (1.96 * np.sqrt(var) / np.sqrt(n) <= tol * mu)
-                active = active[~converged]
-        film_sum[py, px] = t_sum
-        film_s1[py, px] = t_s1
-        film_s2[py, px] = t_s2
-        film_n[py, px] = t_n
-
-    def trace_camera_paths(px, py, pid):
+    def trace(px, py, pid):
+        """Camera rays for the (pixel, sample) pairs and their radiance (and first-hit AOVs)."""
         if jitter_centre:
             jitter = np.full((pid.size, 2), 0.5, np.float32)
         else:
             jitter = ctx.sampler.uniform(pid, stream_key(0, Purpose.PIXEL), 2)
         lens_u = ctx.sampler.uniform(pid, stream_key(0, Purpose.LENS), 2) if camera.lens_radius > 0 else None
         o, d = camera.generate_rays(px, py, jitter, lens_u)
-        return integrator.Li(o, d, pid)
+        L = integrator.Li(o, d, pid)
+        extra = _first_hit_aovs(ctx, o, d, aov_names) if aov_names else {}
+        return L, extra
+
+    def render_tile(tile) -> None:
+        tx, ty, tw, th = tile
+        py, px = np.mgrid[ty:ty + th, tx:tx + tw]
+        px, py = px.ravel(), py.ravel()
+        gid = (py.astype(np.uint64) * np.uint64(w) + px.astype(np.uint64)) * np.uint64(PIXEL_STRIDE)
+        with film.lock:
+            n = film.count[py, px].copy()
+            done = film.converged[py, px] | (n >= s.spp)
+        active = np.nonzero(~done)[0]
+        while active.size and not stop.is_set():
+            take = np.minimum(pass_size, s.spp - n[active])
+            owner = np.repeat(active, take)
+            within = np.arange(owner.size) - np.repeat(np.cumsum(take) - take, take)  # 0..take-1 per pixel
+            pid = gid[owner] + (n[owner] + within).astype(np.uint64)  # sample indices continue from n
+            L = np.empty((owner.size, 3), np.float32)
+            extra = {k: np.empty((owner.size, AOV_CHANNELS[k]), np.float32) for k in aov_names}
+            for b0 in range(0, owner.size, s.batch):
+                sl = slice(b0, b0 + s.batch)
+                L[sl], e = trace(px[owner[sl]], py[owner[sl]], pid[sl])
+                for k in aov_names:
+                    extra[k][sl] = e[k]
+            x = illum(L).astype(np.float64)
+            L64 = L.astype(np.float64)
+            npx = px.size
+            sums = np.stack([np.bincount(owner, L64[:, c], npx) for c in range(3)], axis=1)
+            s1 = np.bincount(owner, x, npx)
+            s2 = np.bincount(owner, x * x, npx)
+            aov = {k: np.stack([np.bincount(owner, v[:, c].astype(np.float64), npx) for c in range(v.shape[1])], axis=1)
+                   for k, v in extra.items()}
+            n[active] += take
+            newly = np.zeros(npx, bool)
+            if tol > 0:  # CS184's adaptive test (spec 5.1), after every pass
+                with film.lock:
+                    t1 = film.sum_illum[py, px][active] + s1[active]
+                    t2 = film.sum_illum_sq[py, px][active] + s2[active]
+                nn = n[active].astype(np.float64)
+                mu = t1 / nn
+                var = np.maximum(t2 - t1 ** 2 / nn, 0) / np.maximum(nn - 1, 1)
+                newly[active] = (nn > 1) & (1.96 * np.sqrt(var) / np.sqrt(nn) <= tol * mu)
+            with film.lock:  # write back pass by pass: checkpoints and interruptions keep finished passes
+                film.sum[py, px] += sums
+                film.sum_illum[py, px] += s1
+                film.sum_illum_sq[py, px] += s2
+                film.count[py, px] = n
+                film.converged[py, px] |= newly
+                for k, v in aov.items():
+                    film.aov_sums[k][py, px] += v
+            active = active[~newly[active] & (n[active] < s.spp)]
 
     t0 = time.perf_counter()
     threads = s.threads or os.cpu_count() or 1
     done_tiles = 0
-    lock = threading.Lock()
-
-    def run(tile):
-        nonlocal done_tiles
-        render_tile(tile)
-        with lock:
-            done_tiles += 1
-            if progress is not None:
-                progress(done_tiles, len(tiles))
-
-    with warnings.catch_warnings():
+    next_checkpoint = time.monotonic() + s.checkpoint_every
+    with warnings.catch_warnings(), ThreadPoolExecutor(max_workers=threads) as pool:
         warnings.simplefilter("ignore", RuntimeWarning)  # 0/0 guarded by masks in the shaders
-        if threads == 1 or len(tiles) == 1:
-            for tile in tiles:
-                run(tile)
-        else:
-            with ThreadPoolExecutor(max_workers=threads) as pool:
-                for _ in pool.map(run, tiles):
-                    pass
+        pending = {pool.submit(render_tile, t) for t in tiles}
+        try:
+            while pending:
+                timeout = max(0.0, next_checkpoint - time.monotonic()) if s.checkpoint else None
+                finished, pending = wait(pending, timeout=timeout, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    f.result()  # re-raise a worker's exception here
+                    done_tiles += 1
+                    if progress is not None:
+                        progress(done_tiles, len(tiles))
+                if s.checkpoint and time.monotonic() >= next_checkpoint:
+                    film.save(s.checkpoint)
+                    next_checkpoint = time.monotonic() + s.checkpoint_every
+        except BaseException:
+            stop.set()  # let the workers finish their pass, then propagate (Ctrl-C in Python)
+            for f in pending:
+                f.cancel()
+            raise
     seconds = time.perf_counter() - t0
+    if s.checkpoint:
+        film.save(s.checkpoint)
+    stats = RenderStats(seconds, int(film.count.sum()) - (int(resume.count.sum()) if resume else 0), ctx.accel.rays_traced)
+    return RenderResult(film.image(), film.counts(), s, stats, film, film.aovs(), interrupted=stop.is_set())
 
-    mean = np.divide(film_sum, film_n[..., None], out=np.zeros_like(film_sum), where=film_n[..., None] > 0)
-    flip = slice(None, None, -1)  # buffer row 0 is the bottom; images are top row first
-    stats = RenderStats(seconds, int(film_n.sum()), ctx.accel.rays_traced)
-    return RenderResult(mean[flip].astype(np.float32), film_n[flip].copy(), s, stats,
-                        film_sum[flip].copy(), film_s1[flip].copy(), film_s2[flip].copy())
+
+def _start_film(s: RenderSettings, resume: Film | None) -> Film:
+    w, h = s.resolution
+    key = s.resume_key()
+    if resume is None:
+        film = Film(w, h)
+    else:
+        film = merge([resume])  # a copy: the caller's checkpoint stays as it was
+        old = resume.meta.get("settings", {})
+        for k, v in key.items():
+            if k in old and old[k] != v:
+                raise SceneError(f"checkpoint was rendered with {k} = {old[k]!r}, not {v!r}; resume needs the same settings")
+        if (film.width, film.height) != (w, h):
+            raise SceneError(f"checkpoint is {film.width}x{film.height}, not {w}x{h}")
+    for a in s.aovs:
+        if a != "spp":
+            film.add_aov(a)
+    film.meta = {"settings": key, "spp": s.spp, "aovs": list(s.aovs)}
+    return film
+
+
+def _first_hit_aovs(ctx, o: np.ndarray, d: np.ndarray, names: list[str]) -> dict[str, np.ndarray]:
+    """Albedo (diffuse reflectance), shading normal and distance of the camera rays' first hits."""
+    hits = ctx.accel.intersect(o, d, ctx.znear, ctx.zfar)
+    out = {}
+    if "albedo" in names:
+        a = np.zeros((len(o), 3), np.float32)
+        a[hits.hit] = ctx.scene.materials.reflectance[hits.material[hits.hit]]
+        out["albedo"] = a
+    if "normal" in names:
+        out["normal"] = np.where(hits.hit[:, None], hits.ns, 0).astype(np.float32)
+    if "depth" in names:
+        out["depth"] = np.where(hits.hit, hits.t, 0).astype(np.float32)[:, None]
+    return out
 
 
 def save(result: RenderResult, path: str | os.PathLike, tonemap: str = "cs184", rate: bool | None = None) -> list[str]:
-    """Write a render to `path` (format by extension) and, for adaptive renders, CS184's
-    sample-rate image ``<name>_rate.png`` beside it. Returns the paths written."""
+    """Write a render to `path` (format by extension; AOVs go into EXR files as extra channels)
+    and, for adaptive renders, CS184's sample-rate image ``<name>_rate.png``. Returns the paths."""
     from .output import rate_path, write_image, write_rate_image
 
     p = os.fspath(path)
-    written = [write_image(p, result.region_image, tonemap=tonemap)]
+    extra = {k: crop(v, result.settings.region) for k, v in result.aovs.items()}
+    written = [write_image(p, result.region_image, tonemap=tonemap, extra=extra or None)]
     if rate is None:
         rate = result.settings.adaptive_on
     if rate:
