@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .scene.model import Scene
+from .vec import dot
 
 _FAR = np.float32(1e37)  # embreex's "no limit"
 
@@ -148,30 +149,42 @@ class Accel:
         return Hits(hit, t, p.astype(np.float32), ng, ns, material, prim)
 
     def _sphere_roots(self, o: np.ndarray, d: np.ndarray, s: int, t_min: np.ndarray, t_max: np.ndarray) -> np.ndarray:
-        """Nearest root in [t_min, t_max] of the ray with sphere s (float64; inf if none).
+        """Nearest root in [t_min, t_max] of each ray with sphere s (inf if none).
 
-        As in CS184: the nearer root if it is >= t_min, else the farther one.
+        As in CS184: the nearer root if it is >= t_min, else the farther one. A float32
+        discriminant test over all rays rejects the (many) misses, keeping borderline rays;
+        the roots of the candidates are then solved in float64 with the stable formula.
         """
-        oc = o.astype(np.float64) - self.sphere_center[s]
-        dd = d.astype(np.float64)
-        a = np.einsum("ij,ij->i", dd, dd)
-        b = np.einsum("ij,ij->i", oc, dd)
-        c = np.einsum("ij,ij->i", oc, oc) - self.sphere_radius[s] ** 2
+        c32 = self.sphere_center[s].astype(np.float32)
+        oc = o - c32
+        b = oc[:, 0] * d[:, 0] + oc[:, 1] * d[:, 1] + oc[:, 2] * d[:, 2]
+        a = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
+        c = oc[:, 0] * oc[:, 0] + oc[:, 1] * oc[:, 1] + oc[:, 2] * oc[:, 2] - np.float32(self.sphere_radius[s] ** 2)
         disc = b * b - a * c
-        ok = (disc >= 0) & (a > 0)
-        sq = np.sqrt(np.where(ok, disc, 0.0))
+        cand = np.nonzero(disc >= -1e-4 * (b * b + np.abs(a * c)))[0]
+        out = np.full(o.shape[0], np.inf)
+        if cand.size == 0:
+            return out
+        oc64 = o[cand].astype(np.float64) - self.sphere_center[s]
+        d64 = d[cand].astype(np.float64)
+        a64 = np.einsum("ij,ij->i", d64, d64)
+        b64 = np.einsum("ij,ij->i", oc64, d64)
+        c64 = np.einsum("ij,ij->i", oc64, oc64) - self.sphere_radius[s] ** 2
+        disc64 = b64 * b64 - a64 * c64
+        ok = (disc64 >= 0) & (a64 > 0)
+        sq = np.sqrt(np.where(ok, disc64, 0.0))
         # Stable roots: q = -(b + sign(b) sqrt(disc)); t = q / a and c / q.
-        q = -(b + np.copysign(sq, b))
+        q = -(b64 + np.copysign(sq, b64))
         with np.errstate(divide="ignore", invalid="ignore"):
-            r1 = q / a
-            r2 = np.where(q != 0, c / q, r1)
+            r1 = q / a64
+            r2 = np.where(q != 0, c64 / q, r1)
         t0 = np.minimum(r1, r2)
         t1 = np.maximum(r1, r2)
-        lo = t_min.astype(np.float64)
-        hi = t_max.astype(np.float64)
+        lo = t_min[cand].astype(np.float64)
+        hi = t_max[cand].astype(np.float64)
         root = np.where(t0 >= lo, t0, t1)
-        good = ok & (root >= lo) & (root <= hi)
-        return np.where(good, root, np.inf)
+        out[cand] = np.where(ok & (root >= lo) & (root <= hi), root, np.inf)
+        return out
 
     def _intersect_spheres(self, o, d, t_min, t_max, t, prim, ng, ns, material) -> None:
         for s in range(self.sphere_radius.size):  # spheres are few; the ray loop is vectorized
@@ -231,5 +244,5 @@ class Accel:
     def spawn(self, p: np.ndarray, ng: np.ndarray, w: np.ndarray) -> np.ndarray:
         """Origins for rays leaving surface points `p` along `w`: pushed off the surface along
         the geometric normal `ng`, to the side `w` points to."""
-        side = np.where(np.einsum("ij,ij->i", ng, w) >= 0, self.epsilon, -self.epsilon).astype(np.float32)
+        side = np.where(dot(ng, w) >= 0, self.epsilon, -self.epsilon).astype(np.float32)
         return (p + side[:, None] * ng).astype(np.float32)

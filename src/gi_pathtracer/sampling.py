@@ -14,6 +14,8 @@ import enum
 
 import numpy as np
 
+from .vec import dot
+
 _M64 = (1 << 64) - 1
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _K1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -158,7 +160,7 @@ class Frame:
 
     def cos_theta(self, w_world: np.ndarray) -> np.ndarray:
         """cos(theta) = w . n of world directions (the local z coordinate)."""
-        return np.einsum("ij,ij->i", w_world, self.z)
+        return dot(w_world, self.z)
 
     def take(self, idx: np.ndarray) -> "Frame":
         """The frames of a subset of points (index or mask)."""

@@ -26,21 +26,39 @@ def unsupported_kinds(materials: MaterialTable, used: np.ndarray) -> list[tuple[
     return out
 
 
+#: Kinds whose f does not depend on the directions (so callers may skip local frames).
+DIRECTION_INDEPENDENT = (BSDFKind.DIFFUSE, BSDFKind.EMISSION)
+
+
 def _groups(materials: MaterialTable, mat: np.ndarray):
+    """(kind, index) pairs covering the batch; a single-kind batch is one slice (no gathers)."""
     kinds = materials.kind[mat]
+    if kinds.size == 0:
+        return
+    lo, hi = kinds.min(), kinds.max()
+    if lo == hi:
+        yield BSDFKind(int(lo)), slice(None)
+        return
     for kind in np.unique(kinds):
-        idx = np.nonzero(kinds == kind)[0]
-        yield BSDFKind(int(kind)), idx
+        yield BSDFKind(int(kind)), np.nonzero(kinds == kind)[0]
 
 
-def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
-    """(N, 3) BSDF values f(wo, wi)."""
+def direction_independent(materials: MaterialTable, mat: np.ndarray) -> bool:
+    """True if every material of the batch has an f that ignores wo and wi (diffuse, emission):
+    `f` may then be called with ``wo = wi = None``."""
+    kinds = np.unique(materials.kind)
+    return bool(np.all(np.isin(kinds, DIRECTION_INDEPENDENT))) or bool(
+        np.all(np.isin(materials.kind[mat], DIRECTION_INDEPENDENT)))
+
+
+def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None) -> np.ndarray:
+    """(N, 3) BSDF values f(wo, wi); wo, wi may be None if `direction_independent`."""
     out = np.zeros((mat.shape[0], 3), np.float32)
     for kind, idx in _groups(materials, mat):
         if kind == BSDFKind.DIFFUSE:
-            out[idx] = diffuse.f(materials.reflectance[mat[idx]], wo[idx], wi[idx])
+            out[idx] = diffuse.f(materials.reflectance[mat[idx]], None, None)
         elif kind == BSDFKind.EMISSION:
-            out[idx] = emission.f(wo[idx], wi[idx])
+            out[idx] = 0
         else:
             raise NotImplementedError(f"BSDF kind {kind.name.lower()} is not supported yet")
     return out

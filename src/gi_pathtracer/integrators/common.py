@@ -16,6 +16,7 @@ from ..lights import LightSet
 from ..modes import Mode
 from ..sampling import Frame, Sampler, illum
 from ..scene.model import Scene
+from ..vec import norm
 
 
 @dataclass
@@ -106,7 +107,7 @@ def shadow_ray(ctx: Context, p: np.ndarray, ng: np.ndarray, wi: np.ndarray, dist
     finite = np.isfinite(dist)
     target = p + wi * np.where(finite, dist, 0)[:, None]
     to = target - o
-    length = np.linalg.norm(to, axis=1)
+    length = norm(to)
     d = np.where(finite[:, None], to / np.maximum(length, 1e-30)[:, None], wi).astype(np.float32)
     t_max = np.where(finite, length - ctx.accel.epsilon, np.inf).astype(np.float32)
     return o, d, t_max

@@ -103,7 +103,7 @@ class RecursiveIntegrator:
                 continue
             n = ctx.lights.n_samples(i, ctx.ns_area_light)
             for k in range(n):
-                u = self._uniform(r, Purpose.LIGHT, i * 65536 + k, dims=3)
+                u = self._uniform(r, Purpose.LIGHT, i * 65536 + k, dims=ctx.lights.dims(i))
                 Li, wi, dist, pdf = ctx.lights.sample_L(i, hit_p, u)
                 cos_theta = frame.cos_theta(wi)[0]
                 if cos_theta <= 0 or not np.any(Li) or not pdf[0] > 0:

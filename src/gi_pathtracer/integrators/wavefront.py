@@ -13,15 +13,8 @@ import numpy as np
 
 from .. import bsdfs
 from ..sampling import Purpose, UNIFORM_HEMISPHERE_PDF, stream_key, uniform_hemisphere
+from ..vec import dot
 from .common import Context, continuation_probability, shading_frame, shadow_ray, zero_bounce_radiance
-
-
-def _sum_rows(values: np.ndarray, owner: np.ndarray, n: int) -> np.ndarray:
-    """(n, 3) sums of `values` rows grouped by `owner` index (a vectorized scatter-add)."""
-    out = np.empty((n, 3), np.float32)
-    for c in range(3):
-        out[:, c] = np.bincount(owner, weights=values[:, c], minlength=n)
-    return out
 
 
 class WavefrontIntegrator:
@@ -120,59 +113,78 @@ class WavefrontIntegrator:
         return self.estimate_direct_lighting_importance(isect, frame, wo, ng, pid, bounce)
 
     def estimate_direct_lighting_hemisphere(self, isect, frame, wo, ng, pid, bounce) -> np.ndarray:
+        """Uniform hemisphere samples (N per point, contiguous); each counts what it hits."""
         ctx = self.ctx
         k = len(isect)
         num_samples = ctx.mode.hemisphere_sample_count(len(ctx.lights), ctx.ns_area_light)
         if num_samples == 0:
             return np.zeros((k, 3), np.float32)
-        owner = np.repeat(np.arange(k), num_samples)
         sample = np.tile(np.arange(num_samples), k)
-        u = ctx.sampler.uniform(pid[owner], stream_key(bounce, Purpose.HEMISPHERE, sample), 2)
+        u = ctx.sampler.uniform(np.repeat(pid, num_samples), stream_key(bounce, Purpose.HEMISPHERE, sample), 2)
         w_in = uniform_hemisphere(u)
-        fr = frame.repeat(num_samples)
-        wi = fr.to_world(w_in)
-        light_hit = ctx.accel.intersect(ctx.accel.spawn(isect.p[owner], ng[owner], wi), wi)
-        Le = np.zeros((owner.size, 3), np.float32)
+        wi = frame.repeat(num_samples).to_world(w_in)
+        origin = ctx.accel.spawn(np.repeat(isect.p, num_samples, axis=0), np.repeat(ng, num_samples, axis=0), wi)
+        light_hit = ctx.accel.intersect(origin, wi)
+        Le = np.zeros((k * num_samples, 3), np.float32)
         h = light_hit.hit
         if np.any(h):
             Le[h] = zero_bounce_radiance(ctx, light_hit.take(h), wi[h])
         if np.any(~h):
             Le[~h] = ctx.lights.background(wi[~h])
-        f = bsdfs.f(ctx.scene.materials, isect.material[owner], wo[owner], w_in)
-        contrib = f * Le * (w_in[:, 2] / UNIFORM_HEMISPHERE_PDF)[:, None]
-        return _sum_rows(contrib, owner, k) / np.float32(num_samples)
+        weighted = Le * (w_in[:, 2] / (num_samples * UNIFORM_HEMISPHERE_PDF))[:, None]
+        return self._apply_f(isect, frame, wo, wi, weighted, num_samples)
 
     def estimate_direct_lighting_importance(self, isect, frame, wo, ng, pid, bounce) -> np.ndarray:
-        """All lights x all their samples for all points; one `occluded` call for every shadow ray."""
+        """All lights x all their samples for all points; one `occluded` call for every shadow ray.
+
+        A point's n samples of a light are contiguous, so per-point data is repeated (not
+        gathered) and per-point sums are reshapes.
+        """
         ctx = self.ctx
         k = len(isect)
-        owners, contribs, origins, dirs, t_maxs = [], [], [], [], []
+        L_out = np.zeros((k, 3), np.float32)
+        pending = []  # (light's n, its weighted samples, index of its rays in the shadow batch)
+        origins, dirs, t_maxs = [], [], []
+        n_rays = 0
         for i in range(len(ctx.lights)):
             if not ctx.lights.emits(i):
                 continue
             n = ctx.lights.n_samples(i, ctx.ns_area_light)
-            owner = np.repeat(np.arange(k), n)
             sample = np.tile(np.arange(n), k)
-            u = ctx.sampler.uniform(pid[owner], stream_key(bounce, Purpose.LIGHT, i * 65536 + sample), 3)
-            p = isect.p[owner]
+            u = ctx.sampler.uniform(np.repeat(pid, n), stream_key(bounce, Purpose.LIGHT, i * 65536 + sample),
+                                    ctx.lights.dims(i))
+            p = np.repeat(isect.p, n, axis=0)
             Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
-            cos_theta = np.einsum("ij,ij->i", wi, frame.z[owner])
-            valid = np.nonzero((cos_theta > 0) & np.any(Li > 0, axis=1) & (pdf > 0))[0]
-            if valid.size == 0:
+            cos_theta = dot(wi, np.repeat(frame.z, n, axis=0))
+            valid = (cos_theta > 0) & (Li[:, 0] + Li[:, 1] + Li[:, 2] > 0) & (pdf > 0)  # CS184 skips wi.z < 0
+            weighted = Li * np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0)[:, None]
+            idx = np.nonzero(valid)[0]
+            if idx.size == 0:
                 continue
-            owner, wi = owner[valid], wi[valid]
-            f = bsdfs.f(ctx.scene.materials, isect.material[owner], wo[owner], frame.take(owner).to_local(wi))
-            contribs.append(f * Li[valid] * (cos_theta[valid] / (n * pdf[valid]))[:, None])
-            o, dd, t_max = shadow_ray(ctx, p[valid], ng[owner], wi, dist[valid])
-            owners.append(owner)
+            o, dd, t_max = shadow_ray(ctx, p[idx], np.repeat(ng, n, axis=0)[idx], wi[idx], dist[idx])
             origins.append(o)
             dirs.append(dd)
             t_maxs.append(t_max)
-        if not owners:
-            return np.zeros((k, 3), np.float32)
-        owner = np.concatenate(owners)
+            pending.append((n, weighted, wi, idx, n_rays))
+            n_rays += idx.size
+        if not pending:
+            return L_out
         blocked = ctx.accel.occluded(np.concatenate(origins), np.concatenate(dirs), np.concatenate(t_maxs))
-        contrib = np.concatenate(contribs)
-        contrib[blocked] = 0
-        return _sum_rows(contrib, owner, k)
+        for n, weighted, wi, idx, start in pending:
+            weighted[idx[blocked[start:start + idx.size]]] = 0
+            L_out += self._apply_f(isect, frame, wo, wi, weighted, n)
+        return L_out
+
+    def _apply_f(self, isect, frame, wo, wi, weighted, n: int) -> np.ndarray:
+        """Sum over each point's n contiguous samples of ``f(wo, wi) x weighted``.
+
+        For BSDFs whose f ignores the directions (diffuse, emission) f factors out of the sum.
+        """
+        k = len(isect)
+        mats = self.ctx.scene.materials
+        if bsdfs.direction_independent(mats, isect.material):
+            return bsdfs.f(mats, isect.material, None, None) * weighted.reshape(k, n, 3).sum(axis=1)
+        rep = np.repeat(np.arange(k), n)
+        f = bsdfs.f(mats, isect.material[rep], wo[rep], frame.take(rep).to_local(wi))
+        return (f * weighted).reshape(k, n, 3).sum(axis=1)
 

@@ -44,12 +44,16 @@ class LightSet:
         """Samples per shading point: 1 for delta lights, `ns_area_light` (``-l``) otherwise."""
         return 1 if self.lights[i].is_delta else ns_area_light
 
+    def dims(self, i: int) -> int:
+        """Uniform numbers a sample of light `i` uses (emissive meshes pick a primitive too)."""
+        return 3 if self.lights[i].kind == LightKind.MESH else 2
+
     def emits(self, i: int) -> bool:
         """False for lights that cannot contribute (CS184's spot lights), so no ray is wasted."""
         return not (self.lights[i].kind == LightKind.SPOT and not self.mode.spot_emits)
 
     def sample_L(self, i: int, p: np.ndarray, u: np.ndarray):
-        """Sample light `i` from points `p` (K, 3) with uniforms `u` (K, 3).
+        """Sample light `i` from points `p` (K, 3) with uniforms `u` (K, `dims(i)`).
 
         Returns
         -------
@@ -61,7 +65,7 @@ class LightSet:
         light = self.lights[i]
         if light.kind == LightKind.MESH:
             return self._mesh[i].sample_L(p, u, self.mode)
-        return _SAMPLERS[LightKind(light.kind)](light, p, u[:, :2], self.mode)
+        return _SAMPLERS[LightKind(light.kind)](light, p, u, self.mode)
 
     def background(self, d: np.ndarray) -> np.ndarray:
         """(N, 3) radiance seen by rays escaping along `d` (zero in cs184 mode without a map)."""

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..sampling import uniform_sphere, uniform_triangle
+from ..vec import dot, norm
 
 
 class MeshEmitter:
@@ -49,9 +50,9 @@ class MeshEmitter:
             q[~is_tri] = self.sph_c[s] + self.sph_r[s, None] * n
             nq[~is_tri] = n
         d = q - p
-        dist = np.linalg.norm(d, axis=1).astype(np.float32)
+        dist = norm(d).astype(np.float32)
         wi = d / np.maximum(dist, np.float32(1e-30))[:, None]
-        cos_l = -np.einsum("ij,ij->i", wi, nq)  # cosine at the light, toward p
+        cos_l = -dot(wi, nq)  # cosine at the light, toward p
         lit = self.two_sided[prim] | (cos_l > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             pdf = (dist * dist / (self.total_area * np.abs(cos_l))).astype(np.float32)

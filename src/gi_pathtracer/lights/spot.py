@@ -8,10 +8,12 @@ import math
 
 import numpy as np
 
+from ..vec import norm
+
 
 def sample_L(light, p: np.ndarray, u: np.ndarray, mode):
     d = light.position.astype(np.float32) - p
-    dist = np.linalg.norm(d, axis=1).astype(np.float32)
+    dist = norm(d).astype(np.float32)
     wi = (d / np.maximum(dist, np.float32(1e-30))[:, None]).astype(np.float32)
     k = p.shape[0]
     if not mode.spot_emits:
