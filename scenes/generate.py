@@ -49,6 +49,13 @@ class Doc:
         ET.SubElement(ET.SubElement(cgl, "emission"), "radiance").text = " ".join(map(str, radiance))
         return self._material(name)
 
+    def cgl(self, name: str, body: str) -> str:
+        """A CGL BSDF material from its XML body, e.g. ``<mirror><reflectance>1 1 1</reflectance></mirror>``."""
+        eff = ET.SubElement(self.effects, "effect", id=f"{name}-effect")
+        cgl = ET.SubElement(ET.SubElement(eff, "extra"), "technique", profile="CGL")
+        cgl.append(ET.fromstring(body))
+        return self._material(name)
+
     def _material(self, name: str) -> str:
         mat = ET.SubElement(self.materials, "material", id=f"{name}-material", name=name)
         ET.SubElement(mat, "instance_effect", url=f"#{name}-effect")
@@ -191,5 +198,34 @@ def main() -> None:
     doc.write("cbox_mesh.dae", "Cornell box with a 320-triangle icosphere mesh.")
 
 
+def more_scenes() -> None:
+    doc = Doc()
+    cornell_box(doc)
+    glass = doc.cgl("glass", "<glass><reflectance>1 1 1</reflectance><transmittance>1 1 1</transmittance>"
+                             "<roughness>0</roughness><ior>1.45</ior></glass>")
+    mirror = doc.cgl("mirror", "<mirror><reflectance>1 1 1</reflectance></mirror>")
+    doc.sphere("GlassSphere", (0.4, 0.3, 0.3), 0.3, glass)
+    doc.sphere("MirrorSphere", (-0.4, 0.3, -0.3), 0.3, mirror)
+    doc.write("cbox_mirror_glass.dae", "Cornell box, glass sphere (ior 1.45) and mirror sphere, as in CBspheres.")
+
+    doc = Doc()
+    cornell_box(doc)
+    alu = doc.cgl("aluminium", "<microfacet><alpha>0.05</alpha><eta>1.3352 1.0109 0.68955</eta>"
+                               "<k>7.3398 6.6157 5.6471</k></microfacet>")
+    silver = doc.cgl("silver", "<microfacet><alpha>0.25</alpha><eta>0.059193 0.059881 0.047366</eta>"
+                               "<k>4.1283 3.5892 2.8132</k></microfacet>")
+    copper = doc.cgl("copper", "<microfacet><alpha>0.15</alpha><eta>0.33228 1.0162 1.2474</eta>"
+                               "<k>3.1646 2.5785 2.4603</k></microfacet>")
+    doc.sphere("Aluminium", (-0.55, 0.25, -0.35), 0.25, alu)
+    doc.sphere("Silver", (0.55, 0.25, -0.3), 0.25, silver)
+    v, f = icosphere(2)
+    m = np.eye(4)
+    m[:3, :3] = np.diag([0.3, 0.42, 0.3])
+    m[:3, 3] = (0.0, 0.42, 0.25)
+    doc.mesh("copperMesh", v, f, copper, m)
+    doc.write("cbox_microfacet.dae", "Cornell box, aluminium and silver microfacet spheres, a copper ellipsoid mesh.")
+
+
 if __name__ == "__main__":
     main()
+    more_scenes()

@@ -270,3 +270,39 @@ def test_physical_mode_agrees_with_mitsuba(cbox):
     np.testing.assert_array_equal(bo[0][constant], bt[0][constant])
     assert (~constant).sum() > 0.9 * constant.size
     assert_z(z_scores(bo, bt)[~constant], "per-block physical vs Mitsuba")
+
+
+# --------------------------------------------------------------------------------------------
+# CS184 3-2 materials: mirror, glass, microfacet
+
+
+@pytest.mark.parametrize("scene_name", ["cbox_mirror_glass.dae", "cbox_microfacet.dae"])
+@pytest.mark.parametrize("mode", ["cs184", "physical"])
+def test_materials_wavefront_matches_recursive(scene_name, mode):
+    scene = gp.load_scene(SCENES / scene_name)
+    s = dict(max_ray_depth=5, ns_area_light=1, mode=mode)
+    same_rec = path_samples(scene, 200, seed=9, integrator="recursive", **s)
+    same_wave = path_samples(scene, 200, seed=9, **s)
+    np.testing.assert_allclose(same_wave, same_rec, rtol=1e-4, atol=1e-5)  # the same paths, sample for sample
+    rec = path_samples(scene, N_RECURSIVE, seed=71, integrator="recursive", **s)
+    wave = path_samples(scene, N_WAVEFRONT, seed=72, **s)
+    assert_z(z_scores_pooled(wave, rec), f"{scene_name} {mode}")
+
+
+def test_mirror_and_glass_agree_with_mitsuba():
+    pytest.importorskip("mitsuba")
+    from gi_pathtracer.interop import mitsuba as gm
+
+    scene = gp.load_scene(SCENES / "cbox_mirror_glass.dae")
+    m, w, h, reps, spp = 6, 96, 72, 24, 8
+    view = Camera.cs184(scene, 480, 360)
+    cam = Camera(view.position, view.c2w, view.hfov, view.vfov, w, h, view.znear, view.zfar)
+    theirs = np.array([gm.render(scene, cam, max_depth=m, spp=spp, seed=300 + r) for r in range(reps)], np.float64)
+    ours = np.array([gp.render(scene, spp=spp, max_depth=m, mode="physical", adaptive=(spp, 0.0), seed=400 + r,
+                               resolution=(w, h), threads=1, camera=cam).image for r in range(reps)], np.float64)
+    # Caustics through the glass make the per-pixel noise heavy-tailed: compare 12 x 12 blocks.
+    def blocks(x):
+        return x.reshape(reps, h // 12, 12, w // 12, 12, 3).mean(axis=(2, 4)).reshape(reps, -1, 3)
+    bo, bt = blocks(ours), blocks(theirs)
+    assert_z(z_scores(bo.mean(axis=1), bt.mean(axis=1)), "mirror+glass image mean vs Mitsuba")
+    assert_z(z_scores(bo, bt).ravel(), "mirror+glass per-block vs Mitsuba")

@@ -2,7 +2,12 @@
 
 Every function takes a `MaterialTable`, an (N,) array of material ids and local-frame directions
 (normal = +z, `wo` toward the viewer, `wi` toward the light), and works kind by kind on the subsets
-of the batch that use each kind. One module per kind holds the math.
+of the batch that use each kind; one module per kind holds the math. `exact` selects the
+--physical formulas where the course code approximates (Fresnel, Smith's Lambda, radiance
+scaling across refractive interfaces).
+
+Delta BSDFs (mirror, refraction, glass) return ``f / pdf`` pairs whose ratio is the sampled
+weight; their `f` and `pdf` for given direction pairs are 0 (a delta is never hit by chance).
 """
 
 from __future__ import annotations
@@ -10,24 +15,26 @@ from __future__ import annotations
 import numpy as np
 
 from ..scene.model import BSDFKind, MaterialTable
-from . import diffuse, emission
+from . import dielectric, diffuse, emission, microfacet, mirror
 
-#: Kinds the renderer can shade today. The loader keeps all CGL kinds in the material table.
-SUPPORTED = (BSDFKind.DIFFUSE, BSDFKind.EMISSION)
+#: Kinds the renderer can shade.
+SUPPORTED = tuple(BSDFKind)
+
+#: Kinds whose f does not depend on the directions (so callers may skip local frames).
+DIRECTION_INDEPENDENT = (BSDFKind.DIFFUSE, BSDFKind.EMISSION)
+
+#: Uniform numbers `sample_f` uses per sample (direction, plus glass's reflect/refract choice).
+SAMPLE_DIMS = 3
 
 
 def unsupported_kinds(materials: MaterialTable, used: np.ndarray) -> list[tuple[str, str]]:
-    """(material name, kind name) of materials in `used` whose BSDF cannot be shaded yet."""
+    """(material name, kind name) of materials in `used` whose BSDF cannot be shaded."""
     out = []
     for m in np.unique(used):
         kind = BSDFKind(int(materials.kind[m]))
         if kind not in SUPPORTED:
             out.append((materials.names[m], kind.name.lower()))
     return out
-
-
-#: Kinds whose f does not depend on the directions (so callers may skip local frames).
-DIRECTION_INDEPENDENT = (BSDFKind.DIFFUSE, BSDFKind.EMISSION)
 
 
 def _groups(materials: MaterialTable, mat: np.ndarray):
@@ -51,33 +58,60 @@ def direction_independent(materials: MaterialTable, mat: np.ndarray) -> bool:
         np.all(np.isin(materials.kind[mat], DIRECTION_INDEPENDENT)))
 
 
-def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None) -> np.ndarray:
+def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None,
+      exact: bool = False) -> np.ndarray:
     """(N, 3) BSDF values f(wo, wi); wo, wi may be None if `direction_independent`."""
     out = np.zeros((mat.shape[0], 3), np.float32)
     for kind, idx in _groups(materials, mat):
+        m = mat[idx]
         if kind == BSDFKind.DIFFUSE:
-            out[idx] = diffuse.f(materials.reflectance[mat[idx]], None, None)
-        elif kind == BSDFKind.EMISSION:
-            out[idx] = 0
-        else:
-            raise NotImplementedError(f"BSDF kind {kind.name.lower()} is not supported yet")
+            out[idx] = diffuse.f(materials.reflectance[m], None, None)
+        elif kind == BSDFKind.MICROFACET:
+            out[idx] = microfacet.f(materials.alpha[m], materials.eta[m],
+                                    materials.k[m], wo[idx], wi[idx], exact)
+        # emission and the deltas: 0
     return out
 
 
-def sample_f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, u: np.ndarray):
-    """Sample `wi` for each (material, wo) with uniforms u (N, 2); returns (wi, pdf, f)."""
+def pdf(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
+    """(N,) solid-angle pdf with which `sample_f` would produce wi (0 for deltas)."""
+    out = np.zeros(mat.shape[0], np.float32)
+    for kind, idx in _groups(materials, mat):
+        if kind in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
+            out[idx] = diffuse.pdf(wo[idx], wi[idx])
+        elif kind == BSDFKind.MICROFACET:
+            out[idx] = microfacet.pdf(materials.alpha[mat[idx]], wo[idx], wi[idx])
+    return out
+
+
+def sample_f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, u: np.ndarray, exact: bool = False):
+    """Sample `wi` for each (material, wo) with uniforms u (N, SAMPLE_DIMS); returns (wi, pdf, f).
+
+    For delta BSDFs pdf is the discrete probability of the chosen lobe (1 for a mirror) and f
+    carries the matching ``1 / |cos(wi)|`` so that ``f |cos| / pdf`` is the sample's weight.
+    """
     n = mat.shape[0]
     wi = np.zeros((n, 3), np.float32)
-    pdf = np.zeros(n, np.float32)
+    p = np.zeros(n, np.float32)
     val = np.zeros((n, 3), np.float32)
     for kind, idx in _groups(materials, mat):
+        m = mat[idx]
         if kind == BSDFKind.DIFFUSE:
-            wi[idx], pdf[idx], val[idx] = diffuse.sample_f(materials.reflectance[mat[idx]], wo[idx], u[idx])
+            wi[idx], p[idx], val[idx] = diffuse.sample_f(materials.reflectance[m], wo[idx], u[idx, :2])
         elif kind == BSDFKind.EMISSION:
-            wi[idx], pdf[idx], val[idx] = emission.sample_f(wo[idx], u[idx])
-        else:
-            raise NotImplementedError(f"BSDF kind {kind.name.lower()} is not supported yet")
-    return wi, pdf, val
+            wi[idx], p[idx], val[idx] = emission.sample_f(wo[idx], u[idx, :2])
+        elif kind == BSDFKind.MIRROR:
+            wi[idx], p[idx], val[idx] = mirror.sample_f(materials.reflectance[m], wo[idx])
+        elif kind == BSDFKind.REFRACTION:
+            wi[idx], p[idx], val[idx] = dielectric.sample_refraction(materials.transmittance[m], materials.ior[m],
+                                                                     wo[idx], exact)
+        elif kind == BSDFKind.GLASS:
+            wi[idx], p[idx], val[idx] = dielectric.sample_glass(materials.reflectance[m], materials.transmittance[m],
+                                                                materials.ior[m], wo[idx], u[idx, 2], exact)
+        elif kind == BSDFKind.MICROFACET:
+            wi[idx], p[idx], val[idx] = microfacet.sample_f(materials.alpha[m], materials.eta[m], materials.k[m],
+                                                            wo[idx], u[idx, :2], exact)
+    return wi, p, val
 
 
 def is_delta(materials: MaterialTable, mat: np.ndarray) -> np.ndarray:

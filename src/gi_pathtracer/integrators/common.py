@@ -16,7 +16,7 @@ from ..lights import LightSet
 from ..modes import Mode
 from ..sampling import Frame, Sampler, illum
 from ..scene.model import Scene
-from ..vec import norm
+from ..vec import dot, norm
 
 
 @dataclass
@@ -43,7 +43,7 @@ def make_context(scene: Scene, mode: Mode, seed: int = 0, **settings) -> Context
     return Context(prepared, Accel(prepared), LightSet(prepared, mode), mode, Sampler(seed), **settings)
 
 
-def shading_frame(hits: Hits, d: np.ndarray, mode: Mode) -> tuple[Frame, np.ndarray, np.ndarray]:
+def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Frame, np.ndarray, np.ndarray]:
     """Local shading frames at hits of rays with directions `d`.
 
     Returns (frame, wo_local, ng) where `wo = -d` in the frame. CS184 uses the interpolated
@@ -56,8 +56,9 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode) -> tuple[Frame, np.ndar
     if mode.flip_normals_to_wo:
         # Turn by the shading normal: triangle winding (hence ng) is arbitrary in the course
         # files -- the CB walls are wound outward and only CS184's normal rule turns them inward.
-        side = np.where(np.einsum("ij,ij->i", n, wo_world) < 0, -1, 1).astype(np.float32)[:, None]
-        n = n * side
+        # Dielectrics keep their normal: it tells inside from outside.
+        back = (dot(n, wo_world) < 0) & ~materials.is_refractive()[hits.material]
+        n = np.where(back[:, None], -n, n)
     frame = Frame(n)
     return frame, frame.to_local(wo_world), ng
 

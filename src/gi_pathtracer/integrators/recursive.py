@@ -75,7 +75,7 @@ class RecursiveIntegrator:
     def estimate_direct_lighting_hemisphere(self, r: Ray, isect) -> np.ndarray:
         """Uniform hemisphere samples; a sample counts the emission of whatever it hits."""
         ctx = self.ctx
-        frame, wo, ng = shading_frame(isect, r.d[None], ctx.mode)
+        frame, wo, ng = shading_frame(isect, r.d[None], ctx.mode, ctx.scene.materials)
         hit_p = isect.p
         num_samples = ctx.mode.hemisphere_sample_count(len(ctx.lights), ctx.ns_area_light)
         L_out = np.zeros(3, np.float32)
@@ -88,14 +88,14 @@ class RecursiveIntegrator:
                 Le = zero_bounce_radiance(ctx, light_hit, wi)[0]
             else:
                 Le = ctx.lights.background(wi)[0]
-            f = bsdfs.f(ctx.scene.materials, isect.material, wo, w_in)[0]
+            f = bsdfs.f(ctx.scene.materials, isect.material, wo, w_in, exact=ctx.mode.physical)[0]
             L_out += f * Le * w_in[0, 2] / UNIFORM_HEMISPHERE_PDF
         return L_out / num_samples if num_samples else L_out
 
     def estimate_direct_lighting_importance(self, r: Ray, isect) -> np.ndarray:
         """Sample every light (delta lights once, the others ns_area_light times)."""
         ctx = self.ctx
-        frame, wo, ng = shading_frame(isect, r.d[None], ctx.mode)
+        frame, wo, ng = shading_frame(isect, r.d[None], ctx.mode, ctx.scene.materials)
         hit_p = isect.p
         L_out = np.zeros(3, np.float32)
         for i in range(len(ctx.lights)):
@@ -111,7 +111,7 @@ class RecursiveIntegrator:
                 o, d, t_max = shadow_ray(ctx, hit_p, ng, wi, dist)
                 if ctx.accel.occluded(o, d, t_max)[0]:
                     continue
-                f = bsdfs.f(ctx.scene.materials, isect.material, wo, frame.to_local(wi))[0]
+                f = bsdfs.f(ctx.scene.materials, isect.material, wo, frame.to_local(wi), exact=ctx.mode.physical)[0]
                 L_out += f * Li[0] * cos_theta / (n * pdf[0])
         return L_out
 
@@ -119,7 +119,7 @@ class RecursiveIntegrator:
         ctx = self.ctx
         if r.depth == 0:
             return np.zeros(3, np.float32)
-        frame, wo, ng = shading_frame(isect, r.d[None], ctx.mode)
+        frame, wo, ng = shading_frame(isect, r.d[None], ctx.mode, ctx.scene.materials)
         is_delta = bool(bsdfs.is_delta(ctx.scene.materials, isect.material)[0])
         last_bounce = r.depth == 1  # -o 0 keeps only light that made exactly max_ray_depth bounces
         count_here = ctx.accumulate_bounces or last_bounce
@@ -128,7 +128,8 @@ class RecursiveIntegrator:
         if not is_delta and count_here:
             L_out += self.one_bounce_radiance(r, isect)
 
-        w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo, self._uniform(r, Purpose.BSDF))
+        w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo,
+                                       self._uniform(r, Purpose.BSDF, dims=bsdfs.SAMPLE_DIMS), exact=ctx.mode.physical)
         pdf, f = pdf[0], f[0]
         cos_theta = abs(w_in[0, 2])
         if not pdf > 0 or not np.any(f):

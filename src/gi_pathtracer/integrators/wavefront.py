@@ -49,7 +49,7 @@ class WavefrontIntegrator:
                 break
             bounce = m - depth
             pid = path_ids[live]
-            frame, wo, ng = shading_frame(isect, d, ctx.mode)
+            frame, wo, ng = shading_frame(isect, d, ctx.mode, ctx.scene.materials)
             is_delta = bsdfs.is_delta(ctx.scene.materials, isect.material)
             last_bounce = depth == 1
             count_here = ctx.accumulate_bounces or last_bounce
@@ -61,8 +61,8 @@ class WavefrontIntegrator:
                                                         pid[lit], bounce)
                     np.add.at(L, live[lit], throughput[lit] * L_direct)
 
-            u = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.BSDF), 2)
-            w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo, u)
+            u = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.BSDF), bsdfs.SAMPLE_DIMS)
+            w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo, u, exact=ctx.mode.physical)
             cos_theta = np.abs(w_in[:, 2])
             ok = (pdf > 0) & np.any(f > 0, axis=1)
             weight = np.where(ok[:, None], f * (cos_theta / np.where(ok, pdf, 1))[:, None], 0).astype(np.float32)
@@ -185,6 +185,6 @@ class WavefrontIntegrator:
         if bsdfs.direction_independent(mats, isect.material):
             return bsdfs.f(mats, isect.material, None, None) * weighted.reshape(k, n, 3).sum(axis=1)
         rep = np.repeat(np.arange(k), n)
-        f = bsdfs.f(mats, isect.material[rep], wo[rep], frame.take(rep).to_local(wi))
+        f = bsdfs.f(mats, isect.material[rep], wo[rep], frame.take(rep).to_local(wi), exact=self.ctx.mode.physical)
         return (f * weighted).reshape(k, n, 3).sum(axis=1)
 

@@ -26,6 +26,22 @@ def _rgb(v) -> dict:
     return {"type": "rgb", "value": [float(x) for x in v]}
 
 
+def _bsdf(mats, m: int) -> dict:
+    """The Mitsuba BSDF of material m (physical-mode semantics)."""
+    kind = BSDFKind(int(mats.kind[m]))
+    if kind == BSDFKind.DIFFUSE:
+        return {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": _rgb(mats.reflectance[m])}}
+    if kind == BSDFKind.MIRROR:
+        return {"type": "conductor", "material": "none", "specular_reflectance": _rgb(mats.reflectance[m])}
+    if kind == BSDFKind.GLASS:
+        return {"type": "dielectric", "int_ior": float(mats.ior[m]), "ext_ior": 1.0,
+                "specular_reflectance": _rgb(mats.reflectance[m]), "specular_transmittance": _rgb(mats.transmittance[m])}
+    if kind == BSDFKind.MICROFACET:
+        return {"type": "roughconductor", "distribution": "beckmann", "alpha": float(mats.alpha[m]),
+                "eta": _rgb(mats.eta[m]), "k": _rgb(mats.k[m])}
+    raise NotImplementedError(f"no Mitsuba equivalent of the {kind.name.lower()} BSDF")
+
+
 def scene_dict(scene: Scene, camera: Camera, max_depth: int, spp: int, folder: str, seed: int = 0) -> dict:
     """A Mitsuba `load_dict` dictionary for `scene` rendered in physical mode.
 
@@ -80,22 +96,18 @@ def scene_dict(scene: Scene, camera: Camera, max_depth: int, spp: int, folder: s
                 shape["bsdf"] = {"type": "diffuse", "reflectance": _rgb((0, 0, 0))}
                 shape["emitter"] = {"type": "area", "radiance": _rgb(mats.emission[m])}
                 shape["face_normals"] = True  # one-sided emission follows the winding
-            elif kind == BSDFKind.DIFFUSE:
-                shape["bsdf"] = {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": _rgb(mats.reflectance[m])}}
             else:
-                raise NotImplementedError(f"no Mitsuba conversion for {kind.name.lower()} yet")
+                shape["bsdf"] = _bsdf(mats, m)
             d[f"mesh_{m}_{c}"] = shape
     for i in range(s.n_spheres):
         m = s.sphere_material[i]
         kind = BSDFKind(int(mats.kind[m]))
         shape = {"type": "sphere", "center": [float(x) for x in s.sphere_center[i]], "radius": float(s.sphere_radius[i])}
-        if kind == BSDFKind.DIFFUSE:
-            shape["bsdf"] = {"type": "diffuse", "reflectance": _rgb(mats.reflectance[m])}
-        elif kind == BSDFKind.EMISSION:
+        if kind == BSDFKind.EMISSION:
             shape["bsdf"] = {"type": "diffuse", "reflectance": _rgb((0, 0, 0))}
             shape["emitter"] = {"type": "area", "radiance": _rgb(mats.emission[m])}
         else:
-            raise NotImplementedError(f"no Mitsuba conversion for {kind.name.lower()} yet")
+            shape["bsdf"] = _bsdf(mats, m)
         d[f"sphere_{i}"] = shape
     for i, light in enumerate(s.lights):
         if light.kind == LightKind.POINT:

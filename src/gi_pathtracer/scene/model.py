@@ -107,6 +107,10 @@ class MaterialTable:
         """(M,) bool: materials that emit light."""
         return np.any(self.emission > 0, axis=1)
 
+    def is_refractive(self) -> np.ndarray:
+        """(M,) bool: dielectrics (refraction, glass), whose normal tells inside from outside."""
+        return np.isin(self.kind, np.array((BSDFKind.REFRACTION, BSDFKind.GLASS), dtype=np.int8))
+
     def is_delta(self) -> np.ndarray:
         """(M,) bool: materials with a Dirac-delta BSDF."""
         return np.isin(self.kind, np.array(DELTA_KINDS, dtype=np.int8))

@@ -1,0 +1,183 @@
+"""BSDF sampling tests in the style of Mitsuba's and pbrt's: chi-square of sample against pdf,
+white furnace, reciprocity, exact delta lobes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gi_pathtracer import bsdfs
+from gi_pathtracer.bsdfs import dielectric
+from gi_pathtracer.scene.model import BSDFKind, Material, MaterialTable
+
+from stats import assert_z, z_vs_value
+
+SIGNIFICANCE_Z = 4.265  # one-sided normal quantile of 1e-5: each chi-square test's significance
+
+
+def table(*materials: Material) -> MaterialTable:
+    return MaterialTable.from_materials(list(materials))
+
+
+def direction(theta_deg: float, phi_deg: float = 30.0) -> np.ndarray:
+    t, p = math.radians(theta_deg), math.radians(phi_deg)
+    return np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), math.cos(t)], np.float32)
+
+
+def chi_square(mats: MaterialTable, wo: np.ndarray, n: int = 400_000, n_theta: int = 40, n_phi: int = 80,
+               seed: int = 0, exact: bool = True) -> float:
+    """Wilson-Hilferty z of the chi-square statistic of sampled directions against the pdf.
+
+    The sphere is cut into bins equal in theta and phi (fine at the poles, where lobes peak);
+    expected counts integrate the pdf over each bin with a 16 x 16 midpoint rule (solid angle
+    sin(theta) dtheta dphi); cells expecting fewer than 5 samples are pooled; samples the BSDF
+    rejects (pdf 0) form one more cell expecting N (1 - integral of the pdf).
+    """
+    rng = np.random.default_rng(seed)
+    mat = np.zeros(n, np.int32)
+    u = rng.uniform(size=(n, 3)).astype(np.float32)
+    wi, pdf, _ = bsdfs.sample_f(mats, mat, np.broadcast_to(wo, (n, 3)).copy(), u, exact)
+    ok = pdf > 0
+    th = np.arccos(np.clip(wi[ok, 2], -1, 1))
+    ph = np.mod(np.arctan2(wi[ok, 1], wi[ok, 0]), 2 * math.pi)
+    i = np.minimum((th / math.pi * n_theta).astype(int), n_theta - 1)
+    j = np.minimum((ph / (2 * math.pi) * n_phi).astype(int), n_phi - 1)
+    observed = np.bincount(i * n_phi + j, minlength=n_theta * n_phi).astype(float)
+    sub = 16  # 8 is too coarse for alpha = 0.05 at grazing angles (z 5.0 vs 0.5 at 16)
+    ths = (np.arange(n_theta * sub) + 0.5) * math.pi / (n_theta * sub)
+    phs = (np.arange(n_phi * sub) + 0.5) * 2 * math.pi / (n_phi * sub)
+    TH, PH = np.meshgrid(ths, phs, indexing="ij")
+    dirs = np.stack([np.sin(TH) * np.cos(PH), np.sin(TH) * np.sin(PH), np.cos(TH)], axis=-1).reshape(-1, 3)
+    p = bsdfs.pdf(mats, np.zeros(len(dirs), np.int32), np.broadcast_to(wo, dirs.shape).copy(), dirs.astype(np.float32))
+    cell = (np.sin(TH) * (math.pi / (n_theta * sub)) * (2 * math.pi / (n_phi * sub))).ravel()
+    expected = ((p * cell).reshape(n_theta, sub, n_phi, sub).sum(axis=(1, 3)) * n).ravel()
+    observed = np.append(observed, (~ok).sum())
+    expected = np.append(expected, max(n - expected.sum(), 0))
+    small = expected < 5  # pool every cell expecting fewer than 5 samples into one
+    o = np.append(observed[~small], observed[small].sum())
+    e = np.append(expected[~small], expected[small].sum())
+    if e[-1] < 5:  # still too small: fold it into the smallest regular cell
+        k = int(np.argmin(e[:-1]))
+        o[k] += o[-1]
+        e[k] += e[-1]
+        o, e = o[:-1], e[:-1]
+    assert len(e) > 20, "too few usable cells"
+    chi2 = float(((o - e) ** 2 / e).sum())
+    dof = len(e) - 1
+    return ((chi2 / dof) ** (1 / 3) - (1 - 2 / (9 * dof))) / math.sqrt(2 / (9 * dof))
+
+
+DIFFUSE = Material("d", BSDFKind.DIFFUSE, reflectance=(0.8, 0.8, 0.8))
+
+
+def microfacet(alpha: float, eta=(0.2, 0.9, 1.1), k=(3.9, 2.4, 2.2)) -> Material:
+    return Material("m", BSDFKind.MICROFACET, reflectance=(0, 0, 0), alpha=alpha, eta=eta, k=k)
+
+
+@pytest.mark.parametrize("theta", [0.0, 30.0, 60.0, 85.0])
+def test_chi_square_diffuse(theta):
+    z = chi_square(table(DIFFUSE), direction(theta))
+    assert z < SIGNIFICANCE_Z, f"chi-square z = {z:.2f}"
+
+
+@pytest.mark.parametrize("alpha", [0.05, 0.25, 0.6])
+@pytest.mark.parametrize("theta", [10.0, 45.0, 75.0])
+def test_chi_square_microfacet(alpha, theta):
+    z = chi_square(table(microfacet(alpha)), direction(theta), seed=int(alpha * 100 + theta))
+    assert z < SIGNIFICANCE_Z, f"chi-square z = {z:.2f} (alpha {alpha}, theta {theta})"
+
+
+def test_chi_square_detects_a_wrong_pdf(monkeypatch):
+    """The test has teeth: a pdf off by 10 % in one half of the hemisphere is rejected."""
+    from gi_pathtracer.bsdfs import diffuse
+
+    good = diffuse.pdf
+    monkeypatch.setattr(diffuse, "pdf", lambda wo, wi: good(wo, wi) * np.where(wi[:, 0] > 0, 1.1, 0.9).astype(np.float32))
+    assert chi_square(table(DIFFUSE), direction(20.0)) > SIGNIFICANCE_Z
+
+
+def sample_weights(mat: Material, wo: np.ndarray, n: int, exact: bool, seed: int = 1):
+    mats = table(mat)
+    rng = np.random.default_rng(seed)
+    w = np.broadcast_to(wo, (n, 3)).copy()
+    wi, pdf, f = bsdfs.sample_f(mats, np.zeros(n, np.int32), w, rng.uniform(size=(n, 3)).astype(np.float32), exact)
+    weight = np.where(pdf[:, None] > 0, f * (np.abs(wi[:, 2]) / np.where(pdf > 0, pdf, 1))[:, None], 0)
+    return wi, pdf, weight
+
+
+@pytest.mark.parametrize("exact", [False, True])
+def test_white_furnace_diffuse_and_mirror(exact):
+    for theta in (0.0, 40.0, 80.0):
+        _, _, w = sample_weights(DIFFUSE, direction(theta), 1000, exact)
+        np.testing.assert_allclose(w, 0.8, rtol=1e-5)
+        wi, _, w = sample_weights(Material("mi", BSDFKind.MIRROR, reflectance=(1, 1, 1)), direction(theta), 10, exact)
+        np.testing.assert_allclose(w, 1, rtol=1e-5)
+        np.testing.assert_allclose(wi, np.broadcast_to(direction(theta) * [-1, -1, 1], wi.shape), atol=1e-6)
+
+
+@pytest.mark.parametrize("alpha", [0.05, 0.25, 0.6])
+def test_white_furnace_microfacet_never_gains_energy(alpha):
+    """A perfect conductor (F = 1) reflects at most all the light: E[f cos / pdf] <= 1."""
+    perfect = microfacet(alpha, eta=(0.0, 0.0, 0.0), k=(1e4, 1e4, 1e4))
+    for theta in (0.0, 45.0, 80.0):
+        _, _, w = sample_weights(perfect, direction(theta), 200_000, exact=True)
+        m = w[:, 0].mean()
+        se = w[:, 0].std(ddof=1) / math.sqrt(len(w))
+        assert m <= 1 + 4 * se, f"albedo {m:.4f} +- {se:.4f} > 1 (alpha {alpha}, theta {theta})"
+        assert m > 0.5  # and still reflects most of it (single scattering loses some at grazing angles)
+
+
+@pytest.mark.parametrize("exact", [False, True])
+@pytest.mark.parametrize("theta, inside", [(20.0, False), (70.0, False), (20.0, True), (60.0, True)])
+def test_glass_lobes_are_exact_and_chosen_with_fresnel_probability(exact, theta, inside):
+    ior = 1.5
+    glass = Material("g", BSDFKind.GLASS, reflectance=(1, 1, 1), transmittance=(1, 1, 1), ior=ior)
+    wo = direction(theta)
+    if inside:
+        wo = wo * np.float32([1, 1, -1])
+    n = 100_000
+    wi, pdf, w = sample_weights(glass, wo, n, exact)
+    t_wi, eta, tir = dielectric.refract(wo[None], np.array([ior], np.float32))
+    reflected = np.all(np.abs(wi - wo * np.float32([-1, -1, 1])) < 1e-6, axis=1)
+    refracted = np.all(np.abs(wi - t_wi[0]) < 1e-6, axis=1)
+    assert np.all(reflected | refracted)
+    F = float(dielectric.fresnel_dielectric(wo[None, 2], eta)[0] if exact else dielectric.schlick(wo[None, 2], np.float32([ior]))[0])
+    if tir[0]:
+        F = 1.0
+    # The reflect/refract choice is a Bernoulli(F): z-test of the observed frequency.
+    assert_z(z_vs_value(reflected.astype(float), F) if 0 < F < 1 else np.array([0.0]), "glass lobe probability")
+    if F == 1.0:
+        assert reflected.all()
+    np.testing.assert_allclose(w[reflected], 1, rtol=1e-5)  # lossless: each lobe carries its full weight
+    scale = eta[0] ** 2 if exact else 1 / eta[0] ** 2  # radiance scaling across the interface
+    np.testing.assert_allclose(w[refracted], scale, rtol=1e-5)
+
+
+def test_exact_fresnel_known_values():
+    eta = np.float32([1 / 1.5])
+    assert dielectric.fresnel_dielectric(np.float32([1.0]), eta)[0] == pytest.approx(0.04, abs=1e-6)
+    assert dielectric.fresnel_dielectric(np.float32([0.0]), eta)[0] == pytest.approx(1.0, abs=1e-6)
+    # Total internal reflection from inside beyond the critical angle asin(1/1.5) = 41.8 deg
+    inside = np.float32([1.5])
+    assert dielectric.fresnel_dielectric(np.float32([math.cos(math.radians(45))]), inside)[0] == 1.0
+    assert dielectric.fresnel_dielectric(np.float32([math.cos(math.radians(40))]), inside)[0] < 1.0
+
+
+def test_microfacet_reciprocity_in_physical_mode():
+    rng = np.random.default_rng(3)
+    n = 5000
+    a = rng.normal(size=(n, 3))
+    b = rng.normal(size=(n, 3))
+    a[:, 2], b[:, 2] = np.abs(a[:, 2]), np.abs(b[:, 2])
+    a = (a / np.linalg.norm(a, axis=1, keepdims=True)).astype(np.float32)
+    b = (b / np.linalg.norm(b, axis=1, keepdims=True)).astype(np.float32)
+    mats = table(microfacet(0.3))
+    mat = np.zeros(n, np.int32)
+    np.testing.assert_allclose(bsdfs.f(mats, mat, a, b, exact=True), bsdfs.f(mats, mat, b, a, exact=True), rtol=2e-4, atol=1e-6)
+    # CS184's Fresnel at the angle of wi to the macro normal is not reciprocal (a documented quirk).
+    assert not np.allclose(bsdfs.f(mats, mat, a, b, exact=False), bsdfs.f(mats, mat, b, a, exact=False), rtol=1e-3)
+    # Diffuse is reciprocal by construction.
+    d = table(DIFFUSE)
+    np.testing.assert_array_equal(bsdfs.f(d, mat, a, b), bsdfs.f(d, mat, b, a))
