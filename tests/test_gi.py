@@ -306,3 +306,37 @@ def test_mirror_and_glass_agree_with_mitsuba():
     bo, bt = blocks(ours), blocks(theirs)
     assert_z(z_scores(bo.mean(axis=1), bt.mean(axis=1)), "mirror+glass image mean vs Mitsuba")
     assert_z(z_scores(bo, bt).ravel(), "mirror+glass per-block vs Mitsuba")
+
+
+# --------------------------------------------------------------------------------------------
+# MIS: same expectation as plain light sampling, less noise on glossy surfaces
+
+
+@pytest.mark.parametrize("scene_name", ["cbox_microfacet.dae", "cbox_spheres.dae", "cbox_mirror_glass.dae"])
+def test_mis_agrees_with_plain_light_sampling(scene_name):
+    scene = gp.load_scene(SCENES / scene_name)
+    s = dict(max_ray_depth=4, ns_area_light=2, mode="physical")
+    plain = path_samples(scene, N_WAVEFRONT, seed=81, **s)
+    mis = path_samples(scene, N_WAVEFRONT, seed=82, mis=True, **s)
+    assert_z(z_scores(mis, plain), f"MIS vs light sampling on {scene_name}")
+    same_rec = path_samples(scene, 200, seed=83, integrator="recursive", mis=True, **s)
+    same_wave = path_samples(scene, 200, seed=83, mis=True, **s)
+    np.testing.assert_allclose(same_wave, same_rec, rtol=1e-4, atol=1e-5)
+
+
+def test_mis_with_an_environment_and_less_noise_on_glossy_metal():
+    from gi_pathtracer.lights.environment import EnvironmentMap
+    from gi_pathtracer.render import with_environment
+    from test_environment import sky
+
+    scene = with_environment(gp.load_scene(SCENES / "cbox_microfacet.dae"), EnvironmentMap(sky()))
+    s = dict(max_ray_depth=3, ns_area_light=1, mode="physical")
+    plain = path_samples(scene, N_WAVEFRONT, seed=91, **s)
+    mis = path_samples(scene, N_WAVEFRONT, seed=92, mis=True, **s)
+    assert_z(z_scores(mis, plain), "MIS vs light sampling with a sky")
+    # On the sharp aluminium sphere (alpha 0.05) light sampling is noisy; MIS is not.
+    cam = Camera.cs184(scene, 480, 360)
+    alu = np.mgrid[130:175, 95:150].reshape(2, -1)  # pixels on the aluminium sphere (rows from the bottom)
+    p_plain = path_samples(scene, 8000, seed=93, pixels=(alu[0], alu[1]), **s)
+    p_mis = path_samples(scene, 8000, seed=94, pixels=(alu[0], alu[1]), mis=True, **s)
+    assert p_mis.var(axis=0).sum() < p_plain.var(axis=0).sum()

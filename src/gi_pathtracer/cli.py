@@ -75,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     a("-m", "--max-depth", type=_int("-m", 0), default=1, help="max ray depth = number of bounces [1]")
     a("-o", "--accumulate", type=int, default=1, metavar="N",
       help="N > 0: sum bounces 0..m; 0: only light of exactly m bounces [1]")
-    a("-e", "--envmap", metavar="EXR", help="environment map (OpenEXR)")
+    a("-e", "--envmap", metavar="EXR", help="environment map (lat-long OpenEXR, +Y up)")
     a("-b", "--lens-radius", type=_float("-b", 0.0), default=0.0, help="thin-lens aperture radius [0]")
     a("-d", "--focal-distance", type=_float("-d", 0.0, strict=True), default=4.7, help="focal distance [4.7]")
     a("-f", "--output", metavar="FILE", help="output image (.png/.exr/.hdr/.tif) [<scene name>.png]")
@@ -90,6 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     a("--physical", action="store_true", help="physically consistent mode (fixes CS184's quirks)")
     a("--mode", choices=("cs184", "physical"), help="rendering mode (default cs184; --physical = --mode physical)")
     a("--rr", default="0.7", help="Russian roulette: continuation probability, 'auto' or 'cs184' [0.7]")
+    a("--mis", action="store_true", help="multiple importance sampling of lights and BSDFs (needs --physical)")
     a("--integrator", choices=("wavefront", "recursive"), default="wavefront",
       help="wavefront (fast) or recursive (the readable reference; small images only) [wavefront]")
     a("--camera", choices=("cs184", "file"), default="cs184",
@@ -132,22 +133,26 @@ def main(argv: list[str] | None = None) -> int:
             adaptive = (int(batch_text), float(tol_text))
         except ValueError:
             return _fail(f"-a needs an integer batch and a number tolerance, got '{batch_text} {tol_text}'")
-        if args.envmap:
-            return _fail("-e: environment maps are not supported by this version yet")
         mode = args.mode or ("physical" if args.physical else "cs184")
         if args.physical and args.mode == "cs184":
             return _fail("--physical contradicts --mode cs184")
         output = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".png"
         check_output_path(output)
+        envmap = None
+        if args.envmap:
+            from .lights.environment import EnvironmentMap
+
+            envmap = EnvironmentMap.load(args.envmap)  # a bad map fails before the scene loads
         resume = Film.load(args.resume) if args.resume else None
         settings = RenderSettings(
             spp=args.spp, light_samples=args.light_samples, max_depth=args.max_depth,
-            accumulate=args.accumulate > 0, hemisphere=args.hemisphere, mode=mode, rr=args.rr,
+            accumulate=args.accumulate > 0, hemisphere=args.hemisphere, mode=mode, rr=args.rr, mis=args.mis,
             resolution=tuple(args.resolution), seed=args.seed, threads=args.threads,
             integrator=args.integrator, camera=args.camera, camera_settings=args.camera_settings,
             lens_radius=args.lens_radius, focal_distance=args.focal_distance,
             region=tuple(args.region) if args.region else None, adaptive=adaptive, batch=args.batch,
             aovs=tuple(a for a in args.aov.split(",") if a), checkpoint=args.checkpoint or args.resume,
+            envmap=envmap,
             checkpoint_every=args.checkpoint_every,
         ).validate()
         if settings.aovs and not output.lower().endswith(".exr"):

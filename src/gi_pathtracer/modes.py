@@ -170,7 +170,9 @@ def _physical_scene(scene: Scene) -> Scene:
     # 2. Area lights also become geometry: two triangles, one-sided emission of radiance `color`.
     new_v, new_n, new_f, new_m = [vertices], [normals], [faces], [face_material]
     nv = vertices.shape[0]
+    area_geometry = {}
     for lt in area_lights:
+        area_geometry[id(lt)] = np.arange(2, dtype=np.int32) + sum(len(x) for x in new_f)
         corners = area_light_corners(lt).astype(np.float32)
         mat_id = len(materials)
         materials.append(Material(f"area-light:{lt.name}", BSDFKind.EMISSION, reflectance=(0, 0, 0),
@@ -189,7 +191,7 @@ def _physical_scene(scene: Scene) -> Scene:
 
     # 3. Other emissive surfaces (meshes, spheres) are sampled too, as one MESH light. Area
     #    lights stay parallelogram-sampled lights; their new geometry only makes them visible.
-    lights = list(scene.lights)
+    lights = [lt.copy_with(triangles=area_geometry[id(lt)]) if lt.kind == LightKind.AREA else lt for lt in scene.lights]
     emissive = table.is_emissive()
     emissive[len(scene.materials):] = False  # the area-light materials appended above
     tri = np.nonzero(emissive[face_material])[0].astype(np.int32)

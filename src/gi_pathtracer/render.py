@@ -25,6 +25,7 @@ from . import bsdfs
 from .camera import Camera
 from .errors import SceneError
 from .film import AOV_CHANNELS, Film, merge
+from .lights.environment import EnvironmentMap
 from .integrators import INTEGRATORS, make_context
 from .integrators.common import check_rr
 from .modes import get_mode
@@ -36,8 +37,8 @@ PIXEL_STRIDE = 1 << 24  # path id = pixel index x PIXEL_STRIDE + sample index
 MAX_SPP = PIXEL_STRIDE
 
 # Settings that must match for a checkpoint to be resumed (spp, threads, batch may change).
-RESUME_KEYS = ("resolution", "max_depth", "light_samples", "accumulate", "hemisphere", "mode", "rr", "seed",
-               "integrator", "lens_radius", "focal_distance", "region", "adaptive", "aovs")
+RESUME_KEYS = ("resolution", "max_depth", "light_samples", "accumulate", "hemisphere", "mode", "rr", "mis", "seed",
+               "integrator", "lens_radius", "focal_distance", "region", "adaptive", "aovs", "envmap")
 
 
 @dataclass
@@ -51,6 +52,7 @@ class RenderSettings:
     hemisphere: bool = False  # -H
     mode: str = "cs184"  # or "physical"
     rr: float | str = 0.7  # continuation probability, "auto" or "cs184"
+    mis: bool = False  # multiple importance sampling (physical mode, light sampling)
     resolution: tuple[int, int] = (800, 600)  # -r W H
     seed: int = 0
     threads: int = 0  # 0 = all cores
@@ -63,6 +65,7 @@ class RenderSettings:
     adaptive: tuple[int, float] = (32, 0.05)  # -a BATCH TOL; TOL 0 or BATCH > spp turns it off
     batch: int = 1 << 16  # camera paths per wavefront batch
     aovs: tuple[str, ...] = ()  # any of "albedo", "normal", "depth", "spp"
+    envmap: "str | EnvironmentMap | None" = None  # -e: an environment map (path or loaded map)
     checkpoint: str | None = None  # write the film here periodically and at the end
     checkpoint_every: float = 60.0  # seconds between checkpoints
 
@@ -84,6 +87,9 @@ class RenderSettings:
         need_int("height (-r)", h, 1, 65536)
         get_mode(self.mode)
         self.rr = check_rr(self.rr)
+        if self.mis and (get_mode(self.mode).name != "physical" or self.hemisphere):
+            raise ValueError("--mis needs --physical and light sampling (not -H): in cs184 mode the lamp that rays "
+                             "hit is not the light that is sampled")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {self.integrator!r}")
         if isinstance(self.camera, Camera):
@@ -125,6 +131,8 @@ class RenderSettings:
         out = {}
         for k in RESUME_KEYS:
             v = getattr(self, k)
+            if k == "envmap" and v is not None and not isinstance(v, str):
+                v = v.name
             out[k] = list(v) if isinstance(v, tuple) else v
         return out
 
@@ -239,8 +247,10 @@ def render(
     s = RenderSettings(**{**base, **kwargs}).validate()
     w, h = s.resolution
     camera = make_camera(scene, s)  # framed on the scene as loaded, as CS184 frames it
+    if s.envmap:
+        scene = with_environment(scene, s.envmap)
     ctx = make_context(scene, get_mode(s.mode), seed=s.seed, max_ray_depth=s.max_depth, ns_area_light=s.light_samples,
-                       direct_hemisphere_sample=s.hemisphere, accumulate_bounces=s.accumulate, rr=s.rr,
+                       direct_hemisphere_sample=s.hemisphere, accumulate_bounces=s.accumulate, rr=s.rr, mis=s.mis,
                        znear=camera.znear, zfar=camera.zfar)
     if s.max_depth > 0:
         used = np.concatenate([ctx.scene.face_material, ctx.scene.sphere_material])
@@ -350,6 +360,15 @@ def render(
         film.save(s.checkpoint)
     stats = RenderStats(seconds, int(film.count.sum()) - (int(resume.count.sum()) if resume else 0), ctx.accel.rays_traced)
     return RenderResult(film.image(), film.counts(), s, stats, film, film.aovs(), interrupted=stop.is_set())
+
+
+def with_environment(scene: Scene, envmap) -> Scene:
+    """`scene` with an environment-map light added (a path or an `EnvironmentMap`)."""
+    from .scene.model import Light, LightKind
+
+    env = envmap if isinstance(envmap, EnvironmentMap) else EnvironmentMap.load(envmap)
+    light = Light(LightKind.ENVIRONMENT, np.zeros(3, np.float32), name=env.name, envmap=env)
+    return scene.replace(lights=list(scene.lights) + [light])
 
 
 def _start_film(s: RenderSettings, resume: Film | None) -> Film:

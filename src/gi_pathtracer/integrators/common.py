@@ -33,6 +33,7 @@ class Context:
     direct_hemisphere_sample: bool = False  # -H
     accumulate_bounces: bool = True  # -o
     rr: float | str = 0.7  # continuation probability, "auto" or "cs184"
+    mis: bool = False  # multiple importance sampling of light and BSDF samples (physical mode)
     znear: float = 0.0
     zfar: float = np.inf
 
@@ -83,6 +84,14 @@ def continuation_probability(rule: float | str, f: np.ndarray, weight: np.ndarra
     if rule == "auto":
         return np.minimum(1, np.max(throughput * weight, axis=1)).astype(np.float32)
     return np.full(n, float(rule), np.float32)
+
+
+def power_heuristic(n_f: int, pdf_f: np.ndarray, n_g: int, pdf_g: np.ndarray) -> np.ndarray:
+    """Veach's power heuristic (beta = 2) weight of strategy f against g, with sample counts."""
+    a = (n_f * pdf_f.astype(np.float64)) ** 2
+    b = (n_g * pdf_g.astype(np.float64)) ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(a + b > 0, a / (a + b), 0).astype(np.float32)
 
 
 def check_rr(rule: float | str) -> float | str:

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import bsdfs
 from ..sampling import Purpose, UNIFORM_HEMISPHERE_PDF, stream_key, uniform_hemisphere
-from .common import Context, continuation_probability, shading_frame, shadow_ray, zero_bounce_radiance
+from .common import Context, continuation_probability, power_heuristic, shading_frame, shadow_ray, zero_bounce_radiance
 
 
 @dataclass
@@ -56,8 +56,10 @@ class RecursiveIntegrator:
 
     def est_radiance_global_illumination(self, r: Ray) -> np.ndarray:
         isect = self._intersect(r)
-        if isect is None:
-            return self.ctx.lights.background(r.d[None])[0]
+        if isect is None:  # the sky seen directly is zero-bounce light
+            if self.ctx.accumulate_bounces or self.max_ray_depth == 0:
+                return self.ctx.lights.camera_background(r.d[None])[0]
+            return np.zeros(3, np.float32)
         L_out = np.zeros(3, np.float32)
         if self.ctx.accumulate_bounces or self.max_ray_depth == 0:
             L_out += self.zero_bounce_radiance(r, isect)
@@ -87,7 +89,7 @@ class RecursiveIntegrator:
             if light_hit.hit[0]:
                 Le = zero_bounce_radiance(ctx, light_hit, wi)[0]
             else:
-                Le = ctx.lights.background(wi)[0]
+                Le = ctx.lights.escaped(wi)[0]
             f = bsdfs.f(ctx.scene.materials, isect.material, wo, w_in, exact=ctx.mode.physical)[0]
             L_out += f * Le * w_in[0, 2] / UNIFORM_HEMISPHERE_PDF
         return L_out / num_samples if num_samples else L_out
@@ -111,8 +113,13 @@ class RecursiveIntegrator:
                 o, d, t_max = shadow_ray(ctx, hit_p, ng, wi, dist)
                 if ctx.accel.occluded(o, d, t_max)[0]:
                     continue
-                f = bsdfs.f(ctx.scene.materials, isect.material, wo, frame.to_local(wi), exact=ctx.mode.physical)[0]
-                L_out += f * Li[0] * cos_theta / (n * pdf[0])
+                w_in = frame.to_local(wi)
+                f = bsdfs.f(ctx.scene.materials, isect.material, wo, w_in, exact=ctx.mode.physical)[0]
+                mis_weight = 1.0
+                if ctx.mis and not ctx.lights.lights[i].is_delta:  # BSDF sampling could find it too
+                    bsdf_pdf = bsdfs.pdf(ctx.scene.materials, isect.material, wo, w_in)
+                    mis_weight = float(power_heuristic(n, pdf, 1, bsdf_pdf)[0])
+                L_out += f * Li[0] * cos_theta / (n * pdf[0]) * mis_weight
         return L_out
 
     def at_least_one_bounce_radiance(self, r: Ray, isect) -> np.ndarray:
@@ -144,7 +151,7 @@ class RecursiveIntegrator:
             p_continue = float(continuation_probability(ctx.rr, f[None], weight[None], r.throughput[None])[0])
             if not self._uniform(r, Purpose.RR, dims=1)[0, 0] < p_continue:
                 return L_out
-        if last_bounce and not is_delta:
+        if last_bounce and not is_delta and not ctx.mis:
             return L_out  # the next vertex would have depth 0: it adds nothing unless we are delta
 
         wi = frame.to_world(w_in)
@@ -152,10 +159,29 @@ class RecursiveIntegrator:
                        throughput=r.throughput * weight / p_continue)
         next_isect = self._intersect(next_ray)
         if next_isect is None:
-            L_next = ctx.lights.background(wi)[0] if (is_delta and count_here) else np.zeros(3, np.float32)
+            L_next = ctx.lights.escaped(wi)[0] if (is_delta and count_here) else np.zeros(3, np.float32)
         else:
             L_next = self.at_least_one_bounce_radiance(next_ray, next_isect)
             if is_delta and count_here:
                 L_next = L_next + self.zero_bounce_radiance(next_ray, next_isect)  # emitters seen in mirrors
+        if ctx.mis and not is_delta and count_here:
+            L_next = L_next + self.mis_emission(isect.p, wi, next_isect, pdf)
         return L_out + weight * L_next / p_continue
+
+    def mis_emission(self, p, wi, next_isect, bsdf_pdf: float) -> np.ndarray:
+        """Light a BSDF-sampled ray found, weighted against the light sampler (power heuristic)."""
+        ctx = self.ctx
+        Le = np.zeros(3, np.float32)
+        if next_isect is None:  # escaped to the sky
+            for i, radiance in ctx.lights.escaped_by_light(wi):
+                p_light = ctx.lights.pdf_escaped(i, wi)
+                w = power_heuristic(1, np.float32([bsdf_pdf]), ctx.lights.n_samples(i, ctx.ns_area_light), p_light)
+                Le += radiance[0] * w[0]
+            return Le
+        i = int(ctx.lights.prim_light[next_isect.prim[0]])
+        if i < 0:
+            return Le  # no light samples this surface: light sampling alone could not find it
+        p_light = ctx.lights.pdf_hit(i, p, next_isect.p, next_isect.ng, wi)
+        w = power_heuristic(1, np.float32([bsdf_pdf]), ctx.lights.n_samples(i, ctx.ns_area_light), p_light)
+        return zero_bounce_radiance(ctx, next_isect, wi)[0] * w[0]
 

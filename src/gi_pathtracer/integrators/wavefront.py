@@ -14,7 +14,7 @@ import numpy as np
 from .. import bsdfs
 from ..sampling import Purpose, UNIFORM_HEMISPHERE_PDF, stream_key, uniform_hemisphere
 from ..vec import dot
-from .common import Context, continuation_probability, shading_frame, shadow_ray, zero_bounce_radiance
+from .common import Context, continuation_probability, power_heuristic, shading_frame, shadow_ray, zero_bounce_radiance
 
 
 class WavefrontIntegrator:
@@ -32,8 +32,8 @@ class WavefrontIntegrator:
         L = np.zeros((n, 3), np.float32)
         isect = ctx.accel.intersect(origins, dirs, ctx.znear, ctx.zfar)
         miss = ~isect.hit
-        if np.any(miss):
-            L[miss] += ctx.lights.background(dirs[miss])
+        if np.any(miss) and (ctx.accumulate_bounces or m == 0):  # the sky seen directly: zero bounces
+            L[miss] += ctx.lights.camera_background(dirs[miss])
 
         # Live paths: indices into the batch, with their hit, incoming direction and throughput.
         live = np.nonzero(isect.hit)[0]
@@ -76,7 +76,7 @@ class WavefrontIntegrator:
                 p_continue = continuation_probability(ctx.rr, f, weight, throughput)
                 u_rr = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.RR), 1)[:, 0]
                 survive = ok & (u_rr < p_continue)
-            if last_bounce:
+            if last_bounce and not ctx.mis:
                 survive &= is_delta  # a depth-0 vertex adds nothing unless reached through a delta
 
             keep = np.nonzero(survive)[0]
@@ -84,9 +84,16 @@ class WavefrontIntegrator:
                 break
             wi = frame.take(keep).to_world(w_in[keep])
             throughput = throughput[keep] * weight[keep] / p_continue[keep][:, None]
-            origin = ctx.accel.spawn(isect.p[keep], ng[keep], wi)
+            p_prev, bsdf_pdf = isect.p[keep], pdf[keep]
+            origin = ctx.accel.spawn(p_prev, ng[keep], wi)
             live, is_delta = live[keep], is_delta[keep]
             next_isect = ctx.accel.intersect(origin, wi)
+
+            if count_here and ctx.mis and not np.all(is_delta):
+                # MIS: the BSDF-sampled ray found light that light sampling could also have found.
+                nd = np.nonzero(~is_delta)[0]
+                Le = self.mis_emission(next_isect.take(nd), p_prev[nd], wi[nd], bsdf_pdf[nd])
+                np.add.at(L, live[nd], throughput[nd] * Le)
 
             if count_here and np.any(is_delta):
                 # After a delta bounce the next hit's emission (or the sky) is this path's light.
@@ -96,7 +103,7 @@ class WavefrontIntegrator:
                 if np.any(hit_dl):
                     Le[hit_dl] = self.zero_bounce_radiance(next_isect.take(dl[hit_dl]), wi[dl[hit_dl]])
                 if np.any(~hit_dl):
-                    Le[~hit_dl] = ctx.lights.background(wi[dl[~hit_dl]])
+                    Le[~hit_dl] = ctx.lights.escaped(wi[dl[~hit_dl]])
                 np.add.at(L, live[dl], throughput[dl] * Le)
 
             cont = np.nonzero(next_isect.hit)[0]  # compaction: missed rays leave the wavefront
@@ -104,6 +111,29 @@ class WavefrontIntegrator:
         return L
 
     # ------------------------------------------------------------------------------------------
+    def mis_emission(self, hit, p_prev: np.ndarray, wi: np.ndarray, bsdf_pdf: np.ndarray) -> np.ndarray:
+        """Emission reached by BSDF-sampled rays, times the power-heuristic weight against the
+        light sampler that could have produced the same direction."""
+        ctx = self.ctx
+        n = len(hit)
+        Le = np.zeros((n, 3), np.float32)
+        h = np.nonzero(hit.hit)[0]
+        if h.size:
+            emitted = zero_bounce_radiance(ctx, hit.take(h), wi[h])
+            light = ctx.lights.prim_light[hit.prim[h]]
+            for i in np.unique(light[light >= 0]):
+                sel = np.nonzero(light == i)[0]
+                p_light = ctx.lights.pdf_hit(int(i), p_prev[h[sel]], hit.p[h[sel]], hit.ng[h[sel]], wi[h[sel]])
+                w = power_heuristic(1, bsdf_pdf[h[sel]], ctx.lights.n_samples(int(i), ctx.ns_area_light), p_light)
+                Le[h[sel]] = emitted[sel] * w[:, None]
+        miss = np.nonzero(~hit.hit)[0]
+        if miss.size:
+            for i, radiance in ctx.lights.escaped_by_light(wi[miss]):
+                p_light = ctx.lights.pdf_escaped(i, wi[miss])
+                w = power_heuristic(1, bsdf_pdf[miss], ctx.lights.n_samples(i, ctx.ns_area_light), p_light)
+                Le[miss] += radiance * w[:, None]
+        return Le
+
     def zero_bounce_radiance(self, isect, d: np.ndarray) -> np.ndarray:
         return zero_bounce_radiance(self.ctx, isect, d)
 
@@ -130,7 +160,7 @@ class WavefrontIntegrator:
         if np.any(h):
             Le[h] = zero_bounce_radiance(ctx, light_hit.take(h), wi[h])
         if np.any(~h):
-            Le[~h] = ctx.lights.background(wi[~h])
+            Le[~h] = ctx.lights.escaped(wi[~h])
         weighted = Le * (w_in[:, 2] / (num_samples * UNIFORM_HEMISPHERE_PDF))[:, None]
         return self._apply_f(isect, frame, wo, wi, weighted, num_samples)
 
@@ -158,6 +188,10 @@ class WavefrontIntegrator:
             cos_theta = dot(wi, np.repeat(frame.z, n, axis=0))
             valid = (cos_theta > 0) & (Li[:, 0] + Li[:, 1] + Li[:, 2] > 0) & (pdf > 0)  # CS184 skips wi.z < 0
             weighted = Li * np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0)[:, None]
+            if ctx.mis and not ctx.lights.lights[i].is_delta:
+                rep = np.repeat(np.arange(k), n)
+                bsdf_pdf = bsdfs.pdf(ctx.scene.materials, isect.material[rep], wo[rep], frame.take(rep).to_local(wi))
+                weighted *= np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0)[:, None]
             idx = np.nonzero(valid)[0]
             if idx.size == 0:
                 continue

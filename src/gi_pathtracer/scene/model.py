@@ -123,6 +123,7 @@ class LightKind(enum.IntEnum):
     AMBIENT = 3
     SPOT = 4
     MESH = 5  # emissive triangles sampled by next-event estimation (--physical only)
+    ENVIRONMENT = 6  # a lat-long radiance map at infinity (-e)
 
 
 @dataclass
@@ -137,7 +138,8 @@ class Light:
     * AMBIENT: only `color` (uniform radiance over the +Y hemisphere).
     * SPOT: `position`, `direction` (the cone axis), `falloff_angle` (degrees), `falloff_exponent`.
     * MESH: `triangles` (indices into `Scene.faces`) and `spheres` (indices into the sphere
-      arrays) of emissive surfaces -- created by `--physical` mode only.
+      arrays) of emissive surfaces -- created by `--physical` mode only. In physical mode an AREA
+      light's `triangles` are its two emitting triangles (for MIS).
     """
 
     kind: LightKind
@@ -152,8 +154,12 @@ class Light:
     falloff_exponent: float = 0.0
     triangles: np.ndarray | None = None
     spheres: np.ndarray | None = None
+    envmap: object | None = None  # ENVIRONMENT: a lights.environment.EnvironmentMap
     #: Directional lights: the CS184 direction (w = 1 quirk) and the node's true -Z axis.
     direction_cs184: np.ndarray | None = None
+
+    def copy_with(self, **changes) -> "Light":
+        return dataclasses.replace(self, **changes)
 
     @property
     def is_delta(self) -> bool:
