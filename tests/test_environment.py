@@ -9,6 +9,7 @@ import pytest
 
 import gi_pathtracer as gp
 from gi_pathtracer.lights.environment import EnvironmentMap
+from gi_pathtracer.renderer import with_environment
 from gi_pathtracer.output import write_image
 
 from conftest import SCENES
@@ -79,7 +80,7 @@ def test_constant_environment_lights_a_plane_like_a_furnace():
     """Under a uniform sky of radiance E, an unoccluded diffuse plane reflects albedo x E."""
     E, albedo = 0.7, 0.5
     scene = plane_scene(gp.Light(gp.LightKind.POINT, np.zeros(3, np.float32), "dark"), albedo)
-    scene = gp.render.__globals__["with_environment"](scene, EnvironmentMap(np.full((16, 32, 3), E, np.float32)))
+    scene = with_environment(scene, EnvironmentMap(np.full((16, 32, 3), E, np.float32)))
     origin = np.array([0.0, 1.0, 1.0])
     d = -origin / np.linalg.norm(origin)
     for mode, H in [("cs184", False), ("physical", False), ("physical", True)]:
@@ -91,7 +92,7 @@ def test_constant_environment_lights_a_plane_like_a_furnace():
 def test_physical_hemisphere_and_importance_agree_under_a_sky():
     scene = gp.load_scene(SCENES / "cbox_spheres.dae")
     env = EnvironmentMap(sky())
-    scene = gp.render.__globals__["with_environment"](scene, env)
+    scene = with_environment(scene, env)
     from stats import path_samples
 
     imp = path_samples(scene, 20000, seed=7, mode="physical", max_ray_depth=2, ns_area_light=2)

@@ -6,18 +6,38 @@ Quick use::
     scene = gp.load_scene("scenes/cbox_spheres.dae")
     result = gp.render(scene, spp=16, max_depth=5, resolution=(160, 120))
     gp.save(result, "out.png")
+
+The public names are imported on first use (PEP 562), so that ``gi-render`` starts, installs its
+signal handlers and answers ``--help`` before NumPy and Embree load.
 """
 
 from __future__ import annotations
 
+import importlib
+
 __version__ = "0.1.0"
 
-from .errors import SceneError, SceneWarning
-from .scene import BSDFKind, CameraInfo, Light, LightKind, Material, Scene, load_collada, load_mesh, load_scene
-from .render import RenderResult, RenderSettings, render, save
+_PUBLIC = {
+    "SceneError": "errors", "SceneWarning": "errors",
+    "BSDFKind": "scene", "CameraInfo": "scene", "Light": "scene", "LightKind": "scene", "Material": "scene",
+    "Scene": "scene", "load_collada": "scene", "load_mesh": "scene", "load_scene": "scene",
+    "RenderResult": "renderer", "RenderSettings": "renderer", "render": "renderer", "save": "renderer",
+    "Camera": "camera", "Film": "film",
+}
 
-__all__ = [
-    "__version__", "BSDFKind", "CameraInfo", "Light", "LightKind", "Material", "RenderResult",
-    "RenderSettings", "Scene", "SceneError", "SceneWarning", "load_collada", "load_mesh",
-    "load_scene", "render", "save",
-]
+__all__ = ["__version__", *_PUBLIC]
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    try:  # submodules: gp.camera, gp.film, ...
+        return importlib.import_module(f".{name}", __name__)
+    except ModuleNotFoundError:
+        raise AttributeError(f"module 'gi_pathtracer' has no attribute {name!r}") from None
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -116,11 +116,12 @@ def _fail(msg: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `gi-render` and `python -m gi_pathtracer`; returns the exit status."""
+    stop, received = _install_signal_handlers()  # before the heavy imports: Ctrl-C never shows a traceback
     args = build_parser().parse_args(argv)
     from .errors import SceneError, SceneWarning
     from .film import Film
     from .output import check_output_path
-    from .render import RenderSettings, render, save
+    from .renderer import RenderSettings, render, save
     from .scene import load_scene
 
     if args.merge:
@@ -165,13 +166,16 @@ def main(argv: list[str] | None = None) -> int:
             if issubclass(w.category, SceneWarning):
                 sys.stderr.write(f"gi-render: warning: {w.message}\n")
 
-        stop, received = _install_signal_handlers()
+        if stop.is_set():
+            return _interrupted_early(received)
         bar = _progress_bar(args.quiet)
         try:
             result = render(scene, settings, progress=bar.update if bar else None, stop=stop, resume=resume)
         finally:
             if bar:
                 bar.close()
+        if result.interrupted and int(result.counts.sum()) == 0:
+            return _interrupted_early(received)
         written = save(result, output, tonemap=args.tonemap)
     except (SceneError, ValueError) as e:
         return _fail(str(e))
@@ -187,6 +191,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gi-render: {os.path.basename(args.scene)} {w}x{h} -s {settings.spp} -m {settings.max_depth} "
               f"[{mode}]: {result.stats.line()} -> {', '.join(written)}")
     return 0
+
+
+def _interrupted_early(received: list[int]) -> int:
+    signum = received[0] if received else signal.SIGINT
+    sys.stderr.write(f"gi-render: interrupted by {signal.Signals(signum).name} before any sample was taken; nothing written\n")
+    return 128 + int(signum)
 
 
 def _install_signal_handlers():
@@ -212,7 +222,7 @@ def _merge(args) -> int:
     from .errors import SceneError
     from .film import Film, merge
     from .output import check_output_path
-    from .render import RenderResult, RenderSettings, save
+    from .renderer import RenderResult, RenderSettings, save
 
     try:
         output = args.output or "merged.png"

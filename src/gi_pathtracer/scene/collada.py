@@ -413,10 +413,19 @@ def _mesh(ctx: _Context, mesh: ET.Element, geom_id: str, world: np.ndarray, mat_
         s = starts[sel]
         tris.append(np.stack([idx[s], idx[s + k], idx[s + k + 1]], axis=1))
     faces = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
+    repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
+    if np.any(repeated):  # CS184's half-edge builder rejects these too
+        k = int(np.argmax(repeated))
+        raise ctx.error(f"mesh '{geom_id}': degenerate polygon {k} repeats vertex {int(np.bincount(faces[k]).argmax())}")
 
     world_pos = _transform_points(world, positions)
     if not np.all(np.isfinite(world_pos)):
         raise ctx.error(f"mesh '{geom_id}': vertex positions are not finite after the node transform")
+    if faces.size:
+        area2 = np.linalg.norm(np.cross(world_pos[faces[:, 1]] - world_pos[faces[:, 0]],
+                                        world_pos[faces[:, 2]] - world_pos[faces[:, 0]]), axis=1)
+        if np.any(area2 == 0):
+            ctx.warn(f"mesh '{geom_id}' has {int((area2 == 0).sum())} zero-area triangles (never hit)")
     normals = cs184_vertex_normals(world_pos, faces)
 
     # Append to the shared tables (only referenced vertices matter; keep all for simplicity).
@@ -608,6 +617,11 @@ def load_collada(path: str | os.PathLike) -> Scene:
         raise SceneError(f"{source}: is a directory, not a scene file") from None
     except OSError as e:
         raise SceneError(f"{source}: cannot read ({e.strerror or e})") from None
+    return loads_collada(data, source)
+
+
+def loads_collada(data: bytes, source: str = "<bytes>") -> Scene:
+    """Load a CS184 COLLADA scene from bytes; `source` names it in messages (see `load_collada`)."""
     try:
         root = SafeET.fromstring(data, forbid_dtd=False, forbid_entities=True, forbid_external=True)
     except DefusedXmlException as e:

@@ -105,6 +105,10 @@ class RenderSettings:
         need_int("adaptive batch (-a)", b, 1)
         if not (math.isfinite(tol) and tol >= 0):
             raise ValueError(f"adaptive tolerance (-a) must be >= 0, got {tol!r}")
+        need, have = film_bytes(w, h, len(self.aovs)), _physical_memory()
+        if have and need > 0.8 * have:
+            raise ValueError(f"a {w}x{h} render needs about {need / 2**30:.1f} GiB for its film and images, more than "
+                             f"80% of this machine's {have / 2**30:.1f} GiB; use a smaller -r (or -p regions)")
         if self.region is not None:
             x, y, dx, dy = self.region
             for name, v in (("x", x), ("y", y)):
@@ -117,6 +121,10 @@ class RenderSettings:
         for a in self.aovs:
             if a not in AOV_CHANNELS:
                 raise ValueError(f"unknown AOV '{a}' (choose from {', '.join(AOV_CHANNELS)})")
+        if self.checkpoint is not None:
+            folder = os.path.dirname(os.path.abspath(self.checkpoint))
+            if not os.path.isdir(folder):
+                raise ValueError(f"{self.checkpoint}: checkpoint folder '{folder}' does not exist")
         if not (math.isfinite(self.checkpoint_every) and self.checkpoint_every > 0):
             raise ValueError(f"checkpoint interval must be > 0 seconds, got {self.checkpoint_every!r}")
         return self
@@ -137,16 +145,31 @@ class RenderSettings:
         return out
 
 
+def film_bytes(width: int, height: int, n_aovs: int = 0) -> int:
+    """Memory a render of this size needs besides its batches: the film's float64 sums, counts and
+    flags (49 B/pixel), AOV sums (24 B each) and the images made at the end (about 60 B/pixel)."""
+    return width * height * (49 + 24 * n_aovs + 60)
+
+
+def _physical_memory() -> int:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
 @dataclass
 class RenderStats:
     seconds: float = 0.0
     camera_samples: int = 0
     rays: int = 0
+    discarded: int = 0  # samples whose radiance was NaN, infinite or negative (counted as black)
 
     def line(self) -> str:
         s = max(self.seconds, 1e-9)
-        return (f"{self.seconds:.2f} s, {self.camera_samples / s / 1e3:.1f} k samples/s, "
-                f"{self.rays / s / 1e6:.2f} Mrays/s ({self.rays} rays)")
+        out = (f"{self.seconds:.2f} s, {self.camera_samples / s / 1e3:.1f} k samples/s, "
+               f"{self.rays / s / 1e6:.2f} Mrays/s ({self.rays} rays)")
+        return out + (f", {self.discarded} non-finite samples discarded" if self.discarded else "")
 
 
 @dataclass
@@ -269,6 +292,8 @@ def render(
     pass_size, tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
     jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
     aov_names = [a for a in s.aovs if a != "spp"]
+    discarded = [0]
+    discard_lock = threading.Lock()
 
     def trace(px, py, pid):
         """Camera rays for the (pixel, sample) pairs and their radiance (and first-hit AOVs)."""
@@ -279,6 +304,11 @@ def render(
         lens_u = ctx.sampler.uniform(pid, stream_key(0, Purpose.LENS), 2) if camera.lens_radius > 0 else None
         o, d = camera.generate_rays(px, py, jitter, lens_u)
         L = integrator.Li(o, d, pid)
+        bad = ~np.all(np.isfinite(L) & (L >= 0), axis=1)
+        if np.any(bad):  # a guard of last resort: never let one sample poison a pixel's sum
+            L[bad] = 0
+            with discard_lock:
+                discarded[0] += int(bad.sum())
         extra = _first_hit_aovs(ctx, o, d, aov_names) if aov_names else {}
         return L, extra
 
@@ -358,7 +388,8 @@ def render(
     seconds = time.perf_counter() - t0
     if s.checkpoint:
         film.save(s.checkpoint)
-    stats = RenderStats(seconds, int(film.count.sum()) - (int(resume.count.sum()) if resume else 0), ctx.accel.rays_traced)
+    stats = RenderStats(seconds, int(film.count.sum()) - (int(resume.count.sum()) if resume else 0), ctx.accel.rays_traced,
+                        discarded[0])
     return RenderResult(film.image(), film.counts(), s, stats, film, film.aovs(), interrupted=stop.is_set())
 
 
