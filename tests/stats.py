@@ -10,18 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-import gi_pathtracer as gp
-from gi_pathtracer.camera import Camera
-from gi_pathtracer.integrators import INTEGRATORS, make_context
-from gi_pathtracer.modes import get_mode
+from gi_pathtracer.teaching import mean_se, path_samples  # noqa: F401  (re-exported for the tests)
 
 Z_MAX = 4.0
-
-
-def mean_se(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and standard error of the mean along axis 0 (per channel)."""
-    x = np.asarray(samples, np.float64)
-    return x.mean(axis=0), x.std(axis=0, ddof=1) / np.sqrt(x.shape[0])
 
 
 def z_scores(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -53,25 +44,3 @@ def assert_z(z: np.ndarray, what: str) -> None:
     z = np.atleast_1d(z)
     assert np.all(np.isfinite(z)), f"{what}: z not finite ({z})"
     assert np.all(np.abs(z) < Z_MAX), f"{what}: |z| = {np.abs(z).max():.2f} >= {Z_MAX} (z per channel {np.round(z, 2)})"
-
-
-def path_samples(scene, n: int, seed: int, integrator: str = "wavefront", mode: str = "cs184",
-                 pixels: tuple[np.ndarray, np.ndarray] | None = None, resolution=(480, 360), **settings) -> np.ndarray:
-    """Radiance of `n` independent camera paths through random pixels of a region, (n, 3).
-
-    Paths pick a pixel from `pixels` (default: all of the frame) uniformly, and a uniform point
-    inside it; the mean estimates the region's mean radiance for either integrator.
-    """
-    w, h = resolution
-    ctx = make_context(scene, get_mode(mode), seed=seed, **settings)
-    cam = Camera.cs184(scene, w, h)
-    ctx.znear, ctx.zfar = cam.znear, cam.zfar
-    rng = np.random.default_rng(seed + 1000)
-    if pixels is None:
-        px, py = rng.integers(0, w, n), rng.integers(0, h, n)
-    else:
-        k = rng.integers(0, len(pixels[0]), n)
-        px, py = pixels[0][k], pixels[1][k]
-    o, d = cam.generate_rays(px, py, rng.uniform(size=(n, 2)).astype(np.float32))
-    path_ids = np.arange(n, dtype=np.uint64) + np.uint64(seed) * np.uint64(1 << 40)
-    return INTEGRATORS[integrator](ctx).Li(o, d, path_ids).astype(np.float64)

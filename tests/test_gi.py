@@ -207,6 +207,8 @@ def test_russian_roulette_rules_are_unbiased(cbox, mode):
     for i, rr in enumerate([0.3, 0.7, "auto", "cs184"]):
         other = path_samples(cbox, N_WAVEFRONT, seed=41 + i, mode=mode, max_ray_depth=5, rr=rr)
         assert_z(z_scores(other, base), f"RR {rr} vs 1.0 ({mode})")
+    unforced = path_samples(cbox, N_WAVEFRONT, seed=49, mode=mode, max_ray_depth=5, rr=0.3, forced_first_bounce=False)
+    assert_z(z_scores(unforced, base), f"RR 0.3 without the forced first bounce ({mode})")
 
 
 @pytest.mark.parametrize("m", [1, 5])

@@ -71,6 +71,8 @@ BAD_SCENES = {
     "negative offset": (GOOD.replace('offset="0"', 'offset="-1"'), "negative input offset"),
     "p too short": (document(mesh_geometry(p="0 1 2 0"), geometry_node()), "<p> has 4 indices"),
     "vcount mismatch": (document(mesh_geometry(count=3), geometry_node()), "count=3"),
+    "huge vcount (found by the fuzzer)": (document(mesh_geometry(vcount="99999999999999999999 3"), geometry_node()),
+                                          "integer out of range"),
     "non-numeric positions": (document(mesh_geometry(positions="0 0 0 1 0 zero 1 1 0 0 1 0"), geometry_node()), "non-numeric"),
     "NaN vertex": (document(mesh_geometry(positions="0 0 0 1 0 nan 1 1 0 0 1 0"), geometry_node()), "NaN or infinite"),
     "Inf vertex": (document(mesh_geometry(positions="0 0 0 1 0 1e999 1 1 0 0 1 0"), geometry_node()), "NaN or infinite"),
@@ -208,7 +210,7 @@ def mutations(draw):
 
 
 @pytest.mark.filterwarnings("ignore::gi_pathtracer.errors.SceneWarning")  # leniencies are expected here
-@settings(max_examples=2500, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+@settings(max_examples=2500, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True, database=None)
 @given(mutations())
 def test_fuzzed_scenes_load_or_raise_scene_error(data):
     try:

@@ -34,6 +34,7 @@ class Context:
     accumulate_bounces: bool = True  # -o
     rr: float | str = 0.7  # continuation probability, "auto" or "cs184"
     mis: bool = False  # multiple importance sampling of light and BSDF samples (physical mode)
+    forced_first_bounce: bool = True  # CS184 always traces the camera hit's bounce when m > 1
     znear: float = 0.0
     zfar: float = np.inf
 

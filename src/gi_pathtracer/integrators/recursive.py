@@ -144,7 +144,7 @@ class RecursiveIntegrator:
         weight = f * cos_theta / pdf
 
         # Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5).
-        forced = self.max_ray_depth > 1 and r.depth == self.max_ray_depth
+        forced = ctx.forced_first_bounce and self.max_ray_depth > 1 and r.depth == self.max_ray_depth
         if forced:
             p_continue = 1.0
         else:

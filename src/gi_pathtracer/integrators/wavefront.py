@@ -68,7 +68,7 @@ class WavefrontIntegrator:
             weight = np.where(ok[:, None], f * (cos_theta / np.where(ok, pdf, 1))[:, None], 0).astype(np.float32)
 
             # Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5).
-            forced = m > 1 and depth == m
+            forced = ctx.forced_first_bounce and m > 1 and depth == m
             if forced:
                 p_continue = np.ones(live.size, np.float32)
                 survive = ok

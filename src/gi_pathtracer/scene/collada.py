@@ -146,6 +146,8 @@ def _ints(ctx: _Context, el: ET.Element | None, what: str) -> np.ndarray:
         return np.array(el.text.split(), dtype=np.int64)
     except ValueError:
         raise ctx.error(f"non-integer value in {what}") from None
+    except OverflowError:
+        raise ctx.error(f"integer out of range in {what}") from None
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,0 +1,52 @@
+"""Small helpers for notebooks and tests: per-path samples, the course view at small sizes,
+mean and standard error, images for matplotlib."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .camera import Camera
+from .integrators import INTEGRATORS, make_context
+from .modes import get_mode
+from .output import cs184_tonemap
+
+
+def course_view(scene, width: int = 160, height: int = 120, course: tuple[int, int] = (480, 360)) -> Camera:
+    """The CS184 view of a `course`-sized frame (default 480 x 360: the whole box) rendered at a
+    smaller `width` x `height` (a plain ``-r 160 120`` would crop instead, as CS184 does)."""
+    v = Camera.cs184(scene, *course)
+    return Camera(v.position, v.c2w, v.hfov, v.vfov, width, height, v.znear, v.zfar)
+
+
+def path_samples(scene, n: int, seed: int, integrator: str = "wavefront", mode: str = "cs184",
+                 pixels: tuple[np.ndarray, np.ndarray] | None = None, resolution=(480, 360), **settings) -> np.ndarray:
+    """Radiance (n, 3) of `n` independent camera paths through random pixels of a region.
+
+    Each path picks a pixel of `pixels` (default: the whole CS184 frame of `resolution`) and a
+    uniform point inside it, so the mean estimates the region's mean radiance; `settings` are
+    `integrators.Context` fields (``max_ray_depth``, ``ns_area_light``, ``rr``, ``mis``, ...).
+    """
+    w, h = resolution
+    ctx = make_context(scene, get_mode(mode), seed=seed, **settings)
+    cam = Camera.cs184(scene, w, h)
+    ctx.znear, ctx.zfar = cam.znear, cam.zfar
+    rng = np.random.default_rng(seed + 1000)
+    if pixels is None:
+        px, py = rng.integers(0, w, n), rng.integers(0, h, n)
+    else:
+        k = rng.integers(0, len(pixels[0]), n)
+        px, py = pixels[0][k], pixels[1][k]
+    o, d = cam.generate_rays(px, py, rng.uniform(size=(n, 2)).astype(np.float32))
+    path_ids = np.arange(n, dtype=np.uint64) + np.uint64(seed) * np.uint64(1 << 40)
+    return INTEGRATORS[integrator](ctx).Li(o, d, path_ids).astype(np.float64)
+
+
+def mean_se(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and standard error of the mean along axis 0."""
+    x = np.asarray(samples, np.float64)
+    return x.mean(axis=0), x.std(axis=0, ddof=1) / np.sqrt(x.shape[0])
+
+
+def display(img: np.ndarray) -> np.ndarray:
+    """A linear image as CS184's PNG bytes would show it (for ``plt.imshow``)."""
+    return cs184_tonemap(img)
