@@ -104,6 +104,8 @@ def build_parser() -> argparse.ArgumentParser:
       help="seconds between checkpoints [60]")
     a("--resume", metavar="NPZ", help="continue a checkpointed render up to -s (same settings; keeps checkpointing there)")
     a("--merge", nargs="+", metavar="NPZ", help="merge checkpoints of independent runs into -f (no scene, no render)")
+    a("--workers", type=_int("--workers", 1), metavar="N", help="render on a local Dask cluster of N worker processes")
+    a("--scheduler", metavar="ADDRESS", help="render on an existing Dask cluster (e.g. tcp://host:8786)")
     a("-q", "--quiet", action="store_true", help="no summary line")
     a("--version", action="version", version=f"gi-render (gi_pathtracer) {__version__}")
     return p
@@ -158,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
         ).validate()
         if settings.aovs and not output.lower().endswith(".exr"):
             return _fail("--aov needs an .exr output")
+        if args.workers and args.scheduler:
+            return _fail("--workers starts a local cluster; --scheduler uses an existing one: give one of them")
 
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", SceneWarning)
@@ -170,7 +174,8 @@ def main(argv: list[str] | None = None) -> int:
             return _interrupted_early(received)
         bar = _progress_bar(args.quiet)
         try:
-            result = render(scene, settings, progress=bar.update if bar else None, stop=stop, resume=resume)
+            result = render(scene, settings, progress=bar.update if bar else None, stop=stop, resume=resume,
+                            workers=args.workers, scheduler=args.scheduler)
         finally:
             if bar:
                 bar.close()

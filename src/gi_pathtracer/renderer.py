@@ -238,6 +238,8 @@ def render(
     progress: Callable[[int, int], None] | None = None,
     stop: threading.Event | None = None,
     resume: Film | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
     **kwargs,
 ) -> RenderResult:
     """Render `scene`.
@@ -256,6 +258,10 @@ def render(
     resume : Film, optional
         A checkpoint (`Film.load`) of a run with the same settings: its samples are kept and each
         pixel continues from its sample count up to ``spp``.
+    workers, scheduler : optional
+        Render on Dask instead of local threads: `workers` starts a `distributed.LocalCluster` of
+        that many single-threaded worker processes, `scheduler` connects to an existing Dask
+        scheduler (``"tcp://host:8786"``). The image is bit-identical to a local render.
 
     Returns
     -------
@@ -268,98 +274,26 @@ def render(
     """
     base = {f.name: getattr(settings, f.name) for f in fields(RenderSettings)} if settings else {}
     s = RenderSettings(**{**base, **kwargs}).validate()
-    w, h = s.resolution
-    camera = make_camera(scene, s)  # framed on the scene as loaded, as CS184 frames it
-    if s.envmap:
-        scene = with_environment(scene, s.envmap)
-    ctx = make_context(scene, get_mode(s.mode), seed=s.seed, max_ray_depth=s.max_depth, ns_area_light=s.light_samples,
-                       direct_hemisphere_sample=s.hemisphere, accumulate_bounces=s.accumulate, rr=s.rr, mis=s.mis,
-                       znear=camera.znear, zfar=camera.zfar)
-    if s.max_depth > 0:
-        used = np.concatenate([ctx.scene.face_material, ctx.scene.sphere_material])
-        bad = bsdfs.unsupported_kinds(ctx.scene.materials, used)
-        if bad:
-            name, kind = bad[0]
-            raise SceneError(f"{scene.source}: material '{name}' uses the {kind} BSDF, which this version "
-                             f"cannot shade yet (only diffuse and emission); -m 0 renders emission only")
-    integrator = INTEGRATORS[s.integrator](ctx)
+    if workers is not None or scheduler is not None:
+        from .distributed import render_distributed
+
+        return render_distributed(scene, s, scheduler=scheduler, workers=workers, progress=progress, stop=stop,
+                                  resume=resume)
+    tiler = TileRenderer(scene, s)
     film = _start_film(s, resume)
     stop = stop or threading.Event()
+    tiles = tiler.tiles()
 
-    x0, y0, dx, dy = s.region if s.region else (0, 0, w, h)
-    tiles = [(tx, ty, min(TILE, x0 + dx - tx), min(TILE, y0 + dy - ty))
-             for ty in range(y0, y0 + dy, TILE) for tx in range(x0, x0 + dx, TILE)]
-    pass_size, tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
-    jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
-    aov_names = [a for a in s.aovs if a != "spp"]
-    discarded = [0]
-    discard_lock = threading.Lock()
-
-    def trace(px, py, pid):
-        """Camera rays for the (pixel, sample) pairs and their radiance (and first-hit AOVs)."""
-        if jitter_centre:
-            jitter = np.full((pid.size, 2), 0.5, np.float32)
-        else:
-            jitter = ctx.sampler.uniform(pid, stream_key(0, Purpose.PIXEL), 2)
-        lens_u = ctx.sampler.uniform(pid, stream_key(0, Purpose.LENS), 2) if camera.lens_radius > 0 else None
-        o, d = camera.generate_rays(px, py, jitter, lens_u)
-        L = integrator.Li(o, d, pid)
-        bad = ~np.all(np.isfinite(L) & (L >= 0), axis=1)
-        if np.any(bad):  # a guard of last resort: never let one sample poison a pixel's sum
-            L[bad] = 0
-            with discard_lock:
-                discarded[0] += int(bad.sum())
-        extra = _first_hit_aovs(ctx, o, d, aov_names) if aov_names else {}
-        return L, extra
-
-    def render_tile(tile) -> None:
-        tx, ty, tw, th = tile
-        py, px = np.mgrid[ty:ty + th, tx:tx + tw]
-        px, py = px.ravel(), py.ravel()
-        gid = (py.astype(np.uint64) * np.uint64(w) + px.astype(np.uint64)) * np.uint64(PIXEL_STRIDE)
+    def run_tile(tile) -> None:
+        py, px = tiler.pixels(tile)
         with film.lock:
-            n = film.count[py, px].copy()
-            done = film.converged[py, px] | (n >= s.spp)
-        active = np.nonzero(~done)[0]
-        while active.size and not stop.is_set():
-            take = np.minimum(pass_size, s.spp - n[active])
-            owner = np.repeat(active, take)
-            within = np.arange(owner.size) - np.repeat(np.cumsum(take) - take, take)  # 0..take-1 per pixel
-            pid = gid[owner] + (n[owner] + within).astype(np.uint64)  # sample indices continue from n
-            L = np.empty((owner.size, 3), np.float32)
-            extra = {k: np.empty((owner.size, AOV_CHANNELS[k]), np.float32) for k in aov_names}
-            for b0 in range(0, owner.size, s.batch):
-                sl = slice(b0, b0 + s.batch)
-                L[sl], e = trace(px[owner[sl]], py[owner[sl]], pid[sl])
-                for k in aov_names:
-                    extra[k][sl] = e[k]
-            x = illum(L).astype(np.float64)
-            L64 = L.astype(np.float64)
-            npx = px.size
-            sums = np.stack([np.bincount(owner, L64[:, c], npx) for c in range(3)], axis=1)
-            s1 = np.bincount(owner, x, npx)
-            s2 = np.bincount(owner, x * x, npx)
-            aov = {k: np.stack([np.bincount(owner, v[:, c].astype(np.float64), npx) for c in range(v.shape[1])], axis=1)
-                   for k, v in extra.items()}
-            n[active] += take
-            newly = np.zeros(npx, bool)
-            if tol > 0:  # CS184's adaptive test (spec 5.1), after every pass
-                with film.lock:
-                    t1 = film.sum_illum[py, px][active] + s1[active]
-                    t2 = film.sum_illum_sq[py, px][active] + s2[active]
-                nn = n[active].astype(np.float64)
-                mu = t1 / nn
-                var = np.maximum(t2 - t1 ** 2 / nn, 0) / np.maximum(nn - 1, 1)
-                newly[active] = (nn > 1) & (1.96 * np.sqrt(var) / np.sqrt(nn) <= tol * mu)
-            with film.lock:  # write back pass by pass: checkpoints and interruptions keep finished passes
-                film.sum[py, px] += sums
-                film.sum_illum[py, px] += s1
-                film.sum_illum_sq[py, px] += s2
-                film.count[py, px] = n
-                film.converged[py, px] |= newly
-                for k, v in aov.items():
-                    film.aov_sums[k][py, px] += v
-            active = active[~newly[active] & (n[active] < s.spp)]
+            state = TileState.from_film(film, py, px)
+
+        def write_back(st: "TileState") -> None:  # pass by pass: checkpoints and interrupts keep finished passes
+            with film.lock:
+                st.to_film(film, py, px)
+
+        tiler.render_tile(tile, state, stop, on_pass=write_back)
 
     t0 = time.perf_counter()
     threads = s.threads or os.cpu_count() or 1
@@ -367,7 +301,7 @@ def render(
     next_checkpoint = time.monotonic() + s.checkpoint_every
     with warnings.catch_warnings(), ThreadPoolExecutor(max_workers=threads) as pool:
         warnings.simplefilter("ignore", RuntimeWarning)  # 0/0 guarded by masks in the shaders
-        pending = {pool.submit(render_tile, t) for t in tiles}
+        pending = {pool.submit(run_tile, t) for t in tiles}
         try:
             while pending:
                 timeout = max(0.0, next_checkpoint - time.monotonic()) if s.checkpoint else None
@@ -386,11 +320,148 @@ def render(
                 f.cancel()
             raise
     seconds = time.perf_counter() - t0
+    return finish(film, s, resume, seconds, tiler.ctx.accel.rays_traced, tiler.discarded, stop.is_set())
+
+
+def finish(film: Film, s: RenderSettings, resume: Film | None, seconds: float, rays: int, discarded: int,
+           interrupted: bool) -> RenderResult:
+    """The result of a render (and its final checkpoint)."""
     if s.checkpoint:
         film.save(s.checkpoint)
-    stats = RenderStats(seconds, int(film.count.sum()) - (int(resume.count.sum()) if resume else 0), ctx.accel.rays_traced,
-                        discarded[0])
-    return RenderResult(film.image(), film.counts(), s, stats, film, film.aovs(), interrupted=stop.is_set())
+    samples = int(film.count.sum()) - (int(resume.count.sum()) if resume else 0)
+    stats = RenderStats(seconds, samples, rays, discarded)
+    return RenderResult(film.image(), film.counts(), s, stats, film, film.aovs(), interrupted=interrupted)
+
+
+@dataclass
+class TileState:
+    """The film's arrays for the pixels of one tile (flattened); what a tile task starts from
+    and returns. Pass sums are added to it in the same order as to the film, so a tile rendered
+    anywhere (thread, Dask worker) yields the same bits."""
+
+    sum: np.ndarray
+    sum_illum: np.ndarray
+    sum_illum_sq: np.ndarray
+    count: np.ndarray
+    converged: np.ndarray
+    aov_sums: dict
+    discarded: int = 0
+
+    @classmethod
+    def from_film(cls, film: Film, py: np.ndarray, px: np.ndarray) -> "TileState":
+        return cls(film.sum[py, px].copy(), film.sum_illum[py, px].copy(), film.sum_illum_sq[py, px].copy(),
+                   film.count[py, px].copy(), film.converged[py, px].copy(),
+                   {k: v[py, px].copy() for k, v in film.aov_sums.items()})
+
+    def to_film(self, film: Film, py: np.ndarray, px: np.ndarray) -> None:
+        film.sum[py, px] = self.sum
+        film.sum_illum[py, px] = self.sum_illum
+        film.sum_illum_sq[py, px] = self.sum_illum_sq
+        film.count[py, px] = self.count
+        film.converged[py, px] = self.converged
+        for k, v in self.aov_sums.items():
+            film.aov_sums[k][py, px] = v
+
+
+class TileRenderer:
+    """Everything needed to render tiles of one render: camera, integrator, pass rules.
+
+    Built once per process (a thread pool shares one; each Dask worker builds its own).
+    """
+
+    def __init__(self, scene: Scene, s: RenderSettings) -> None:
+        self.settings = s
+        self.camera = make_camera(scene, s)  # framed on the scene as loaded, as CS184 frames it
+        if s.envmap:
+            scene = with_environment(scene, s.envmap)
+        self.ctx = make_context(scene, get_mode(s.mode), seed=s.seed, max_ray_depth=s.max_depth,
+                                ns_area_light=s.light_samples, direct_hemisphere_sample=s.hemisphere,
+                                accumulate_bounces=s.accumulate, rr=s.rr, mis=s.mis,
+                                znear=self.camera.znear, zfar=self.camera.zfar)
+        if s.max_depth > 0:
+            used = np.concatenate([self.ctx.scene.face_material, self.ctx.scene.sphere_material])
+            bad = bsdfs.unsupported_kinds(self.ctx.scene.materials, used)
+            if bad:
+                name, kind = bad[0]
+                raise SceneError(f"{scene.source}: material '{name}' uses the {kind} BSDF, which cannot be shaded")
+        self.integrator = INTEGRATORS[s.integrator](self.ctx)
+        self.pass_size, self.tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
+        self.jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
+        self.aov_names = [a for a in s.aovs if a != "spp"]
+        self.discarded = 0
+        self._lock = threading.Lock()
+
+    def tiles(self) -> list[tuple[int, int, int, int]]:
+        """32 x 32 tiles (x, y, width, height) covering the frame or the region."""
+        w, h = self.settings.resolution
+        x0, y0, dx, dy = self.settings.region if self.settings.region else (0, 0, w, h)
+        return [(tx, ty, min(TILE, x0 + dx - tx), min(TILE, y0 + dy - ty))
+                for ty in range(y0, y0 + dy, TILE) for tx in range(x0, x0 + dx, TILE)]
+
+    @staticmethod
+    def pixels(tile) -> tuple[np.ndarray, np.ndarray]:
+        tx, ty, tw, th = tile
+        py, px = np.mgrid[ty:ty + th, tx:tx + tw]
+        return py.ravel(), px.ravel()
+
+    def trace(self, px, py, pid):
+        """Camera rays for the (pixel, sample) pairs and their radiance (and first-hit AOVs)."""
+        ctx, camera = self.ctx, self.camera
+        if self.jitter_centre:
+            jitter = np.full((pid.size, 2), 0.5, np.float32)
+        else:
+            jitter = ctx.sampler.uniform(pid, stream_key(0, Purpose.PIXEL), 2)
+        lens_u = ctx.sampler.uniform(pid, stream_key(0, Purpose.LENS), 2) if camera.lens_radius > 0 else None
+        o, d = camera.generate_rays(px, py, jitter, lens_u)
+        L = self.integrator.Li(o, d, pid)
+        bad = ~np.all(np.isfinite(L) & (L >= 0), axis=1)
+        if np.any(bad):  # a guard of last resort: never let one sample poison a pixel's sum
+            L[bad] = 0
+            with self._lock:
+                self.discarded += int(bad.sum())
+        extra = _first_hit_aovs(ctx, o, d, self.aov_names) if self.aov_names else {}
+        return L, extra
+
+    def render_tile(self, tile, state: TileState, stop: threading.Event | None = None, on_pass=None) -> TileState:
+        """Take samples for the tile's pixels, pass by pass, until each pixel has spp samples or
+        converged (CS184's adaptive rule); `state` is updated in place and returned."""
+        s = self.settings
+        w = s.resolution[0]
+        py, px = self.pixels(tile)
+        gid = (py.astype(np.uint64) * np.uint64(w) + px.astype(np.uint64)) * np.uint64(PIXEL_STRIDE)
+        n = state.count
+        active = np.nonzero(~(state.converged | (n >= s.spp)))[0]
+        npx = px.size
+        while active.size and not (stop is not None and stop.is_set()):
+            take = np.minimum(self.pass_size, s.spp - n[active])
+            owner = np.repeat(active, take)
+            within = np.arange(owner.size) - np.repeat(np.cumsum(take) - take, take)  # 0..take-1 per pixel
+            pid = gid[owner] + (n[owner] + within).astype(np.uint64)  # sample indices continue from n
+            L = np.empty((owner.size, 3), np.float32)
+            extra = {k: np.empty((owner.size, AOV_CHANNELS[k]), np.float32) for k in self.aov_names}
+            for b0 in range(0, owner.size, s.batch):
+                sl = slice(b0, b0 + s.batch)
+                L[sl], e = self.trace(px[owner[sl]], py[owner[sl]], pid[sl])
+                for k in self.aov_names:
+                    extra[k][sl] = e[k]
+            x = illum(L).astype(np.float64)
+            L64 = L.astype(np.float64)
+            state.sum += np.stack([np.bincount(owner, L64[:, c], npx) for c in range(3)], axis=1)
+            state.sum_illum += np.bincount(owner, x, npx)
+            state.sum_illum_sq += np.bincount(owner, x * x, npx)
+            for k, v in extra.items():
+                state.aov_sums[k] += np.stack([np.bincount(owner, v[:, c].astype(np.float64), npx)
+                                               for c in range(v.shape[1])], axis=1)
+            n[active] += take
+            if self.tol > 0:  # CS184's adaptive test (spec 5.1), after every pass
+                nn = n[active].astype(np.float64)
+                t1, t2 = state.sum_illum[active], state.sum_illum_sq[active]
+                var = np.maximum(t2 - t1 ** 2 / nn, 0) / np.maximum(nn - 1, 1)
+                state.converged[active] |= (nn > 1) & (1.96 * np.sqrt(var) / np.sqrt(nn) <= self.tol * (t1 / nn))
+            if on_pass is not None:
+                on_pass(state)
+            active = active[~state.converged[active] & (n[active] < s.spp)]
+        return state
 
 
 def with_environment(scene: Scene, envmap) -> Scene:

@@ -1,0 +1,128 @@
+"""Distributed rendering on Dask: one render across many worker processes, merged exactly.
+
+A work item is one 32 x 32 tile with all its sample passes (and CS184's adaptive stopping, which
+only looks at the tile's own pixels): it starts from the film's values for those pixels (zeros, or
+a checkpoint's) and returns the new totals. Because every random number is keyed by (seed, pixel,
+sample index, ...) and the pass sums are added in the same order as in a local render, the merged
+image is **bit-identical** to a single-process render with the same seed and settings.
+
+The scene is scattered to every worker once; each worker process builds its Embree scene once per
+render (cached by a render key) and reuses it for all its tiles. A killed worker loses only the
+tiles it was rendering: Dask reruns them elsewhere, and since a tile's result depends only on its
+inputs, the final image is still exact.
+
+Running on a real cluster is the same call with the scheduler's address, e.g. with dask-jobqueue::
+
+    from dask_jobqueue import SLURMCluster
+    cluster = SLURMCluster(cores=1, processes=1, memory="4GB"); cluster.scale(64)
+    gi-render --scheduler tcp://<scheduler-host>:8786 -s 4096 -m 5 -f out.exr scene.dae
+
+Workers need gi_pathtracer installed (same version); the scene travels with the tasks. Start them
+with a large glibc trim threshold (``distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_:
+1073741824`` in the Dask config): Dask's default of 64 KiB makes the wavefront 1.6x slower.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import uuid
+
+from .film import Film
+
+_WORKER_CACHE: dict = {}  # render key -> TileRenderer, per worker process
+WORKER_MALLOC_TRIM = 1 << 30  # see render_distributed: glibc's trim threshold for worker processes
+
+
+def _render_tile_task(key: str, scene, settings, tile, state):
+    """Runs on a Dask worker: the tile's passes from `state`; returns (tile, state, rays)."""
+    from .renderer import TileRenderer
+
+    tiler = _WORKER_CACHE.get(key)
+    if tiler is None:
+        _WORKER_CACHE.clear()  # one render at a time per worker: drop older ones
+        tiler = _WORKER_CACHE[key] = TileRenderer(scene, settings)
+    before = tiler.ctx.accel.rays_traced
+    discarded_before = tiler.discarded
+    tiler.render_tile(tile, state)
+    state.discarded = tiler.discarded - discarded_before
+    return tile, state, tiler.ctx.accel.rays_traced - before
+
+
+def render_distributed(scene, settings, scheduler: str | None = None, workers: int | None = None,
+                       progress=None, stop: threading.Event | None = None, resume: Film | None = None):
+    """Render on Dask: `scheduler` (an address) or a LocalCluster of `workers` processes.
+
+    Returns the same `RenderResult` as `renderer.render`, bit-identical to it.
+    """
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise ValueError("distributed rendering needs Dask: pip install 'gi_pathtracer[dask]'") from None
+    from .renderer import TileRenderer, TileState, _start_film, finish
+
+    if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
+        raise ValueError(f"--workers must be >= 1, got {workers!r}")
+    local = TileRenderer(scene, settings)  # validates the scene here, and gives the tile list
+    tiles = local.tiles()
+    film = _start_film(settings, resume)
+    stop = stop or threading.Event()
+    cluster = None
+    t0 = time.perf_counter()
+    if scheduler is None:
+        import dask
+
+        # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which makes glibc return
+        # memory to the OS after every large free; the wavefront's big short-lived batches then
+        # page-fault constantly (measured: 1.57x slower). Keep glibc's default behaviour.
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM)}):
+            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=50)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError) as e:
+            raise ValueError(f"cannot reach the Dask scheduler at {scheduler} ({e})") from None
+    rays = discarded = done = 0
+    next_checkpoint = time.monotonic() + settings.checkpoint_every
+    try:
+        key = uuid.uuid4().hex
+        scene_f = client.scatter(scene, broadcast=True)
+        futures = []
+        for tile in tiles:
+            py, px = local.pixels(tile)
+            futures.append(client.submit(_render_tile_task, key, scene_f, settings, tile,
+                                         TileState.from_film(film, py, px), pure=False, retries=2))
+        pending = as_completed(futures)
+        for fut in pending:
+            tile, state, n_rays = fut.result()
+            py, px = local.pixels(tile)
+            state.to_film(film, py, px)
+            rays += n_rays
+            discarded += state.discarded
+            done += 1
+            if progress is not None:
+                progress(done, len(tiles))
+            if settings.checkpoint and time.monotonic() >= next_checkpoint:
+                film.save(settings.checkpoint)
+                next_checkpoint = time.monotonic() + settings.checkpoint_every
+            if stop.is_set():
+                for f in futures:
+                    f.cancel()
+                break
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return finish(film, settings, resume, time.perf_counter() - t0, rays, discarded, stop.is_set())
+
+
+def worker_pids(client) -> dict[str, int]:
+    """{worker address: process id} (for tests and tools that stop workers)."""
+    import os
+
+    return client.run(os.getpid)
+
+
+__all__ = ["render_distributed", "worker_pids"]
