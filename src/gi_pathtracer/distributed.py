@@ -59,7 +59,7 @@ def render_distributed(scene, settings, scheduler: str | None = None, workers: i
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
         raise ValueError("distributed rendering needs Dask: pip install 'gi_pathtracer[dask]'") from None
-    from .renderer import TileRenderer, TileState, _start_film, finish
+    from .renderer import TileRenderer, TileState, TileTracker, _start_film, finish
 
     if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
         raise ValueError(f"--workers must be >= 1, got {workers!r}")
@@ -84,8 +84,8 @@ def render_distributed(scene, settings, scheduler: str | None = None, workers: i
             client = Client(scheduler, timeout=10)
         except (OSError, TimeoutError) as e:
             raise ValueError(f"cannot reach the Dask scheduler at {scheduler} ({e})") from None
-    rays = discarded = done = 0
-    next_checkpoint = time.monotonic() + settings.checkpoint_every
+    rays = discarded = 0
+    tracker = TileTracker(film, settings, len(tiles), progress)
     try:
         key = uuid.uuid4().hex
         scene_f = client.scatter(scene, broadcast=True)
@@ -101,12 +101,8 @@ def render_distributed(scene, settings, scheduler: str | None = None, workers: i
             state.to_film(film, py, px)
             rays += n_rays
             discarded += state.discarded
-            done += 1
-            if progress is not None:
-                progress(done, len(tiles))
-            if settings.checkpoint and time.monotonic() >= next_checkpoint:
-                film.save(settings.checkpoint)
-                next_checkpoint = time.monotonic() + settings.checkpoint_every
+            tracker.tile_done()
+            tracker.maybe_checkpoint()
             if stop.is_set():
                 for f in futures:
                     f.cancel()

@@ -297,23 +297,17 @@ def render(
 
     t0 = time.perf_counter()
     threads = s.threads or os.cpu_count() or 1
-    done_tiles = 0
-    next_checkpoint = time.monotonic() + s.checkpoint_every
+    tracker = TileTracker(film, s, len(tiles), progress)
     with warnings.catch_warnings(), ThreadPoolExecutor(max_workers=threads) as pool:
         warnings.simplefilter("ignore", RuntimeWarning)  # 0/0 guarded by masks in the shaders
         pending = {pool.submit(run_tile, t) for t in tiles}
         try:
             while pending:
-                timeout = max(0.0, next_checkpoint - time.monotonic()) if s.checkpoint else None
-                finished, pending = wait(pending, timeout=timeout, return_when=FIRST_COMPLETED)
+                finished, pending = wait(pending, timeout=tracker.timeout(), return_when=FIRST_COMPLETED)
                 for f in finished:
                     f.result()  # re-raise a worker's exception here
-                    done_tiles += 1
-                    if progress is not None:
-                        progress(done_tiles, len(tiles))
-                if s.checkpoint and time.monotonic() >= next_checkpoint:
-                    film.save(s.checkpoint)
-                    next_checkpoint = time.monotonic() + s.checkpoint_every
+                    tracker.tile_done()
+                tracker.maybe_checkpoint()
         except BaseException:
             stop.set()  # let the workers finish their pass, then propagate (Ctrl-C in Python)
             for f in pending:
@@ -321,6 +315,29 @@ def render(
             raise
     seconds = time.perf_counter() - t0
     return finish(film, s, resume, seconds, tiler.ctx.accel.rays_traced, tiler.discarded, stop.is_set())
+
+
+class TileTracker:
+    """Progress reports and periodic checkpoints while tiles complete (threads or Dask)."""
+
+    def __init__(self, film: Film, s: RenderSettings, n_tiles: int, progress=None) -> None:
+        self.film, self.settings, self.n_tiles, self.progress = film, s, n_tiles, progress
+        self.done = 0
+        self.next_checkpoint = time.monotonic() + s.checkpoint_every
+
+    def timeout(self) -> float | None:
+        """How long to wait for the next tile before a checkpoint is due (None: no checkpoints)."""
+        return max(0.0, self.next_checkpoint - time.monotonic()) if self.settings.checkpoint else None
+
+    def tile_done(self) -> None:
+        self.done += 1
+        if self.progress is not None:
+            self.progress(self.done, self.n_tiles)
+
+    def maybe_checkpoint(self) -> None:
+        if self.settings.checkpoint and time.monotonic() >= self.next_checkpoint:
+            self.film.save(self.settings.checkpoint)
+            self.next_checkpoint = time.monotonic() + self.settings.checkpoint_every
 
 
 def finish(film: Film, s: RenderSettings, resume: Film | None, seconds: float, rays: int, discarded: int,
