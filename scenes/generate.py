@@ -182,6 +182,8 @@ def main() -> None:
     doc.sphere("Sphere1", (0.4, 0.3, 0.3), 0.3, ball)
     doc.sphere("Sphere2", (-0.4, 0.3, -0.3), 0.3, ball)
     doc.write("cbox_spheres.dae", "Cornell box, two diffuse spheres, area light + its visible lamp quad.")
+    # The same scene under the course's file name, so course commands work with scenes/ verbatim.
+    doc.write("CBspheres_lambertian.dae", "gi_pathtracer's own CBspheres_lambertian layout (same as cbox_spheres.dae).")
 
     doc = Doc()
     cornell_box(doc, light_quad=False)

@@ -33,7 +33,7 @@ def test_every_course_scene_loads(name):
     assert np.allclose(np.linalg.norm(scene.normals[np.unique(scene.faces)], axis=1), 1, atol=1e-5)
 
 
-@pytest.mark.parametrize("name", ["cbox_spheres.dae", "cbox_point.dae", "cbox_mesh.dae"])
+@pytest.mark.parametrize("name", sorted(p.name for p in SCENES.glob("*.dae")))
 def test_project_scenes_load(name):
     scene = gp.load_scene(SCENES / name)
     assert scene.camera is not None and scene.lights
