@@ -9,7 +9,6 @@ quirk (w = 1, spec 3.1) yields exactly +z.
 
 from __future__ import annotations
 
-import math
 import os
 import xml.etree.ElementTree as ET
 

@@ -337,7 +337,6 @@ def test_mis_with_an_environment_and_less_noise_on_glossy_metal():
     mis = path_samples(scene, N_WAVEFRONT, seed=92, mis=True, **s)
     assert_z(z_scores(mis, plain), "MIS vs light sampling with a sky")
     # On the sharp aluminium sphere (alpha 0.05) light sampling is noisy; MIS is not.
-    cam = Camera.cs184(scene, 480, 360)
     alu = np.mgrid[130:175, 95:150].reshape(2, -1)  # pixels on the aluminium sphere (rows from the bottom)
     p_plain = path_samples(scene, 8000, seed=93, pixels=(alu[0], alu[1]), **s)
     p_mis = path_samples(scene, 8000, seed=94, pixels=(alu[0], alu[1]), mis=True, **s)

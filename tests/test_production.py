@@ -15,7 +15,6 @@ import pytest
 import gi_pathtracer as gp
 from gi_pathtracer.film import Film, merge
 from gi_pathtracer.output import read_image
-from gi_pathtracer.sampling import illum
 
 from conftest import SCENES
 
@@ -181,7 +180,7 @@ def test_camera_settings_file_on_the_command_line(tmp_path):
     cam = tmp_path / "cam.txt"
     cam.write_text("30.676 23.249 1.333 0.1 100\n0 0.75 4.8023 0 0.75 0\n0 1.5708 4.8 1 10\n"
                    "1 0 0 0 1 0 0 0 1\n480 360 875\n4.7 0\n")
-    out_c, out_default = tmp_path / "c.exr", tmp_path / "d.exr"
+    out_c = tmp_path / "c.exr"
     common = [sys.executable, "-m", "gi_pathtracer", "-q", "-m", "0", "-r", "48", "36", "-s", "1"]
     scene = str(SCENES / "cbox_spheres.dae")
     assert subprocess.run(common + ["-c", str(cam), "-f", str(out_c), scene]).returncode == 0

@@ -21,7 +21,7 @@ from gi_pathtracer.output import read_image
 from gi_pathtracer.scene.collada import loads_collada
 
 from conftest import SCENES, SHARED
-from daegen import CAMERA, cgl_effect, document, geometry_node, material, mesh_geometry
+from daegen import cgl_effect, document, geometry_node, material, mesh_geometry
 
 GOOD = document(mesh_geometry(), geometry_node())
 ATT = "<constant_attenuation>1</constant_attenuation><linear_attenuation>0</linear_attenuation><quadratic_attenuation>0</quadratic_attenuation>"

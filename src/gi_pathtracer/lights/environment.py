@@ -13,7 +13,6 @@ every direction with radiance keeps a positive pdf (no bias).
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
