@@ -8,7 +8,8 @@ Prints a table and writes JSON with, in one run on one machine:
    spp scaled by ``--scale`` (1 = the full ``-s 64``), and the ``-l 1`` path-tracing setting;
 3. Mitsuba 3 ``scalar_rgb`` on the same scene converted from our Scene, same view and depth.
 
-Still to come (issue 6): Mitsuba ``llvm_ad_rgb``, RMSE-vs-time curves, triangle/resolution scaling.
+The time split so far is ray queries (Embree + analytic spheres) vs everything else.
+Still to come (issue 6): a finer split, Mitsuba ``llvm_ad_rgb``, RMSE-vs-time curves, scaling.
 """
 
 from __future__ import annotations
@@ -64,8 +65,11 @@ def embree_limit(scene, n: int = 1_000_000) -> dict:
 def ours(scene, spp: int, light_samples: int) -> dict:
     r = gp.render(scene, spp=spp, light_samples=light_samples, max_depth=5, resolution=(480, 360), threads=2,
                   adaptive=(32, 0.0), seed=1)
+    threads = 2
     return {"seconds": r.stats.seconds, "samples_per_s": r.stats.camera_samples / r.stats.seconds,
-            "Mrays_s": r.stats.rays / r.stats.seconds / 1e6, "rays": r.stats.rays}
+            "Mrays_s": r.stats.rays / r.stats.seconds / 1e6, "rays": r.stats.rays,
+            # thread-seconds in ray queries over the thread-seconds available
+            "ray_query_share": r.stats.intersect_seconds / (threads * r.stats.seconds)}
 
 
 def mitsuba(scene, spp: int) -> dict:
@@ -98,6 +102,7 @@ def main() -> None:
         r = results[k]
         print(f"{k + f' (-s {spp} -m 5 -t 2) seconds':44s} {r['seconds']:14.2f}")
         print(f"{k + ' Mrays/s':44s} {r['Mrays_s']:14.2f}")
+        print(f"{k + ' share of time in ray queries':44s} {r['ray_query_share']:14.2f}")
     m = results["mitsuba_scalar_rgb"]
     print(f"{'mitsuba scalar_rgb (physical) seconds':44s} {m.get('seconds', float('nan')):14.2f}")
     with open(a.json, "w") as fh:

@@ -170,6 +170,7 @@ def test_progress_callback_and_region(cbox):
     r = gp.render(cbox, spp=1, progress=lambda done, total: calls.append((done, total)), resolution=(100, 70),
                   region=(10, 5, 40, 40), max_depth=1)
     assert calls[-1] == (4, 4)  # a 40 x 40 region: 2 x 2 tiles
+    assert 0 < r.stats.intersect_seconds < r.stats.seconds * (os.cpu_count() or 1)  # the time split is counted
     assert r.region_image.shape == (40, 40, 3)
     outside = r.counts.copy()
     outside[70 - 45:70 - 5, 10:50] = 0

@@ -17,6 +17,7 @@ Shadow rays stop `epsilon` short of the light sample point.
 from __future__ import annotations
 
 import threading
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,6 +84,8 @@ class Accel:
         self.epsilon = np.float32(1e-4 * size)
         #: Rays traced so far (intersect + occluded), for the summary line and benchmarks.
         self.rays_traced = 0
+        #: Thread-seconds spent inside intersect/occluded (Embree + spheres), for the time split.
+        self.seconds = 0.0
         self._count_lock = threading.Lock()
         self._embree = None
         if self.n_tri:
@@ -115,6 +118,7 @@ class Accel:
         -------
         Hits
         """
+        start = time.perf_counter()
         o, d, t_min, t_max = self._rays(origins, dirs, t_min, t_max)
         n = o.shape[0]
         t = np.full(n, np.inf, np.float32)
@@ -146,6 +150,7 @@ class Accel:
 
         hit = prim >= 0
         p = o + np.where(hit, t, 0)[:, None].astype(np.float32) * d
+        self._timed(start)
         return Hits(hit, t, p.astype(np.float32), ng, ns, material, prim)
 
     def _sphere_roots(self, o: np.ndarray, d: np.ndarray, s: int, t_min: np.ndarray, t_max: np.ndarray) -> np.ndarray:
@@ -210,6 +215,7 @@ class Accel:
         t_min: float | np.ndarray = 0.0,
     ) -> np.ndarray:
         """(N,) bool: does anything lie on the segment ``o + t d``, ``t_min <= t <= t_max``?"""
+        start = time.perf_counter()
         o, d, t_min, t_max = self._rays(origins, dirs, t_min, t_max)
         n = o.shape[0]
         blocked = np.zeros(n, bool)
@@ -223,6 +229,7 @@ class Accel:
                 idx = np.nonzero(todo)[0]
                 root = self._sphere_roots(o[idx], d[idx], s, t_min[idx], t_max[idx])
                 blocked[idx[np.isfinite(root)]] = True
+        self._timed(start)
         return blocked
 
     def _rays(self, origins, dirs, t_min, t_max):
@@ -234,6 +241,10 @@ class Accel:
             self.rays_traced += n
         return (o, d, np.broadcast_to(np.asarray(t_min, np.float32), (n,)),
                 np.broadcast_to(np.asarray(t_max, np.float32), (n,)))
+
+    def _timed(self, start: float) -> None:
+        with self._count_lock:
+            self.seconds += time.perf_counter() - start
 
     def _embree_query(self, o, d, t_min, t_max, **kwargs):
         """embreex rays start at t = 0: trace the segment from o + t_min d over t_max - t_min."""

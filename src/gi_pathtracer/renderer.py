@@ -164,6 +164,7 @@ class RenderStats:
     camera_samples: int = 0
     rays: int = 0
     discarded: int = 0  # samples whose radiance was NaN, infinite or negative (counted as black)
+    intersect_seconds: float = 0.0  # thread-seconds inside ray queries (Embree + spheres)
 
     def line(self) -> str:
         s = max(self.seconds, 1e-9)
@@ -314,7 +315,9 @@ def render(
                 f.cancel()
             raise
     seconds = time.perf_counter() - t0
-    return finish(film, s, resume, seconds, tiler.ctx.accel.rays_traced, tiler.discarded, stop.is_set())
+    result = finish(film, s, resume, seconds, tiler.ctx.accel.rays_traced, tiler.discarded, stop.is_set())
+    result.stats.intersect_seconds = tiler.ctx.accel.seconds
+    return result
 
 
 class TileTracker:
