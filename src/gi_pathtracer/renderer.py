@@ -21,7 +21,6 @@ from typing import Callable
 
 import numpy as np
 
-from . import bsdfs
 from .camera import Camera
 from .errors import SceneError
 from .film import AOV_CHANNELS, Film, merge
@@ -398,12 +397,6 @@ class TileRenderer:
                                 ns_area_light=s.light_samples, direct_hemisphere_sample=s.hemisphere,
                                 accumulate_bounces=s.accumulate, rr=s.rr, mis=s.mis,
                                 znear=self.camera.znear, zfar=self.camera.zfar)
-        if s.max_depth > 0:
-            used = np.concatenate([self.ctx.scene.face_material, self.ctx.scene.sphere_material])
-            bad = bsdfs.unsupported_kinds(self.ctx.scene.materials, used)
-            if bad:
-                name, kind = bad[0]
-                raise SceneError(f"{scene.source}: material '{name}' uses the {kind} BSDF, which cannot be shaded")
         self.integrator = INTEGRATORS[s.integrator](self.ctx)
         self.pass_size, self.tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
         self.jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1

@@ -17,24 +17,11 @@ import numpy as np
 from ..scene.model import BSDFKind, MaterialTable
 from . import dielectric, diffuse, emission, microfacet, mirror
 
-#: Kinds the renderer can shade.
-SUPPORTED = tuple(BSDFKind)
-
 #: Kinds whose f does not depend on the directions (so callers may skip local frames).
 DIRECTION_INDEPENDENT = (BSDFKind.DIFFUSE, BSDFKind.EMISSION)
 
 #: Uniform numbers `sample_f` uses per sample (direction, plus glass's reflect/refract choice).
 SAMPLE_DIMS = 3
-
-
-def unsupported_kinds(materials: MaterialTable, used: np.ndarray) -> list[tuple[str, str]]:
-    """(material name, kind name) of materials in `used` whose BSDF cannot be shaded."""
-    out = []
-    for m in np.unique(used):
-        kind = BSDFKind(int(materials.kind[m]))
-        if kind not in SUPPORTED:
-            out.append((materials.names[m], kind.name.lower()))
-    return out
 
 
 def _groups(materials: MaterialTable, mat: np.ndarray):
