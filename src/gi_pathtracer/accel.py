@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .scene.model import Scene
-from .vec import dot
+from .vec import dot, scale
 
 _FAR = np.float32(1e37)  # embreex's "no limit"
 
@@ -78,6 +78,10 @@ class Accel:
         self.sphere_center = scene.sphere_center.astype(np.float64)
         self.sphere_radius = scene.sphere_radius.astype(np.float64)
         self.sphere_material = scene.sphere_material.astype(np.int32)
+        # float32 copies for the candidate test of all rays against all spheres (`_sphere_candidates`)
+        self._c32 = self.sphere_center.astype(np.float32)
+        self._cc = np.sum(self.sphere_center ** 2, axis=1).astype(np.float32)[:, None]
+        self._r2 = (self.sphere_radius ** 2).astype(np.float32)[:, None]
         lo, hi = scene.bounds()
         size = float(max(np.max(np.abs(lo)), np.max(np.abs(hi)), 1.0))
         #: Spawn/shadow offset, relative to the scene's coordinate magnitude (float32 safety).
@@ -133,45 +137,54 @@ class Accel:
             got = (tri >= 0) & (r["geomID"] >= 0)
             idx = np.nonzero(got)[0]
             if idx.size:
-                f = tri[idx]
-                t[idx] = r["tfar"][idx] + t_min[idx]
+                f = np.take(tri, idx)
+                t[idx] = np.take(r["tfar"], idx) + np.take(t_min, idx)
                 prim[idx] = f
-                ng[idx] = self.face_ng[f]
-                u = r["u"][idx][:, None]
-                w = r["v"][idx][:, None]
-                fv = self.faces[f]
-                interp = (1 - u - w) * self.vnormals[fv[:, 0]] + u * self.vnormals[fv[:, 1]] + w * self.vnormals[fv[:, 2]]
-                nrm = np.linalg.norm(interp, axis=1, keepdims=True)
-                ns[idx] = np.where(nrm > 1e-12, interp / np.maximum(nrm, 1e-30), ng[idx])
-                material[idx] = self.face_material[f]
+                face_ng = np.take(self.face_ng, f, axis=0)
+                ng[idx] = face_ng
+                u, w = np.take(r["u"], idx), np.take(r["v"], idx)
+                fv = np.take(self.faces, f, axis=0)
+                vn = self.vnormals
+                interp = (scale(np.take(vn, fv[:, 0], axis=0), 1 - u - w) + scale(np.take(vn, fv[:, 1], axis=0), u)
+                          + scale(np.take(vn, fv[:, 2], axis=0), w))
+                nrm = np.sqrt(dot(interp, interp))
+                good = nrm > 1e-12
+                shading = scale(interp, 1 / np.where(good, nrm, 1))
+                if not np.all(good):  # degenerate vertex normals: fall back to the face normal
+                    shading[~good] = face_ng[~good]
+                ns[idx] = shading
+                material[idx] = np.take(self.face_material, f)
 
         if self.sphere_radius.size and n:
             self._intersect_spheres(o, d, t_min, t_max, t, prim, ng, ns, material)
 
         hit = prim >= 0
-        p = o + np.where(hit, t, 0)[:, None].astype(np.float32) * d
+        p = o + scale(d, np.where(hit, t, 0).astype(np.float32))
         self._timed(start)
         return Hits(hit, t, p.astype(np.float32), ng, ns, material, prim)
 
-    def _sphere_roots(self, o: np.ndarray, d: np.ndarray, s: int, t_min: np.ndarray, t_max: np.ndarray) -> np.ndarray:
-        """Nearest root in [t_min, t_max] of each ray with sphere s (inf if none).
+    def _sphere_candidates(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """(S, N) bool: may ray n hit sphere s? A float32 discriminant test of every ray against
+        every sphere, cheap enough to run on all rays, that keeps borderline rays.
 
-        As in CS184: the nearer root if it is >= t_min, else the farther one. A float32
-        discriminant test over all rays rejects the (many) misses, keeping borderline rays;
-        the roots of the candidates are then solved in float64 with the stable formula.
+        It expands ``|o - c|^2`` and ``(o - c) . d`` so that the per-sphere work is two matrix
+        products (``C @ o.T``, ``C @ d.T``) instead of (N, 3) arithmetic per sphere. The expansion
+        cancels in float32, hence the tolerance: 1e-5 of the terms' size, far above their rounding.
         """
-        c32 = self.sphere_center[s].astype(np.float32)
-        oc = o - c32
-        b = oc[:, 0] * d[:, 0] + oc[:, 1] * d[:, 1] + oc[:, 2] * d[:, 2]
-        a = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
-        c = oc[:, 0] * oc[:, 0] + oc[:, 1] * oc[:, 1] + oc[:, 2] * oc[:, 2] - np.float32(self.sphere_radius[s] ** 2)
-        disc = b * b - a * c
-        cand = np.nonzero(disc >= -1e-4 * (b * b + np.abs(a * c)))[0]
-        out = np.full(o.shape[0], np.inf)
-        if cand.size == 0:
-            return out
-        oc64 = o[cand].astype(np.float64) - self.sphere_center[s]
-        d64 = d[cand].astype(np.float64)
+        od, oo, dd = dot(o, d), dot(o, o), dot(d, d)
+        b = od - self._c32 @ d.T  # (o - c) . d
+        c = oo - 2 * (self._c32 @ o.T) + (self._cc - self._r2)  # |o - c|^2 - r^2
+        disc = b * b - dd * c
+        return disc >= np.float32(-1e-5) * (b * b + dd * (oo + self._cc + self._r2))
+
+    def _sphere_roots(self, o: np.ndarray, d: np.ndarray, s: int, t_min: np.ndarray, t_max: np.ndarray) -> np.ndarray:
+        """Nearest root in [t_min, t_max] of each ray with sphere s (inf if none), in float64.
+
+        As in CS184: the nearer root if it is >= t_min, else the farther one. The rays given are
+        the candidates of `_sphere_candidates`; the roots use the numerically stable formula.
+        """
+        oc64 = o.astype(np.float64) - self.sphere_center[s]
+        d64 = d.astype(np.float64)
         a64 = np.einsum("ij,ij->i", d64, d64)
         b64 = np.einsum("ij,ij->i", oc64, d64)
         c64 = np.einsum("ij,ij->i", oc64, oc64) - self.sphere_radius[s] ** 2
@@ -185,22 +198,27 @@ class Accel:
             r2 = np.where(q != 0, c64 / q, r1)
         t0 = np.minimum(r1, r2)
         t1 = np.maximum(r1, r2)
-        lo = t_min[cand].astype(np.float64)
-        hi = t_max[cand].astype(np.float64)
+        lo = t_min.astype(np.float64)
+        hi = t_max.astype(np.float64)
         root = np.where(t0 >= lo, t0, t1)
-        out[cand] = np.where(ok & (root >= lo) & (root <= hi), root, np.inf)
-        return out
+        return np.where(ok & (root >= lo) & (root <= hi), root, np.inf)
 
     def _intersect_spheres(self, o, d, t_min, t_max, t, prim, ng, ns, material) -> None:
+        candidates = self._sphere_candidates(o, d)
         for s in range(self.sphere_radius.size):  # spheres are few; the ray loop is vectorized
-            root = self._sphere_roots(o, d, s, t_min, t_max)
-            closer = root < t
+            cand = np.nonzero(candidates[s])[0]
+            if cand.size == 0:
+                continue
+            root = self._sphere_roots(np.take(o, cand, axis=0), np.take(d, cand, axis=0), s,
+                                      np.take(t_min, cand), np.take(t_max, cand))
+            closer = root < np.take(t, cand)
             if not np.any(closer):
                 continue
-            idx = np.nonzero(closer)[0]
-            t[idx] = root[idx]
+            idx = cand[closer]
+            root = root[closer]
+            t[idx] = root
             prim[idx] = self.n_tri + s
-            pt = o[idx].astype(np.float64) + root[idx, None] * d[idx].astype(np.float64)
+            pt = np.take(o, idx, axis=0).astype(np.float64) + root[:, None] * np.take(d, idx, axis=0).astype(np.float64)
             nrm = ((pt - self.sphere_center[s]) / self.sphere_radius[s]).astype(np.float32)
             ng[idx] = nrm
             ns[idx] = nrm
@@ -222,25 +240,29 @@ class Accel:
         if self._embree is not None and n:
             blocked |= self._embree_query(o, d, t_min, t_max, query="OCCLUDED") != -1
         if self.sphere_radius.size and n:
+            candidates = self._sphere_candidates(o, d)
             for s in range(self.sphere_radius.size):
-                todo = ~blocked
-                if not np.any(todo):
-                    break
-                idx = np.nonzero(todo)[0]
-                root = self._sphere_roots(o[idx], d[idx], s, t_min[idx], t_max[idx])
+                idx = np.nonzero(candidates[s] & ~blocked)[0]
+                if idx.size == 0:
+                    continue
+                root = self._sphere_roots(np.take(o, idx, axis=0), np.take(d, idx, axis=0), s,
+                                          np.take(t_min, idx), np.take(t_max, idx))
                 blocked[idx[np.isfinite(root)]] = True
         self._timed(start)
         return blocked
 
     def _rays(self, origins, dirs, t_min, t_max):
-        """float32 contiguous rays and (N,) segment bounds; counts the rays."""
+        """float32 contiguous rays and (N,) segment bounds; counts the rays (those with a
+        non-empty segment: callers may pass placeholders with t_max < t_min)."""
         o = np.ascontiguousarray(origins, np.float32)
         d = np.ascontiguousarray(dirs, np.float32)
         n = o.shape[0]
+        t_min = np.broadcast_to(np.asarray(t_min, np.float32), (n,))
+        t_max = np.broadcast_to(np.asarray(t_max, np.float32), (n,))
+        traced = n if t_max.strides == (0,) and t_min.strides == (0,) else int(np.count_nonzero(t_max >= t_min))
         with self._count_lock:
-            self.rays_traced += n
-        return (o, d, np.broadcast_to(np.asarray(t_min, np.float32), (n,)),
-                np.broadcast_to(np.asarray(t_max, np.float32), (n,)))
+            self.rays_traced += traced
+        return o, d, t_min, t_max
 
     def _timed(self, start: float) -> None:
         with self._count_lock:
@@ -256,4 +278,4 @@ class Accel:
         """Origins for rays leaving surface points `p` along `w`: pushed off the surface along
         the geometric normal `ng`, to the side `w` points to."""
         side = np.where(dot(ng, w) >= 0, self.epsilon, -self.epsilon).astype(np.float32)
-        return (p + side[:, None] * ng).astype(np.float32)
+        return (p + scale(ng, side)).astype(np.float32, copy=False)

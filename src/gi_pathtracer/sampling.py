@@ -14,7 +14,7 @@ import enum
 
 import numpy as np
 
-from .vec import dot
+from .vec import affine, dot
 
 _M64 = (1 << 64) - 1
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -79,6 +79,23 @@ class Sampler:
                 out[:, k] = (_mix(h + np.uint64(k + 1) * _GOLDEN) >> _S40).astype(np.float32) * _INV24
         return out
 
+    def uniform_samples(self, path_id: np.ndarray, streams: np.ndarray, dims: int) -> np.ndarray:
+        """``uniform(repeat(path_id, n), tile(streams, k), dims)`` for k paths and n streams each:
+        (k n, dims) float32, path-major (row ``j n + s`` is path j's stream s).
+
+        The same numbers, but the per-path and per-stream halves of the hash are computed once
+        each (k and n values) and combined by broadcasting.
+        """
+        pid = np.asarray(path_id, dtype=np.uint64)
+        keys = np.asarray(streams, dtype=np.uint64)
+        with np.errstate(over="ignore"):
+            h_path = _mix(self._seed_key ^ (pid * _GOLDEN))
+            h = _mix((h_path[:, None] ^ (keys * _K2 + _GOLDEN)[None, :]).ravel())
+            out = np.empty((h.shape[0], dims), np.float32)
+            for k in range(dims):
+                out[:, k] = (_mix(h + np.uint64(k + 1) * _GOLDEN) >> _S40).astype(np.float32) * _INV24
+        return out
+
 
 # --------------------------------------------------------------------------------------------
 # warps (local shading frame: normal = +z)
@@ -117,7 +134,8 @@ def uniform_sphere(u: np.ndarray) -> np.ndarray:
 
 def uniform_parallelogram(center: np.ndarray, dim_x: np.ndarray, dim_y: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Uniform points ``center + (u0 - 1/2) dim_x + (u1 - 1/2) dim_y``; pdf 1/area."""
-    return (center + (u[:, 0:1] - 0.5) * dim_x + (u[:, 1:2] - 0.5) * dim_y).astype(np.float32)
+    corner = np.asarray(center, np.float64) - 0.5 * (np.asarray(dim_x, np.float64) + np.asarray(dim_y, np.float64))
+    return affine(u[:, :2], np.stack([dim_x, dim_y]), corner)
 
 
 def uniform_triangle(u: np.ndarray) -> np.ndarray:

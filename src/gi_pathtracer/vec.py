@@ -1,15 +1,54 @@
-"""Row-wise vector helpers for (N, 3) float32 batches (faster than einsum / linalg.norm)."""
+"""Row-wise vector helpers for (N, 3) float32 batches.
+
+NumPy is fast on same-shape arrays and on matrix products, but slow whenever an (N, 3) array is
+broadcast against an (N, 1) or (3,) operand (its inner loop then runs over 3 elements at a time:
+3-10x slower, measured in benchmarks/README.md). These helpers express the hot-path operations as
+matrix products or as one pass per column instead.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+_ONES3 = np.ones(3, np.float32)
+
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(N,) dot products of matching rows."""
-    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
+    return (a * b) @ _ONES3
+
+
+def channel_sum(a: np.ndarray) -> np.ndarray:
+    """(N,) sums of the three entries of each row (e.g. r + g + b)."""
+    return a @ _ONES3
 
 
 def norm(a: np.ndarray) -> np.ndarray:
     """(N,) Euclidean lengths of rows."""
     return np.sqrt(dot(a, a))
+
+
+def scale(a: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``a * s[:, None]``: rows of `a` (N, 3) times the scalars `s` (N,), one pass per column."""
+    out = np.empty(a.shape, np.result_type(a, s))
+    for c in range(3):
+        np.multiply(a[:, c], s, out=out[:, c])
+    return out
+
+
+def outer(s: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``s[:, None] * v``: the (N, 3) rows ``s_i v`` for scalars `s` (N,) and one vector `v` (3,)."""
+    out = np.empty((s.shape[0], 3), np.result_type(s, v))
+    for c in range(3):
+        np.multiply(s, v[c], out=out[:, c])
+    return out
+
+
+def affine(u: np.ndarray, axes: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """``origin + u @ axes``: points from coordinates `u` (N, k) along `axes` (k, 3), as one
+    matrix product (the origin rides along as a constant coordinate)."""
+    n, k = u.shape
+    aug = np.empty((n, k + 1), np.float32)
+    aug[:, :k] = u
+    aug[:, k] = 1
+    return aug @ np.vstack([axes, origin]).astype(np.float32)

@@ -16,7 +16,7 @@ from ..lights import LightSet
 from ..modes import Mode
 from ..sampling import Frame, Sampler, illum
 from ..scene.model import Scene
-from ..vec import dot, norm
+from ..vec import dot, scale
 
 
 @dataclass
@@ -111,14 +111,18 @@ def check_rr(rule: float | str) -> float | str:
 def shadow_ray(ctx: Context, p: np.ndarray, ng: np.ndarray, wi: np.ndarray, dist: np.ndarray):
     """Shadow rays from surface points toward light samples at distance `dist` along `wi`.
 
-    The origin is pushed off the surface (`Accel.spawn`); the ray stops `epsilon` short of a finite
-    light sample and is unbounded toward lights at infinity.
+    The origin is pushed off the surface (`Accel.spawn`). Toward a finite light sample x the ray
+    is ``o + t (x - o)``, unnormalised, so x is at t = 1 and the ray stops `epsilon` short of it
+    at ``t_max = 1 - epsilon / dist``; toward lights at infinity it is unbounded along wi.
     """
     o = ctx.accel.spawn(p, ng, wi)
     finite = np.isfinite(dist)
-    target = p + wi * np.where(finite, dist, 0)[:, None]
-    to = target - o
-    length = norm(to)
-    d = np.where(finite[:, None], to / np.maximum(length, 1e-30)[:, None], wi).astype(np.float32)
-    t_max = np.where(finite, length - ctx.accel.epsilon, np.inf).astype(np.float32)
-    return o, d, t_max
+    eps = ctx.accel.epsilon
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_max = np.where(finite, 1 - eps / dist, np.inf).astype(np.float32)
+    if not np.any(finite):
+        return o, wi, t_max
+    d = p + scale(wi, np.where(finite, dist, 0).astype(np.float32)) - o
+    if not np.all(finite):
+        d[~finite] = wi[~finite]
+    return o, d.astype(np.float32, copy=False), t_max

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import bsdfs
 from ..sampling import Purpose, UNIFORM_HEMISPHERE_PDF, stream_key, uniform_hemisphere
-from ..vec import dot
+from ..vec import channel_sum, dot, scale
 from .common import Context, continuation_probability, power_heuristic, shading_frame, shadow_ray, zero_bounce_radiance
 
 
@@ -59,7 +59,7 @@ class WavefrontIntegrator:
                 if lit.size:
                     L_direct = self.one_bounce_radiance(isect.take(lit), frame.take(lit), wo[lit], ng[lit],
                                                         pid[lit], bounce)
-                    np.add.at(L, live[lit], throughput[lit] * L_direct)
+                    L[live[lit]] += throughput[lit] * L_direct  # live paths are distinct: no add.at
 
             u = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.BSDF), bsdfs.SAMPLE_DIMS)
             w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo, u, exact=ctx.mode.physical)
@@ -93,7 +93,7 @@ class WavefrontIntegrator:
                 # MIS: the BSDF-sampled ray found light that light sampling could also have found.
                 nd = np.nonzero(~is_delta)[0]
                 Le = self.mis_emission(next_isect.take(nd), p_prev[nd], wi[nd], bsdf_pdf[nd])
-                np.add.at(L, live[nd], throughput[nd] * Le)
+                L[live[nd]] += throughput[nd] * Le
 
             if count_here and np.any(is_delta):
                 # After a delta bounce the next hit's emission (or the sky) is this path's light.
@@ -104,7 +104,7 @@ class WavefrontIntegrator:
                     Le[hit_dl] = self.zero_bounce_radiance(next_isect.take(dl[hit_dl]), wi[dl[hit_dl]])
                 if np.any(~hit_dl):
                     Le[~hit_dl] = ctx.lights.escaped(wi[dl[~hit_dl]])
-                np.add.at(L, live[dl], throughput[dl] * Le)
+                L[live[dl]] += throughput[dl] * Le
 
             cont = np.nonzero(next_isect.hit)[0]  # compaction: missed rays leave the wavefront
             live, isect, d, throughput = live[cont], next_isect.take(cont), wi[cont], throughput[cont]
@@ -168,34 +168,36 @@ class WavefrontIntegrator:
         """All lights x all their samples for all points; one `occluded` call for every shadow ray.
 
         A point's n samples of a light are contiguous, so per-point data is repeated (not
-        gathered) and per-point sums are reshapes.
+        gathered) and per-point sums are reshapes. Only samples that can contribute get a
+        shadow ray (often half of them do not: points facing away, lights seen from behind).
         """
         ctx = self.ctx
         k = len(isect)
         L_out = np.zeros((k, 3), np.float32)
-        pending = []  # (light's n, its weighted samples, index of its rays in the shadow batch)
+        pending = []  # (light's n, its weighted samples, wi, their shadow rays' samples, first ray)
         origins, dirs, t_maxs = [], [], []
         n_rays = 0
         for i in range(len(ctx.lights)):
             if not ctx.lights.emits(i):
                 continue
             n = ctx.lights.n_samples(i, ctx.ns_area_light)
-            sample = np.tile(np.arange(n), k)
-            u = ctx.sampler.uniform(np.repeat(pid, n), stream_key(bounce, Purpose.LIGHT, i * 65536 + sample),
-                                    ctx.lights.dims(i))
+            u = ctx.sampler.uniform_samples(pid, stream_key(bounce, Purpose.LIGHT, i * 65536 + np.arange(n)),
+                                            ctx.lights.dims(i))
             p = np.repeat(isect.p, n, axis=0)
             Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
             cos_theta = dot(wi, np.repeat(frame.z, n, axis=0))
-            valid = (cos_theta > 0) & (Li[:, 0] + Li[:, 1] + Li[:, 2] > 0) & (pdf > 0)  # CS184 skips wi.z < 0
-            weighted = Li * np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0)[:, None]
+            valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
+            if not np.any(valid):
+                continue
+            weighted = scale(Li, np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0).astype(np.float32))
             if ctx.mis and not ctx.lights.lights[i].is_delta:
                 rep = np.repeat(np.arange(k), n)
                 bsdf_pdf = bsdfs.pdf(ctx.scene.materials, isect.material[rep], wo[rep], frame.take(rep).to_local(wi))
-                weighted *= np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0)[:, None]
+                weighted = scale(weighted, np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0))
             idx = np.nonzero(valid)[0]
-            if idx.size == 0:
-                continue
-            o, dd, t_max = shadow_ray(ctx, p[idx], np.repeat(ng, n, axis=0)[idx], wi[idx], dist[idx])
+            point = idx // n  # sample idx belongs to point idx // n
+            o, dd, t_max = shadow_ray(ctx, np.take(p, idx, axis=0), np.take(ng, point, axis=0),
+                                      np.take(wi, idx, axis=0), np.take(dist, idx))
             origins.append(o)
             dirs.append(dd)
             t_maxs.append(t_max)
@@ -203,7 +205,10 @@ class WavefrontIntegrator:
             n_rays += idx.size
         if not pending:
             return L_out
-        blocked = ctx.accel.occluded(np.concatenate(origins), np.concatenate(dirs), np.concatenate(t_maxs))
+        if len(pending) == 1:  # the common case: one sampled light, nothing to concatenate
+            blocked = ctx.accel.occluded(origins[0], dirs[0], t_maxs[0])
+        else:
+            blocked = ctx.accel.occluded(np.concatenate(origins), np.concatenate(dirs), np.concatenate(t_maxs))
         for n, weighted, wi, idx, start in pending:
             weighted[idx[blocked[start:start + idx.size]]] = 0
             L_out += self._apply_f(isect, frame, wo, wi, weighted, n)
@@ -217,8 +222,16 @@ class WavefrontIntegrator:
         k = len(isect)
         mats = self.ctx.scene.materials
         if bsdfs.direction_independent(mats, isect.material):
-            return bsdfs.f(mats, isect.material, None, None) * weighted.reshape(k, n, 3).sum(axis=1)
+            return bsdfs.f(mats, isect.material, None, None) * per_point_sum(weighted, k, n)
         rep = np.repeat(np.arange(k), n)
         f = bsdfs.f(mats, isect.material[rep], wo[rep], frame.take(rep).to_local(wi), exact=self.ctx.mode.physical)
-        return (f * weighted).reshape(k, n, 3).sum(axis=1)
+        return per_point_sum(f * weighted, k, n)
 
+
+
+def per_point_sum(x: np.ndarray, k: int, n: int) -> np.ndarray:
+    """(k, 3) sums of the n contiguous rows of each of k points in `x` (k n, 3).
+
+    einsum, not ``reshape(k, n, 3).sum(axis=1)``, which NumPy runs 5x slower (benchmarks/README.md).
+    """
+    return np.einsum("knc->kc", x.reshape(k, n, 3))

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..vec import norm
-
 from ..sampling import uniform_parallelogram
+from ..vec import norm, outer, scale
 
 
 def sample_L(light, p: np.ndarray, u: np.ndarray, mode):
@@ -14,9 +13,9 @@ def sample_L(light, p: np.ndarray, u: np.ndarray, mode):
     q = uniform_parallelogram(light.position, light.dim_x, light.dim_y, u)
     d = q - p
     dist = norm(d).astype(np.float32)
-    wi = d / np.maximum(dist, np.float32(1e-30))[:, None]
+    wi = scale(d, 1 / np.maximum(dist, np.float32(1e-30)))
     cos_light = wi @ light.direction.astype(np.float32)
     pdf = mode.area_light_pdf(dist, cos_light, light.area)  # the CS184 pdf quirk lives in the mode
     lit = cos_light < 0  # one-sided: p must be on the side D points to
-    L = np.where(lit[:, None], light.color, 0).astype(np.float32)
-    return L, wi.astype(np.float32), dist, pdf
+    L = outer(lit.astype(np.float32), light.color.astype(np.float32))
+    return L, wi.astype(np.float32, copy=False), dist, pdf
