@@ -36,7 +36,7 @@ WORKER_MALLOC_TRIM = 1 << 30  # see render_distributed: glibc's trim threshold f
 
 def _render_tile_task(key: str, scene, settings, tile, state):
     """Runs on a Dask worker: the tile's passes from `state`; returns (tile, state, rays)."""
-    from .renderer import TileRenderer
+    from .renderer import TileRenderer, blas_single_threaded
 
     tiler = _WORKER_CACHE.get(key)
     if tiler is None:
@@ -44,7 +44,8 @@ def _render_tile_task(key: str, scene, settings, tile, state):
         tiler = _WORKER_CACHE[key] = TileRenderer(scene, settings)
     before = tiler.ctx.accel.rays_traced
     discarded_before = tiler.discarded
-    tiler.render_tile(tile, state)
+    with blas_single_threaded():  # a worker may run several tasks at once, like our threads
+        tiler.render_tile(tile, state)
     state.discarded = tiler.discarded - discarded_before
     return tile, state, tiler.ctx.accel.rays_traced - before
 

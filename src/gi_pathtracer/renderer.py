@@ -232,6 +232,19 @@ def make_camera(scene: Scene, s: RenderSettings) -> Camera:
     return Camera.cs184(scene, w, h, **lens)
 
 
+def blas_single_threaded():
+    """A context in which BLAS (OpenBLAS, MKL) runs on one thread.
+
+    The hot path uses small matrix products (row dots, the sphere test); we already run one tile
+    per core, and BLAS's own thread pool on top oversubscribes the cores and spins. Measured on 2
+    cores with the seed settings: 1 -> 2 tile threads went 102k -> 119k paths/s with BLAS's
+    threads, 109k -> 187k paths/s with BLAS on one thread.
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def render(
     scene: Scene,
     settings: RenderSettings | None = None,
@@ -298,7 +311,7 @@ def render(
     t0 = time.perf_counter()
     threads = s.threads or os.cpu_count() or 1
     tracker = TileTracker(film, s, len(tiles), progress)
-    with warnings.catch_warnings(), ThreadPoolExecutor(max_workers=threads) as pool:
+    with warnings.catch_warnings(), blas_single_threaded(), ThreadPoolExecutor(max_workers=threads) as pool:
         warnings.simplefilter("ignore", RuntimeWarning)  # 0/0 guarded by masks in the shaders
         pending = {pool.submit(run_tile, t) for t in tiles}
         try:
