@@ -1,15 +1,22 @@
-"""Benchmark suite, first part: ``python -m benchmarks [--scale 0.125] [--json out.json]``.
+"""gi_pathtracer's benchmark suite: ``python -m benchmarks [--scale S] [--quick] [--json FILE]``.
 
-Prints a table and writes JSON with, in one run on one machine:
+In one run on one machine it prints a table and writes JSON with:
 
-1. the limit: raw embreex throughput (INTERSECT and OCCLUDED, 1 and 2 threads) on incoherent rays
-   from the scene's own surfaces;
-2. gi_pathtracer on the seed command (CBspheres_lambertian layout, ``-l 16 -m 5 -r 480 360``) with
-   spp scaled by ``--scale`` (1 = the full ``-s 64``), and the ``-l 1`` path-tracing setting;
-3. Mitsuba 3 ``scalar_rgb`` on the same scene converted from our Scene, same view and depth.
+1. ``limit``: raw embreex throughput (INTERSECT and OCCLUDED, 1 and 2 threads) on the scene's
+   incoherent rays (`benchmarks.limit`);
+2. ``ours_l16`` / ``ours_l1``: gi_pathtracer on the seed command (``-t 2 -s 64 -l 16 -m 5 -r 480
+   360`` on CBspheres_lambertian, spp times ``--scale``) and with ``-l 1``; ``split``: the time
+   split (intersection / shading / sampling / bookkeeping) of the ``-l 16`` setting
+   (`benchmarks.ours`);
+3. ``mitsuba_scalar_rgb`` / ``mitsuba_llvm_ad_rgb``: Mitsuba 3 on the same scene converted from
+   our Scene, same resolution, spp and depth (max_depth = m + 1) (`benchmarks.peers`);
+4. ``quality``: RMSE against a high-spp reference vs time for both renderers in --physical mode,
+   and the ratio of their times to equal RMSE (`benchmarks.quality`);
+5. ``scaling``: time and peak memory vs resolution, spp, triangle count and threads
+   (`benchmarks.scaling`);
 
-The time split so far is ray queries (Embree + analytic spheres) vs everything else.
-Still to come (issue 6): a finer split, Mitsuba ``llvm_ad_rgb``, RMSE-vs-time curves, scaling.
+and ``targets``: the issue's targets, each with its measured value and whether it is met.
+Nothing here is a test: tests check behaviour, this measures speed.
 """
 
 from __future__ import annotations
@@ -17,97 +24,139 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import threading
+import platform
 import time
 
-import numpy as np
 
-import gi_pathtracer as gp
-from gi_pathtracer.camera import Camera
-from gi_pathtracer.integrators import make_context
-from gi_pathtracer.modes import CS184
-
-HERE = os.path.dirname(os.path.abspath(__file__))
-SCENE = os.path.join(HERE, "..", "scenes", "CBspheres_lambertian.dae")
-
-
-def embree_limit(scene, n: int = 1_000_000) -> dict:
-    """Mrays/s of bare embreex calls on incoherent rays leaving the scene's surfaces."""
-    ctx = make_context(scene, CS184)
-    cam = Camera.cs184(scene, 480, 360)
-    rng = np.random.default_rng(0)
-    o, d = cam.generate_rays(rng.integers(0, 480, n), rng.integers(0, 360, n), rng.uniform(size=(n, 2)))
-    hits = ctx.accel.intersect(o, d, cam.znear, cam.zfar)
-    p = hits.p[hits.hit]
-    w = rng.normal(size=p.shape).astype(np.float32)
-    w /= np.linalg.norm(w, axis=1, keepdims=True)
-    origins = ctx.accel.spawn(p, hits.ng[hits.hit], w)
-    emb = ctx.accel._embree
-    out = {}
-    for query in ("INTERSECT", "OCCLUDED"):
-        for threads in (1, 2):
-            chunks = np.array_split(np.arange(len(origins)), threads)
-
-            def work(idx, q=query):
-                kw = {"output": 1} if q == "INTERSECT" else {"query": "OCCLUDED"}
-                emb.run(origins[idx], w[idx], dists=np.full(len(idx), 1e37, np.float32), **kw)
-
-            t = time.perf_counter()
-            ts = [threading.Thread(target=work, args=(c,)) for c in chunks]
-            for x in ts:
-                x.start()
-            for x in ts:
-                x.join()
-            out[f"{query.lower()}_{threads}t_Mrays_s"] = len(origins) / (time.perf_counter() - t) / 1e6
-    return out
-
-
-def ours(scene, spp: int, light_samples: int) -> dict:
-    r = gp.render(scene, spp=spp, light_samples=light_samples, max_depth=5, resolution=(480, 360), threads=2,
-                  adaptive=(32, 0.0), seed=1)
-    threads = 2
-    return {"seconds": r.stats.seconds, "samples_per_s": r.stats.camera_samples / r.stats.seconds,
-            "Mrays_s": r.stats.rays / r.stats.seconds / 1e6, "rays": r.stats.rays,
-            # thread-seconds in ray queries over the thread-seconds available
-            "ray_query_share": r.stats.intersect_seconds / (threads * r.stats.seconds)}
-
-
-def mitsuba(scene, spp: int) -> dict:
-    try:
-        from gi_pathtracer.interop import mitsuba as gm
-    except ImportError:
-        return {"error": "mitsuba not installed (pip install mitsuba)"}
-    cam = Camera.cs184(scene, 480, 360)
-    t = time.perf_counter()
-    gm.render(scene, cam, max_depth=5, spp=spp, seed=1, variant="scalar_rgb")
-    return {"seconds": time.perf_counter() - t, "variant": "scalar_rgb", "mode": "physical"}
+def _fmt(v) -> str:
+    return f"{v:14.3f}" if isinstance(v, float) else f"{v!s:>14}"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scale", type=float, default=0.125, help="fraction of the seed command's 64 spp [0.125]")
-    ap.add_argument("--json", default="benchmark.json")
+    ap.add_argument("--scale", type=float, default=1.0,
+                    help="fraction of the seed command's 64 spp for parts 2 and 3 [1 = the full command]")
+    ap.add_argument("--quick", action="store_true", help="small sizes everywhere (a smoke run, not for figures)")
+    ap.add_argument("--json", default="benchmark.json", help="where to write the results [benchmark.json]")
+    ap.add_argument("--skip", default="", help="comma-separated parts to skip: limit,ours,split,mitsuba,quality,scaling")
     a = ap.parse_args()
+    skip = set(filter(None, a.skip.split(",")))
+
+    import gi_pathtracer as gp
+
+    from .common import SCENE
+    from .limit import embree_limit
+    from .ours import seed_command, time_split
+    from .peers import mitsuba
+    from .quality import equal_quality
+    from .scaling import scaling
+
+    scale = 1 / 32 if a.quick else a.scale
+    spp = max(1, round(64 * scale))
     scene = gp.load_scene(SCENE)
-    spp = max(1, round(64 * a.scale))
-    results = {"machine_cores": os.cpu_count(), "spp": spp, "scale": a.scale}
-    results["embree"] = embree_limit(scene)
-    results["ours_l16"] = ours(scene, spp, 16)
-    results["ours_l1"] = ours(scene, spp, 1)
-    results["mitsuba_scalar_rgb"] = mitsuba(scene, spp)
-    print(f"{'what':44s} {'figure':>14s}")
-    for k, v in results["embree"].items():
-        print(f"{'embree ' + k:44s} {v:14.2f}")
-    for k in ("ours_l16", "ours_l1"):
-        r = results[k]
-        print(f"{k + f' (-s {spp} -m 5 -t 2) seconds':44s} {r['seconds']:14.2f}")
-        print(f"{k + ' Mrays/s':44s} {r['Mrays_s']:14.2f}")
-        print(f"{k + ' share of time in ray queries':44s} {r['ray_query_share']:14.2f}")
-    m = results["mitsuba_scalar_rgb"]
-    print(f"{'mitsuba scalar_rgb (physical) seconds':44s} {m.get('seconds', float('nan')):14.2f}")
+    res: dict = {"machine": {"cores": os.cpu_count(), "cpu": platform.processor() or platform.machine(),
+                             "python": platform.python_version()},
+                 "spp": spp, "scale": scale, "quick": a.quick}
+    t0 = time.perf_counter()
+    if "limit" not in skip:
+        res["limit"] = embree_limit(scene, n=200_000 if a.quick else 1_000_000)
+    if "ours" not in skip:
+        res["ours_l16"] = seed_command(scene, spp, 16)
+        res["ours_l1"] = seed_command(scene, spp, 1)
+    if "split" not in skip:
+        res["split"] = time_split(scene, max(1, spp // 8), 16, every=16 if a.quick else 4)
+    if "mitsuba" not in skip:
+        for variant in ("scalar_rgb", "llvm_ad_rgb"):
+            r = mitsuba(variant, SCENE, [spp], 480, 360, 5, seed=1)
+            res[f"mitsuba_{variant}"] = r if "error" in r else r["runs"][0]
+    if "quality" not in skip:
+        res["quality"] = (equal_quality(80, 60, spp=(2, 8), ref_spp=256) if a.quick else equal_quality())
+    if "scaling" not in skip:
+        res["scaling"] = (scaling((96, 72), 1, (2_000, 20_000), quick=True) if a.quick else scaling())
+    res["targets"] = targets(res)
+    res["total_seconds"] = time.perf_counter() - t0
+    report(res)
     with open(a.json, "w") as fh:
-        json.dump(results, fh, indent=2)
+        json.dump(res, fh, indent=2)
     print(f"written {a.json}")
+
+
+def targets(res: dict) -> list[dict]:
+    """The issue's targets with the measured values (None where a part was skipped or failed)."""
+    def get(*keys):
+        d = res
+        for k in keys:
+            if not isinstance(d, dict) or k not in d:
+                return None
+            d = d[k]
+        return d
+
+    seed_s = get("ours_l16", "seconds")
+    full = res.get("scale") == 1.0
+    out = [
+        {"target": "seed command <= 62 s" + ("" if full else " (scaled: not the full command)"),
+         "value": seed_s, "met": (seed_s <= 62 * res["scale"]) if seed_s is not None else None},
+        {"target": ">= 60 % of thread time inside embreex (seed command)", "value": get("ours_l16", "embree_share"),
+         "met": (get("ours_l16", "embree_share") or 0) >= 0.6 if get("ours_l16") else None},
+        {"target": "1 -> 2 thread speedup >= 1.7", "value": get("scaling", "speedup_1_to_2_threads"),
+         "met": (get("scaling", "speedup_1_to_2_threads") or 0) >= 1.7 if get("scaling", "speedup_1_to_2_threads") else None},
+    ]
+    for variant, bound in (("llvm_ad_rgb", 2.0), ("scalar_rgb", 1.0)):
+        ratio = get("quality", variant, "time_ratio_ours_over_mitsuba")
+        cmp = "within 2x of" if bound == 2.0 else "faster than"
+        out.append({"target": f"time to equal RMSE {cmp} Mitsuba {variant}", "value": ratio,
+                    "met": (ratio <= bound if bound == 2.0 else ratio < bound) if ratio is not None else None})
+    tri_ratio, log_ratio = get("scaling", "triangle_time_ratio"), get("scaling", "log_triangle_ratio")
+    out.append({"target": "time at most logarithmic in triangles (t(1M)/t(10k) <= log(1M)/log(10k))",
+                "value": tri_ratio, "met": tri_ratio <= log_ratio if tri_ratio is not None else None})
+    return out
+
+
+def report(res: dict) -> None:
+    rows = [("machine", f"{res['machine']['cores']} cores")]
+    for k, v in res.get("limit", {}).items():
+        rows.append((f"embreex {k}", v))
+    for k, label in (("ours_l16", "-l 16"), ("ours_l1", "-l 1")):
+        if k in res:
+            r = res[k]
+            rows += [(f"ours {label} -s {res['spp']} -m 5 -t 2: seconds", r["seconds"]),
+                     (f"ours {label}: k samples/s", r["samples_per_s"] / 1e3), (f"ours {label}: Mrays/s", r["Mrays_s"]),
+                     (f"ours {label}: share in ray queries", r["ray_query_share"]),
+                     (f"ours {label}: share in embreex", r["embree_share"])]
+    if "split" in res:
+        for k in ("intersection", "sampling", "shading", "bookkeeping", "embree"):
+            rows.append((f"split (1 thread, -l 16): {k} share", res["split"][f"{k}_share"]))
+    for variant in ("scalar_rgb", "llvm_ad_rgb"):
+        r = res.get(f"mitsuba_{variant}")
+        if r is not None:
+            rows.append((f"mitsuba {variant} -s {res['spp']}: seconds", r.get("seconds", r.get("error"))))
+    q = res.get("quality")
+    if q:
+        for who in ("ours", "scalar_rgb", "llvm_ad_rgb"):
+            r = q.get(who, {})
+            for p in r.get("points", []):
+                rows.append((f"quality {who} {p['spp']} spp: seconds / RMSE", f"{p['seconds']:.2f} / {p['rmse']:.4f}"))
+            if "time_ratio_ours_over_mitsuba" in r:
+                rows.append((f"time to equal RMSE, ours / {who}", r["time_ratio_ours_over_mitsuba"]))
+            if "error" in r:
+                rows.append((f"quality {who}", r["error"]))
+    sc = res.get("scaling")
+    if sc:
+        for part in ("resolution", "spp", "threads", "triangles"):
+            for p in sc.get(part, []):
+                if "error" in p:
+                    rows.append((f"scaling {part}", p["error"]))
+                    continue
+                what = {"resolution": "x".join(map(str, p["resolution"])), "spp": f"{p['spp']} spp",
+                        "threads": f"{p['threads']} threads", "triangles": f"{p['triangles']} tris"}[part]
+                rows.append((f"scaling {what}: s / ns per path / MiB",
+                             f"{p['seconds']:.2f} / {p['ns_per_path']:.0f} / {p['peak_MiB']:.0f}"))
+    for t in res["targets"]:
+        v = t["value"]
+        rows.append((f"TARGET {t['target']}", f"{v:.3f} {'met' if t['met'] else 'NOT met'}" if v is not None else "n/a"))
+    width = max(len(r[0]) for r in rows)
+    for name, v in rows:
+        print(f"{name:{width}s} {_fmt(v) if not isinstance(v, str) else v:>14}")
 
 
 if __name__ == "__main__":

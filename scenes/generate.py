@@ -199,6 +199,27 @@ def main() -> None:
     doc.write("cbox_mesh.dae", "Cornell box with a 320-triangle icosphere mesh.")
 
 
+def dense_mesh_scene(filename: str, triangles: int) -> int:
+    """Write a Cornell box holding a wavy sphere of about `triangles` triangles (for the
+    benchmarks' triangle-count scaling; not stored in scenes/). Returns the mesh's triangle count."""
+    import trimesh
+
+    n = max(4, int(round(np.sqrt(triangles / 4))))  # trimesh's uv-sphere with count [n, n] has ~4 n^2 triangles
+    blob = trimesh.creation.uv_sphere(radius=1.0, count=[n, n])
+    v = np.asarray(blob.vertices, np.float64)
+    theta = np.arccos(np.clip(v[:, 2], -1, 1))
+    phi = np.arctan2(v[:, 1], v[:, 0])
+    v *= (1 + 0.08 * np.sin(8 * theta) * np.sin(8 * phi))[:, None]  # bumps: every triangle is distinct
+    doc = Doc()
+    cornell_box(doc)
+    m = np.eye(4)
+    m[:3, :3] *= 0.4
+    m[:3, 3] = (0.0, 0.45, -0.1)
+    doc.mesh("blob", v, np.asarray(blob.faces), doc.diffuse("yellow", (0.7, 0.6, 0.2)), m)
+    doc.write(filename, f"Cornell box with a {len(blob.faces)}-triangle wavy sphere (benchmark scene).")
+    return len(blob.faces)
+
+
 def more_scenes() -> None:
     doc = Doc()
     cornell_box(doc)

@@ -90,6 +90,8 @@ class Accel:
         self.rays_traced = 0
         #: Thread-seconds spent inside intersect/occluded (Embree + spheres), for the time split.
         self.seconds = 0.0
+        #: The part of `seconds` spent inside embreex's own calls.
+        self.embree_seconds = 0.0
         self._count_lock = threading.Lock()
         self._embree = None
         if self.n_tri:
@@ -272,7 +274,11 @@ class Accel:
         """embreex rays start at t = 0: trace the segment from o + t_min d over t_max - t_min."""
         shifted = np.ascontiguousarray(o + t_min[:, None] * d, np.float32) if np.any(t_min) else o
         dists = np.minimum(t_max - t_min, _FAR).astype(np.float32)  # a fresh array: embreex writes into it
-        return self._embree.run(shifted, d, dists=dists, **kwargs)
+        start = time.perf_counter()
+        out = self._embree.run(shifted, d, dists=dists, **kwargs)
+        with self._count_lock:
+            self.embree_seconds += time.perf_counter() - start
+        return out
 
     def spawn(self, p: np.ndarray, ng: np.ndarray, w: np.ndarray) -> np.ndarray:
         """Origins for rays leaving surface points `p` along `w`: pushed off the surface along

@@ -164,6 +164,7 @@ class RenderStats:
     rays: int = 0
     discarded: int = 0  # samples whose radiance was NaN, infinite or negative (counted as black)
     intersect_seconds: float = 0.0  # thread-seconds inside ray queries (Embree + spheres)
+    embree_seconds: float = 0.0  # the part of intersect_seconds inside embreex calls
 
     def line(self) -> str:
         s = max(self.seconds, 1e-9)
@@ -329,6 +330,7 @@ def render(
     seconds = time.perf_counter() - t0
     result = finish(film, s, resume, seconds, tiler.ctx.accel.rays_traced, tiler.discarded, stop.is_set())
     result.stats.intersect_seconds = tiler.ctx.accel.seconds
+    result.stats.embree_seconds = tiler.ctx.accel.embree_seconds
     return result
 
 

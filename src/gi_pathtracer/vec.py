@@ -2,7 +2,7 @@
 
 NumPy is fast on same-shape arrays and on matrix products, but slow whenever an (N, 3) array is
 broadcast against an (N, 1) or (3,) operand (its inner loop then runs over 3 elements at a time:
-3-10x slower, measured in benchmarks/README.md). These helpers express the hot-path operations as
+3-10x slower: ``python -m benchmarks.numpy_idioms``). These helpers express the hot-path operations as
 matrix products or as one pass per column instead.
 """
 

@@ -232,6 +232,6 @@ class WavefrontIntegrator:
 def per_point_sum(x: np.ndarray, k: int, n: int) -> np.ndarray:
     """(k, 3) sums of the n contiguous rows of each of k points in `x` (k n, 3).
 
-    einsum, not ``reshape(k, n, 3).sum(axis=1)``, which NumPy runs 5x slower (benchmarks/README.md).
+    einsum, not ``reshape(k, n, 3).sum(axis=1)``, which NumPy runs several times slower (benchmarks/numpy_idioms.py).
     """
     return np.einsum("knc->kc", x.reshape(k, n, 3))

@@ -1,0 +1,31 @@
+"""One render in a fresh process, for the scaling runs: prints its time, rays and peak memory.
+
+``python -m benchmarks.one SCENE SPP W H THREADS [LIGHT_SAMPLES] [MAX_DEPTH]``
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import sys
+
+
+def main() -> None:
+    scene_path, spp, w, h, threads = sys.argv[1], *map(int, sys.argv[2:6])
+    light_samples = int(sys.argv[6]) if len(sys.argv) > 6 else 16
+    max_depth = int(sys.argv[7]) if len(sys.argv) > 7 else 5
+    import gi_pathtracer as gp
+
+    from .common import camera
+
+    scene = gp.load_scene(scene_path)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    r = gp.render(scene, spp=spp, light_samples=light_samples, max_depth=max_depth, resolution=(w, h),
+                  camera=camera(scene, w, h), threads=threads, adaptive=(32, 0.0), seed=1)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    print(json.dumps({"seconds": r.stats.seconds, "rays": r.stats.rays, "samples": r.stats.camera_samples,
+                      "triangles": scene.n_triangles, "peak_MiB": peak / 1024, "loaded_MiB": before / 1024}))
+
+
+if __name__ == "__main__":
+    main()
