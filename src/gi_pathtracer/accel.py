@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .scene.model import Scene
-from .vec import dot, scale
+from .vec import dot, scale, take
 
 _FAR = np.float32(1e37)  # embreex's "no limit"
 
@@ -45,7 +45,10 @@ class Hits:
 
     def take(self, idx: np.ndarray) -> "Hits":
         """The hits of a subset of rays (index or mask)."""
-        return Hits(self.hit[idx], self.t[idx], self.p[idx], self.ng[idx], self.ns[idx], self.material[idx], self.prim[idx])
+        if not isinstance(idx, slice):
+            idx = np.asarray(idx)
+            idx = np.flatnonzero(idx) if idx.dtype == bool else idx
+        return Hits(*(take(a, idx) for a in (self.hit, self.t, self.p, self.ng, self.ns, self.material, self.prim)))
 
 
 def _normalize(v: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ import enum
 
 import numpy as np
 
-from .vec import affine, dot
+from .vec import affine, cross, dot, normalize, scale, take
 
 _M64 = (1 << 64) - 1
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -160,21 +160,21 @@ class Frame:
     __slots__ = ("x", "y", "z")
 
     def __init__(self, n: np.ndarray) -> None:
-        z = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), np.float32(1e-30))
+        z = normalize(np.asarray(n, np.float32))
         t = z.copy()
         smallest = np.argmin(np.abs(z), axis=1)
         t[np.arange(z.shape[0]), smallest] = 1.0
-        y = np.cross(t, z)
-        y /= np.maximum(np.linalg.norm(y, axis=1, keepdims=True), np.float32(1e-30))
-        x = np.cross(z, y)
-        self.x, self.y, self.z = x.astype(np.float32), y.astype(np.float32), z.astype(np.float32)
+        y = normalize(cross(t, z))
+        x = normalize(cross(z, y))
+        self.x, self.y, self.z = x.astype(np.float32, copy=False), y.astype(np.float32, copy=False), z
 
     def to_local(self, w: np.ndarray) -> np.ndarray:
-        return np.stack([np.einsum("ij,ij->i", w, self.x), np.einsum("ij,ij->i", w, self.y),
-                         np.einsum("ij,ij->i", w, self.z)], axis=1)
+        out = np.empty((w.shape[0], 3), np.float32)
+        out[:, 0], out[:, 1], out[:, 2] = dot(w, self.x), dot(w, self.y), dot(w, self.z)
+        return out
 
     def to_world(self, w: np.ndarray) -> np.ndarray:
-        return w[:, 0:1] * self.x + w[:, 1:2] * self.y + w[:, 2:3] * self.z
+        return scale(self.x, w[:, 0]) + scale(self.y, w[:, 1]) + scale(self.z, w[:, 2])
 
     def cos_theta(self, w_world: np.ndarray) -> np.ndarray:
         """cos(theta) = w . n of world directions (the local z coordinate)."""
@@ -183,7 +183,7 @@ class Frame:
     def take(self, idx: np.ndarray) -> "Frame":
         """The frames of a subset of points (index or mask)."""
         f = Frame.__new__(Frame)
-        f.x, f.y, f.z = self.x[idx], self.y[idx], self.z[idx]
+        f.x, f.y, f.z = take(self.x, idx), take(self.y, idx), take(self.z, idx)
         return f
 
     def repeat(self, n: int) -> "Frame":

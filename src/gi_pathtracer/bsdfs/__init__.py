@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..scene.model import BSDFKind, MaterialTable
+from ..vec import take
 from . import dielectric, diffuse, emission, microfacet, mirror
 
 #: Kinds whose f does not depend on the directions (so callers may skip local frames).
@@ -48,11 +49,14 @@ def direction_independent(materials: MaterialTable, mat: np.ndarray) -> bool:
 def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None,
       exact: bool = False) -> np.ndarray:
     """(N, 3) BSDF values f(wo, wi); wo, wi may be None if `direction_independent`."""
+    groups = list(_groups(materials, mat))
+    if len(groups) == 1 and groups[0][0] == BSDFKind.DIFFUSE:
+        return diffuse.f(take(materials.reflectance, mat), None, None)
     out = np.zeros((mat.shape[0], 3), np.float32)
-    for kind, idx in _groups(materials, mat):
+    for kind, idx in groups:
         m = mat[idx]
         if kind == BSDFKind.DIFFUSE:
-            out[idx] = diffuse.f(materials.reflectance[m], None, None)
+            out[idx] = diffuse.f(take(materials.reflectance, m), None, None)
         elif kind == BSDFKind.MICROFACET:
             out[idx] = microfacet.f(materials.alpha[m], materials.eta[m],
                                     materials.k[m], wo[idx], wi[idx], exact)
@@ -78,13 +82,16 @@ def sample_f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, u: np.nd
     carries the matching ``1 / |cos(wi)|`` so that ``f |cos| / pdf`` is the sample's weight.
     """
     n = mat.shape[0]
+    groups = list(_groups(materials, mat))
+    if len(groups) == 1 and groups[0][0] == BSDFKind.DIFFUSE:  # the common case: no scatter into the batch
+        return diffuse.sample_f(take(materials.reflectance, mat), wo, u[:, :2])
     wi = np.zeros((n, 3), np.float32)
     p = np.zeros(n, np.float32)
     val = np.zeros((n, 3), np.float32)
-    for kind, idx in _groups(materials, mat):
+    for kind, idx in groups:
         m = mat[idx]
         if kind == BSDFKind.DIFFUSE:
-            wi[idx], p[idx], val[idx] = diffuse.sample_f(materials.reflectance[m], wo[idx], u[idx, :2])
+            wi[idx], p[idx], val[idx] = diffuse.sample_f(take(materials.reflectance, m), wo[idx], u[idx, :2])
         elif kind == BSDFKind.EMISSION:
             wi[idx], p[idx], val[idx] = emission.sample_f(wo[idx], u[idx, :2])
         elif kind == BSDFKind.MIRROR:
@@ -108,4 +115,4 @@ def is_delta(materials: MaterialTable, mat: np.ndarray) -> np.ndarray:
 
 def Le(materials: MaterialTable, mat: np.ndarray, ng: np.ndarray, wo_world: np.ndarray) -> np.ndarray:
     """(N, 3) emitted radiance of the surfaces toward `wo_world` (zero for non-emitters)."""
-    return emission.Le(materials.emission[mat], materials.two_sided_emission[mat], ng, wo_world)
+    return emission.Le(take(materials.emission, mat), materials.two_sided_emission[mat], ng, wo_world)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..sampling import cosine_hemisphere
+from ..vec import dot, scale
 
 
 def f(wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
@@ -30,6 +31,5 @@ def Le(emission: np.ndarray, two_sided: np.ndarray, ng: np.ndarray, wo_world: np
     CGL `<emission>` (3-1) is the same in every direction and on both faces; one-sided emitters
     (area lights made geometry in --physical mode) emit only on the side their normal faces.
     """
-    front = np.einsum("ij,ij->i", ng, wo_world) > 0
-    on = two_sided | front
-    return np.where(on[:, None], emission, 0).astype(np.float32)
+    on = two_sided | (dot(ng, wo_world) > 0)
+    return scale(emission.astype(np.float32, copy=False), on.astype(np.float32))

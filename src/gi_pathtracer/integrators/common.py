@@ -60,7 +60,7 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Fra
         # files -- the CB walls are wound outward and only CS184's normal rule turns them inward.
         # Dielectrics keep their normal: it tells inside from outside.
         back = (dot(n, wo_world) < 0) & ~materials.is_refractive()[hits.material]
-        n = np.where(back[:, None], -n, n)
+        n = scale(n, np.where(back, np.float32(-1), np.float32(1)))
     frame = Frame(n)
     return frame, frame.to_local(wo_world), ng
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import bsdfs
 from ..sampling import Purpose, UNIFORM_HEMISPHERE_PDF, stream_key, uniform_hemisphere
-from ..vec import channel_sum, dot, scale
+from ..vec import channel_sum, dot, scale, take
 from .common import Context, continuation_probability, power_heuristic, shading_frame, shadow_ray, zero_bounce_radiance
 
 
@@ -38,7 +38,7 @@ class WavefrontIntegrator:
         # Live paths: indices into the batch, with their hit, incoming direction and throughput.
         live = np.nonzero(isect.hit)[0]
         isect = isect.take(live)
-        d = dirs[live]
+        d = take(dirs, live)
         if ctx.accumulate_bounces or m == 0:
             L[live] += self.zero_bounce_radiance(isect, d)
         throughput = np.ones((live.size, 3), np.float32)
@@ -57,15 +57,15 @@ class WavefrontIntegrator:
             if count_here:
                 lit = np.nonzero(~is_delta)[0]
                 if lit.size:
-                    L_direct = self.one_bounce_radiance(isect.take(lit), frame.take(lit), wo[lit], ng[lit],
+                    L_direct = self.one_bounce_radiance(isect.take(lit), frame.take(lit), take(wo, lit), take(ng, lit),
                                                         pid[lit], bounce)
-                    L[live[lit]] += throughput[lit] * L_direct  # live paths are distinct: no add.at
+                    L[live[lit]] += take(throughput, lit) * L_direct  # live paths are distinct: no add.at
 
             u = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.BSDF), bsdfs.SAMPLE_DIMS)
             w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo, u, exact=ctx.mode.physical)
             cos_theta = np.abs(w_in[:, 2])
             ok = (pdf > 0) & np.any(f > 0, axis=1)
-            weight = np.where(ok[:, None], f * (cos_theta / np.where(ok, pdf, 1))[:, None], 0).astype(np.float32)
+            weight = scale(f, np.where(ok, cos_theta / np.where(ok, pdf, 1), 0).astype(np.float32))
 
             # Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5).
             forced = ctx.forced_first_bounce and m > 1 and depth == m
@@ -82,18 +82,18 @@ class WavefrontIntegrator:
             keep = np.nonzero(survive)[0]
             if keep.size == 0:
                 break
-            wi = frame.take(keep).to_world(w_in[keep])
-            throughput = throughput[keep] * weight[keep] / p_continue[keep][:, None]
-            p_prev, bsdf_pdf = isect.p[keep], pdf[keep]
-            origin = ctx.accel.spawn(p_prev, ng[keep], wi)
+            wi = frame.take(keep).to_world(take(w_in, keep))
+            throughput = scale(take(throughput, keep) * take(weight, keep), 1 / p_continue[keep])
+            p_prev, bsdf_pdf = take(isect.p, keep), pdf[keep]
+            origin = ctx.accel.spawn(p_prev, take(ng, keep), wi)
             live, is_delta = live[keep], is_delta[keep]
             next_isect = ctx.accel.intersect(origin, wi)
 
             if count_here and ctx.mis and not np.all(is_delta):
                 # MIS: the BSDF-sampled ray found light that light sampling could also have found.
                 nd = np.nonzero(~is_delta)[0]
-                Le = self.mis_emission(next_isect.take(nd), p_prev[nd], wi[nd], bsdf_pdf[nd])
-                L[live[nd]] += throughput[nd] * Le
+                Le = self.mis_emission(next_isect.take(nd), take(p_prev, nd), take(wi, nd), bsdf_pdf[nd])
+                L[live[nd]] += take(throughput, nd) * Le
 
             if count_here and np.any(is_delta):
                 # After a delta bounce the next hit's emission (or the sky) is this path's light.
@@ -107,7 +107,7 @@ class WavefrontIntegrator:
                 L[live[dl]] += throughput[dl] * Le
 
             cont = np.nonzero(next_isect.hit)[0]  # compaction: missed rays leave the wavefront
-            live, isect, d, throughput = live[cont], next_isect.take(cont), wi[cont], throughput[cont]
+            live, isect, d, throughput = live[cont], next_isect.take(cont), take(wi, cont), take(throughput, cont)
         return L
 
     # ------------------------------------------------------------------------------------------
