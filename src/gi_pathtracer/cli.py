@@ -96,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     a("--camera", choices=("cs184", "file"), default="cs184",
       help="cs184 framing rules, or the COLLADA camera as written [cs184]")
     a("--seed", type=_int("--seed", 0), default=0, help="random seed [0]")
-    a("--batch", type=_int("--batch", 1), default=1 << 16, help="camera paths per wavefront batch [65536]")
+    a("--batch", type=_int("--batch", 0), default=0,
+      help="camera paths per wavefront batch; 0 = auto, about 2^20 rays per bounce [0]")
     a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
     a("--aov", default="", metavar="LIST", help="extra EXR channels: comma list of albedo,normal,depth,spp")
     a("--checkpoint", metavar="NPZ", help="save per-pixel sums here periodically, on interrupt and at the end")

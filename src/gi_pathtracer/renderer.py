@@ -1,8 +1,10 @@
 """The render driver: tiles, sample passes, adaptive stopping, threads, checkpoints, the result.
 
-The frame (or the ``region``) is cut into 32x32 tiles; one thread owns a tile and renders it in
+The frame (or the ``region``) is cut into tiles; one thread owns a tile and renders it in
 passes of ``adaptive[0]`` samples per pixel, each pass in wavefront batches of at most ``batch``
-camera paths. A path's random numbers are keyed by its pixel and sample index, and each pass is
+camera paths. Tiles are sized so that a pass fills about one batch (`tile_shape`), and the batch
+so that a bounce traces about 2^20 rays (`auto_batch`): NumPy's per-call overhead, which holds
+the GIL, is then small next to the work of each call, so threads scale. A path's random numbers are keyed by its pixel and sample index, and each pass is
 reduced per pixel in a fixed order, so the image is bit-identical for any thread count and batch
 size, and a run resumed from a checkpoint continues exactly where it stopped. Memory is the film
 (a few arrays of the image size) plus one batch, whatever the number of samples.
@@ -31,7 +33,9 @@ from .modes import get_mode
 from .sampling import Purpose, illum, stream_key
 from .scene.model import Scene
 
-TILE = 32
+TILE = 32  # the smallest tile side
+MAX_TILE = 256
+RAYS_PER_BATCH = 1 << 20  # auto batch: rays per bounce of one batch (measured: benchmarks, README)
 PIXEL_STRIDE = 1 << 24  # path id = pixel index x PIXEL_STRIDE + sample index
 MAX_SPP = PIXEL_STRIDE
 
@@ -62,7 +66,7 @@ class RenderSettings:
     focal_distance: float = 4.7  # -d
     region: tuple[int, int, int, int] | None = None  # -p X Y DX DY (Y from the bottom)
     adaptive: tuple[int, float] = (32, 0.05)  # -a BATCH TOL; TOL 0 or BATCH > spp turns it off
-    batch: int = 1 << 16  # camera paths per wavefront batch
+    batch: int = 0  # camera paths per wavefront batch; 0 = auto (`auto_batch`)
     aovs: tuple[str, ...] = ()  # any of "albedo", "normal", "depth", "spp"
     envmap: "str | EnvironmentMap | None" = None  # -e: an environment map (path or loaded map)
     checkpoint: str | None = None  # write the film here periodically and at the end
@@ -79,7 +83,7 @@ class RenderSettings:
         need_int("light samples (-l)", self.light_samples, 1, 65535)
         need_int("max depth (-m)", self.max_depth, 0, 10000)
         need_int("threads (-t)", self.threads, 0, 4096)
-        need_int("batch", self.batch, 1)
+        need_int("batch", self.batch, 0)
         need_int("seed", self.seed, 0)
         w, h = self.resolution
         need_int("width (-r)", w, 1, 65536)
@@ -397,6 +401,36 @@ class TileState:
             film.aov_sums[k][py, px] = v
 
 
+def auto_batch(ctx) -> int:
+    """Camera paths per batch such that one bounce traces about `RAYS_PER_BATCH` rays (a bounce
+    ray plus each light's shadow rays per path), between 2^14 and 2^18 paths.
+
+    Measured on the seed scene (2 threads): at ``-l 1`` 393k paths/s with 16k-path passes,
+    971k with 262k-path batches; at ``-l 16`` batches past ~64k paths gain nothing but memory.
+    """
+    lights = ctx.lights
+    if ctx.direct_hemisphere_sample:
+        per_vertex = ctx.mode.hemisphere_sample_count(len(lights), ctx.ns_area_light)
+    else:
+        per_vertex = sum(lights.n_samples(i, ctx.ns_area_light) for i in range(len(lights)) if lights.emits(i))
+    paths = RAYS_PER_BATCH // (1 + per_vertex)
+    return int(min(1 << 18, max(1 << 14, 1 << (paths.bit_length() - 1))))  # a power of two
+
+
+def tile_shape(size: tuple[int, int], pass_size: int, batch: int, min_tiles: int = 8) -> tuple[int, int]:
+    """(width, height) of the tiles: the largest of 32x32, 64x32, 64x64, ... 256x256 whose pass
+    (pixels x `pass_size` paths) fits in one `batch`, keeping at least `min_tiles` tiles so
+    that threads (and Dask workers) share the work evenly. Tiles never change the image."""
+    w, h = size
+    tw = th = TILE
+    while tw < MAX_TILE or th < MAX_TILE:
+        nw, nh = (tw * 2, th) if tw == th else (tw, th * 2)
+        if nw * nh * pass_size > batch or math.ceil(w / nw) * math.ceil(h / nh) < min_tiles:
+            break
+        tw, th = nw, nh
+    return tw, th
+
+
 class TileRenderer:
     """Everything needed to render tiles of one render: camera, integrator, pass rules.
 
@@ -414,17 +448,21 @@ class TileRenderer:
                                 znear=self.camera.znear, zfar=self.camera.zfar)
         self.integrator = INTEGRATORS[s.integrator](self.ctx)
         self.pass_size, self.tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
+        self.batch = s.batch or auto_batch(self.ctx)
+        w, h = s.resolution
+        self.tile = tile_shape(s.region[2:] if s.region else (w, h), self.pass_size, self.batch)
         self.jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
         self.aov_names = [a for a in s.aovs if a != "spp"]
         self.discarded = 0
         self._lock = threading.Lock()
 
     def tiles(self) -> list[tuple[int, int, int, int]]:
-        """32 x 32 tiles (x, y, width, height) covering the frame or the region."""
+        """Tiles (x, y, width, height) of `tile` shape covering the frame or the region."""
         w, h = self.settings.resolution
         x0, y0, dx, dy = self.settings.region if self.settings.region else (0, 0, w, h)
-        return [(tx, ty, min(TILE, x0 + dx - tx), min(TILE, y0 + dy - ty))
-                for ty in range(y0, y0 + dy, TILE) for tx in range(x0, x0 + dx, TILE)]
+        tw, th = self.tile
+        return [(tx, ty, min(tw, x0 + dx - tx), min(th, y0 + dy - ty))
+                for ty in range(y0, y0 + dy, th) for tx in range(x0, x0 + dx, tw)]
 
     @staticmethod
     def pixels(tile) -> tuple[np.ndarray, np.ndarray]:
@@ -467,8 +505,8 @@ class TileRenderer:
             pid = gid[owner] + (n[owner] + within).astype(np.uint64)  # sample indices continue from n
             L = np.empty((owner.size, 3), np.float32)
             extra = {k: np.empty((owner.size, AOV_CHANNELS[k]), np.float32) for k in self.aov_names}
-            for b0 in range(0, owner.size, s.batch):
-                sl = slice(b0, b0 + s.batch)
+            for b0 in range(0, owner.size, self.batch):
+                sl = slice(b0, b0 + self.batch)
                 L[sl], e = self.trace(px[owner[sl]], py[owner[sl]], pid[sl])
                 for k in self.aov_names:
                     extra[k][sl] = e[k]
