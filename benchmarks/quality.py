@@ -8,7 +8,9 @@ its own; our agreement with Mitsuba in expectation is a test (tests/test_gi.py).
 
 For Monte Carlo, ``RMSE^2 x time`` tends to a constant (the inverse efficiency) as spp grows, so
 the time to reach any RMSE r is ``c / r^2``: the ratio of two renderers' constants is the ratio
-of their times to equal RMSE. We fit c on the two highest-spp runs of each renderer.
+of their times to equal RMSE. We fit c on the two highest-spp runs of each renderer (64 and 256
+spp by default), where fixed per-render costs matter least; the reference's own noise (4096 spp)
+adds at most 1/16 to the MSE of a 256-spp image, alike for both renderers.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def efficiency(points: list[dict]) -> float:
     return float(np.mean([p["rmse"] ** 2 * p["seconds"] for p in top]))
 
 
-def equal_quality(width: int = 160, height: int = 120, max_depth: int = 5, spp=(4, 16, 64),
+def equal_quality(width: int = 160, height: int = 120, max_depth: int = 5, spp=(4, 16, 64, 256),
                   ref_spp: int = 4096, threads: int = 2) -> dict:
     import gi_pathtracer as gp
 

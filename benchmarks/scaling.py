@@ -36,7 +36,10 @@ def scaling(base_res=(240, 180), base_spp: int = 4, triangles=(10_000, 100_000, 
     res_list = [(w // 2, h // 2), (w, h), (w * 2, h * 2)] if not quick else [(w // 2, h // 2), (w, h)]
     out["resolution"] = [_point(SCENE, base_spp, rw, rh, 2) for rw, rh in res_list]
     out["spp"] = [_point(SCENE, s, w, h, 2) for s in ((1, 4, 16) if not quick else (1, 4))]
-    out["threads"] = [_point(SCENE, base_spp, w, h, t) for t in (1, 2)]
+    # threads on the seed settings at 480 x 360 (at 8 spp: big enough that start-up and the last
+    # tile's tail do not hide the scaling)
+    tw, th, ts = (w, h, base_spp) if quick else (480, 360, 8)
+    out["threads"] = [_point(SCENE, ts, tw, th, t) for t in (1, 2)]
     gen = _generate()
     with tempfile.TemporaryDirectory() as tmp:
         pts = []
@@ -45,6 +48,14 @@ def scaling(base_res=(240, 180), base_spp: int = 4, triangles=(10_000, 100_000, 
             gen.dense_mesh_scene(path, n)
             pts.append(_point(path, base_spp, w, h, 2))
         out["triangles"] = pts
+    for part in ("resolution", "spp"):
+        pts = [p for p in out[part] if "error" not in p]
+        # marginal thread-free cost of one more camera path between consecutive points: constant
+        # if time is linear in pixels x spp (the first point also carries the start-up)
+        out[f"{part}_marginal_us_per_path"] = [
+            (b["seconds"] - a["seconds"]) / (b["spp"] * b["resolution"][0] * b["resolution"][1]
+                                             - a["spp"] * a["resolution"][0] * a["resolution"][1]) * 1e6
+            for a, b in zip(pts, pts[1:])]
     t = out["threads"]
     if all("error" not in p for p in t):
         out["speedup_1_to_2_threads"] = t[0]["seconds"] / t[1]["seconds"]

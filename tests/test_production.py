@@ -36,6 +36,32 @@ def test_same_seed_is_bit_identical_for_any_threads_and_batch(cbox):
     assert not np.array_equal(a.image, d.image)
 
 
+def test_tiling_never_changes_the_image(cbox):
+    from gi_pathtracer.renderer import RenderSettings, TileRenderer
+
+    kw = dict(resolution=(256, 192), max_depth=2, light_samples=2, spp=8, seed=3, adaptive=(4, 0.05))
+    big, small = (TileRenderer(cbox, RenderSettings(batch=b, **kw).validate()) for b in (0, 1000))
+    assert big.tile == (64, 64) and small.tile == (32, 32)  # auto batch: a pass of a tile fills it
+    a = gp.render(cbox, threads=2, batch=0, **kw)
+    b = gp.render(cbox, threads=2, batch=1000, **kw)
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.counts, b.counts)
+
+
+def test_tile_shape_and_auto_batch_rules(cbox):
+    from gi_pathtracer.renderer import RenderSettings, TileRenderer, tile_shape
+
+    # the largest tile whose pass fits the batch, keeping at least 8 tiles
+    assert tile_shape((480, 360), 32, 32768) == (32, 32)
+    assert tile_shape((480, 360), 32, 65536) == (64, 32)
+    assert tile_shape((480, 360), 1, 1 << 18) == (128, 128)  # 256 x 128 would leave 6 tiles
+    assert tile_shape((4000, 3000), 1, 1 << 18) == (256, 256)
+    assert tile_shape((64, 48), 1, 1 << 18) == (32, 32)
+    # about 2^20 rays per bounce: a bounce ray plus -l shadow rays per path (one area light here)
+    for l, paths in ((1, 1 << 18), (16, 1 << 15), (64, 1 << 14), (1000, 1 << 14)):
+        tr = TileRenderer(cbox, RenderSettings(light_samples=l, resolution=(480, 360)).validate())
+        assert tr.batch == paths, l
+
+
 def pixel_se(result) -> tuple[float, float]:
     """Mean illuminance of an image and its standard error, from the film's per-pixel sums."""
     f = result.film

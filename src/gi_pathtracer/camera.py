@@ -17,6 +17,7 @@ import numpy as np
 
 from .errors import SceneError
 from .scene.model import CameraInfo, Scene
+from .vec import normalize
 
 CS184_SCREEN = (800, 600)  # the first configuration of every CS184 run (section 3.2)
 
@@ -145,8 +146,7 @@ class Camera:
             origins = self.position + lens @ self.c2w.T
         else:
             origins = np.broadcast_to(self.position, (n, 3))
-        d = d_cam @ self.c2w.T
-        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        d = normalize(d_cam @ self.c2w.T)
         return np.ascontiguousarray(origins, np.float32), d.astype(np.float32)
 
 

@@ -14,7 +14,7 @@ import enum
 
 import numpy as np
 
-from .vec import affine, cross, dot, normalize, scale, take
+from .vec import affine, dot, normalize, scale, take
 
 _M64 = (1 << 64) - 1
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -153,20 +153,25 @@ def uniform_triangle(u: np.ndarray) -> np.ndarray:
 class Frame:
     """Orthonormal frames (x, y, z) for a batch of normals; z is the normal.
 
-    Built as CS184 does: copy n, set its smallest-magnitude component to 1, ``y = normalize(t x z)``,
-    ``x = normalize(z x y)``. Any orthonormal frame gives the same distributions.
+    Built with the branchless construction of Duff et al., "Building an Orthonormal Basis,
+    Revisited" (JCGT 2017): a handful of per-component operations, no cross products. CS184 builds
+    a different (equally valid) frame; any orthonormal frame gives the same distributions, since
+    every BSDF here is isotropic about the normal.
     """
 
     __slots__ = ("x", "y", "z")
 
     def __init__(self, n: np.ndarray) -> None:
         z = normalize(np.asarray(n, np.float32))
-        t = z.copy()
-        smallest = np.argmin(np.abs(z), axis=1)
-        t[np.arange(z.shape[0]), smallest] = 1.0
-        y = normalize(cross(t, z))
-        x = normalize(cross(z, y))
-        self.x, self.y, self.z = x.astype(np.float32, copy=False), y.astype(np.float32, copy=False), z
+        nx, ny, nz = z[:, 0], z[:, 1], z[:, 2]
+        sign = np.where(nz >= 0, np.float32(1), np.float32(-1))
+        a = -1 / (sign + nz)
+        b = nx * ny * a
+        x = np.empty_like(z)
+        y = np.empty_like(z)
+        x[:, 0], x[:, 1], x[:, 2] = 1 + sign * nx * nx * a, sign * b, -sign * nx
+        y[:, 0], y[:, 1], y[:, 2] = b, sign + ny * ny * a, -ny
+        self.x, self.y, self.z = x, y, z
 
     def to_local(self, w: np.ndarray) -> np.ndarray:
         out = np.empty((w.shape[0], 3), np.float32)

@@ -118,14 +118,16 @@ class WavefrontIntegrator:
         n = len(hit)
         Le = np.zeros((n, 3), np.float32)
         h = np.nonzero(hit.hit)[0]
+        light = ctx.lights.prim_light[hit.prim[h]]
+        h, light = h[light >= 0], light[light >= 0]  # only a light's own geometry emits (physical mode)
         if h.size:
-            emitted = zero_bounce_radiance(ctx, hit.take(h), wi[h])
-            light = ctx.lights.prim_light[hit.prim[h]]
-            for i in np.unique(light[light >= 0]):
+            emitted = zero_bounce_radiance(ctx, hit.take(h), take(wi, h))
+            for i in np.unique(light):
                 sel = np.nonzero(light == i)[0]
-                p_light = ctx.lights.pdf_hit(int(i), p_prev[h[sel]], hit.p[h[sel]], hit.ng[h[sel]], wi[h[sel]])
-                w = power_heuristic(1, bsdf_pdf[h[sel]], ctx.lights.n_samples(int(i), ctx.ns_area_light), p_light)
-                Le[h[sel]] = emitted[sel] * w[:, None]
+                hs = h[sel]
+                p_light = ctx.lights.pdf_hit(int(i), take(p_prev, hs), take(hit.p, hs), take(hit.ng, hs), take(wi, hs))
+                w = power_heuristic(1, bsdf_pdf[hs], ctx.lights.n_samples(int(i), ctx.ns_area_light), p_light)
+                Le[hs] = scale(take(emitted, sel), w)
         miss = np.nonzero(~hit.hit)[0]
         if miss.size:
             for i, radiance in ctx.lights.escaped_by_light(wi[miss]):
@@ -191,8 +193,12 @@ class WavefrontIntegrator:
                 continue
             weighted = scale(Li, np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0).astype(np.float32))
             if ctx.mis and not ctx.lights.lights[i].is_delta:
-                rep = np.repeat(np.arange(k), n)
-                bsdf_pdf = bsdfs.pdf(ctx.scene.materials, isect.material[rep], wo[rep], frame.take(rep).to_local(wi))
+                if n == 1:
+                    bsdf_pdf = bsdfs.pdf(ctx.scene.materials, isect.material, wo, frame.to_local(wi))
+                else:
+                    rep = np.repeat(np.arange(k), n)
+                    bsdf_pdf = bsdfs.pdf(ctx.scene.materials, isect.material[rep], take(wo, rep),
+                                         frame.repeat(n).to_local(wi))
                 weighted = scale(weighted, np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0))
             idx = np.nonzero(valid)[0]
             point = idx // n  # sample idx belongs to point idx // n
@@ -223,8 +229,12 @@ class WavefrontIntegrator:
         mats = self.ctx.scene.materials
         if bsdfs.direction_independent(mats, isect.material):
             return bsdfs.f(mats, isect.material, None, None) * per_point_sum(weighted, k, n)
-        rep = np.repeat(np.arange(k), n)
-        f = bsdfs.f(mats, isect.material[rep], wo[rep], frame.take(rep).to_local(wi), exact=self.ctx.mode.physical)
+        if n == 1:
+            f = bsdfs.f(mats, isect.material, wo, frame.to_local(wi), exact=self.ctx.mode.physical)
+        else:
+            rep = np.repeat(np.arange(k), n)
+            f = bsdfs.f(mats, isect.material[rep], take(wo, rep), frame.repeat(n).to_local(wi),
+                        exact=self.ctx.mode.physical)
         return per_point_sum(f * weighted, k, n)
 
 
@@ -234,4 +244,6 @@ def per_point_sum(x: np.ndarray, k: int, n: int) -> np.ndarray:
 
     einsum, not ``reshape(k, n, 3).sum(axis=1)``, which NumPy runs several times slower (benchmarks/numpy_idioms.py).
     """
+    if n == 1:
+        return x
     return np.einsum("knc->kc", x.reshape(k, n, 3))

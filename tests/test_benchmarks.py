@@ -1,0 +1,62 @@
+"""The benchmark suite runs end to end (its --quick smoke mode) and reports every part.
+
+This checks behaviour, not speed: the figures themselves are only read by people.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    pytest.importorskip("pyinstrument")
+    out = tmp_path_factory.mktemp("bench") / "bench.json"
+    run = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--json", str(out)], cwd=ROOT,
+                         capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return json.loads(out.read_text()), run.stdout
+
+
+def test_every_part_is_reported(report):
+    res, text = report
+    assert {"limit", "ours_l16", "ours_l1", "split", "mitsuba_scalar_rgb", "mitsuba_llvm_ad_rgb", "quality",
+            "scaling", "targets"} <= set(res)
+    for k in ("intersect_1t_Mrays_s", "occluded_2t_Mrays_s"):
+        assert res["limit"][k] > 0
+    for k in ("ours_l16", "ours_l1"):
+        assert res[k]["rays"] > 0 and 0 < res[k]["embree_share"] <= res[k]["ray_query_share"] < 1
+    assert res["ours_l16"]["rays"] > res["ours_l1"]["rays"]  # 16 shadow rays per vertex instead of 1
+    assert "TARGET" in text and "written" in text
+
+
+def test_time_split_covers_the_profile(report):
+    split = report[0]["split"]
+    shares = [split[f"{k}_share"] for k in ("intersection", "sampling", "shading", "bookkeeping")]
+    assert abs(sum(shares) - 1) < 1e-9 and all(s > 0 for s in shares)
+    assert 0 < split["embree_share"] < split["intersection_share"]
+
+
+def test_peers_run_or_say_why_not(report):
+    res = report[0]
+    assert res["mitsuba_scalar_rgb"]["seconds"] > 0
+    llvm = res["mitsuba_llvm_ad_rgb"]
+    assert llvm.get("seconds", 0) > 0 or "libLLVM" in llvm.get("error", "") or "exit" in llvm.get("error", "")
+
+
+def test_quality_and_scaling_figures(report):
+    q, sc = report[0]["quality"], report[0]["scaling"]
+    pts = q["ours"]["points"]
+    assert pts[-1]["rmse"] < pts[0]["rmse"]  # more samples, less error
+    assert q["scalar_rgb"]["time_ratio_ours_over_mitsuba"] > 0
+    for part in ("resolution", "spp", "threads", "triangles"):
+        assert sc[part] and all(p["seconds"] > 0 and p["peak_MiB"] > 0 for p in sc[part]), part
+    assert sc["triangles"][-1]["triangles"] > sc["triangles"][0]["triangles"]
+    assert {t["target"].split(" ")[0] for t in report[0]["targets"]} >= {"seed", "time", "1"}
