@@ -70,7 +70,8 @@ def main() -> None:
             r = mitsuba(variant, SCENE, [spp], 480, 360, 5, seed=1)
             res[f"mitsuba_{variant}"] = r if "error" in r else r["runs"][0]
     if "quality" not in skip:
-        res["quality"] = (equal_quality(80, 60, spp=(2, 8), ref_spp=256) if a.quick else equal_quality())
+        res["quality"] = (equal_quality(80, 60, spp=(2, 8), ref_spp=256, fit_spp=8, repeats=2) if a.quick
+                          else equal_quality())
     if "scaling" not in skip:
         res["scaling"] = (scaling((96, 72), 1, (2_000, 20_000), quick=True) if a.quick else scaling())
     res["targets"] = targets(res)

@@ -6,11 +6,13 @@ vertex, combined by the power heuristic, as Mitsuba's ``path`` integrator does).
 is Mitsuba's own high-spp image (``llvm_ad_rgb`` if it runs, else ``scalar_rgb``) with a seed of
 its own; our agreement with Mitsuba in expectation is a test (tests/test_gi.py).
 
-For Monte Carlo, ``RMSE^2 x time`` tends to a constant (the inverse efficiency) as spp grows, so
+For Monte Carlo, ``MSE x time`` tends to a constant c (the inverse efficiency) as spp grows, so
 the time to reach any RMSE r is ``c / r^2``: the ratio of two renderers' constants is the ratio
-of their times to equal RMSE. We fit c on the two highest-spp runs of each renderer (64 and 256
-spp by default), where fixed per-render costs matter least; the reference's own noise (4096 spp)
-adds at most 1/16 to the MSE of a 256-spp image, alike for both renderers.
+of their times to equal RMSE. Per-pixel errors here are heavy-tailed (a bright lamp, many
+bounces): one render's MSE moves by +-25 % with the seed, so c is the mean of ``MSE x time`` over
+`repeats` renders at `fit_spp` with different seeds, for each renderer. The reference's own noise
+(4096 spp) adds about 3 % to the MSE of a 128-spp image, alike for both. The RMSE-vs-time curve
+(one render per spp) is reported alongside.
 """
 
 from __future__ import annotations
@@ -29,18 +31,18 @@ def rmse(img: np.ndarray, ref: np.ndarray) -> float:
 
 
 def efficiency(points: list[dict]) -> float:
-    """``RMSE^2 x seconds`` fitted on the two highest-spp points."""
-    top = sorted(points, key=lambda p: p["spp"])[-2:]
-    return float(np.mean([p["rmse"] ** 2 * p["seconds"] for p in top]))
+    """Mean of ``RMSE^2 x seconds`` over renders at the same spp."""
+    return float(np.mean([p["rmse"] ** 2 * p["seconds"] for p in points]))
 
 
 def equal_quality(width: int = 160, height: int = 120, max_depth: int = 5, spp=(4, 16, 64, 256),
-                  ref_spp: int = 4096, threads: int = 2) -> dict:
+                  ref_spp: int = 4096, fit_spp: int = 128, repeats: int = 4, threads: int = 2) -> dict:
     import gi_pathtracer as gp
 
     scene = gp.load_scene(SCENE)
     cam = camera(scene, width, height)
-    out: dict = {"resolution": [width, height], "max_depth": max_depth, "ref_spp": ref_spp}
+    out: dict = {"resolution": [width, height], "max_depth": max_depth, "ref_spp": ref_spp, "fit_spp": fit_spp,
+                 "repeats": repeats}
     with tempfile.TemporaryDirectory() as tmp:
         ref_file = os.path.join(tmp, "ref.npz")
         ref = None
@@ -55,26 +57,27 @@ def equal_quality(width: int = 160, height: int = 120, max_depth: int = 5, spp=(
             out["error"] = "no Mitsuba variant could render the reference"
             return out
 
-        gp.render(scene, spp=1, max_depth=max_depth, resolution=(width, height), camera=cam, threads=threads,
-                  mode="physical", mis=True)  # warm-up: imports, first-call costs
-        ours = []
-        for i, n in enumerate(spp):
-            r = gp.render(scene, spp=n, light_samples=1, max_depth=max_depth, resolution=(width, height), camera=cam,
-                          threads=threads, mode="physical", mis=True, adaptive=(n, 0.0), seed=100 + i)
-            ours.append({"spp": n, "seconds": r.stats.seconds, "rmse": rmse(r.image, ref)})
-        out["ours"] = {"points": ours, "efficiency": efficiency(ours)}
+        def ours(n: int, seed: int) -> dict:
+            r = gp.render(scene, spp=n, light_samples=1, max_depth=max_depth, resolution=(width, height),
+                          camera=cam, threads=threads, mode="physical", mis=True, adaptive=(n, 0.0), seed=seed)
+            return {"spp": n, "seconds": r.stats.seconds, "rmse": rmse(r.image, ref)}
+
+        ours(1, 0)  # warm-up: imports, first-call costs
+        fit = [ours(fit_spp, 500 + i) for i in range(repeats)]
+        out["ours"] = {"points": [ours(n, 100 + i) for i, n in enumerate(spp)], "fit": fit, "efficiency": efficiency(fit)}
 
         for variant in ("scalar_rgb", "llvm_ad_rgb"):
             f = os.path.join(tmp, f"{variant}.npz")
-            r = mitsuba(variant, SCENE, list(spp), width, height, max_depth, seed=300, save=f)
+            runs = list(spp) + [fit_spp] * repeats
+            r = mitsuba(variant, SCENE, runs, width, height, max_depth, seed=300, save=f)
             if "error" in r:
                 out[variant] = {"error": r["error"]}
                 continue
             imgs = np.load(f)
-            pts = [{"spp": run["spp"], "seconds": run["seconds"], "rmse": rmse(imgs[f"spp{run['spp']}"], ref)}
-                   for run in r["runs"]]
-            eff = efficiency(pts)
-            out[variant] = {"points": pts, "efficiency": eff,
+            pts = [{"spp": run["spp"], "seconds": run["seconds"], "rmse": rmse(imgs[f"run{i}"], ref)}
+                   for i, run in enumerate(r["runs"])]
+            eff = efficiency(pts[len(spp):])
+            out[variant] = {"points": pts[:len(spp)], "fit": pts[len(spp):], "efficiency": eff,
                             # > 1: we need that many times Mitsuba's time to reach the same RMSE
                             "time_ratio_ours_over_mitsuba": out["ours"]["efficiency"] / eff}
     return out

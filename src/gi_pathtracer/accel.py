@@ -78,6 +78,13 @@ class Accel:
             self.face_ng = _normalize(np.cross(b - a, c - a)).astype(np.float32)
         else:
             self.face_ng = np.zeros((0, 3), np.float32)
+        # Faces whose three vertex normals are equal (flat walls: most hits in box scenes) shade
+        # with that normal as is; only the others interpolate.
+        vn = self.vnormals[self.faces] if self.n_tri else np.zeros((0, 3, 3), np.float32)
+        self.face_curved = ~(np.all(vn[:, 0] == vn[:, 1], axis=1) & np.all(vn[:, 0] == vn[:, 2], axis=1))
+        flat_n = vn[:, 0].astype(np.float64) if self.n_tri else np.zeros((0, 3))
+        length = np.linalg.norm(flat_n, axis=1, keepdims=True)
+        self.face_flat_ns = np.where(length > 1e-12, flat_n / np.maximum(length, 1e-30), self.face_ng).astype(np.float32)
         self.sphere_center = scene.sphere_center.astype(np.float64)
         self.sphere_radius = scene.sphere_radius.astype(np.float64)
         self.sphere_material = scene.sphere_material.astype(np.int32)
@@ -147,16 +154,11 @@ class Accel:
                 prim[idx] = f
                 face_ng = np.take(self.face_ng, f, axis=0)
                 ng[idx] = face_ng
-                u, w = np.take(r["u"], idx), np.take(r["v"], idx)
-                fv = np.take(self.faces, f, axis=0)
-                vn = self.vnormals
-                interp = (scale(np.take(vn, fv[:, 0], axis=0), 1 - u - w) + scale(np.take(vn, fv[:, 1], axis=0), u)
-                          + scale(np.take(vn, fv[:, 2], axis=0), w))
-                nrm = np.sqrt(dot(interp, interp))
-                good = nrm > 1e-12
-                shading = scale(interp, 1 / np.where(good, nrm, 1))
-                if not np.all(good):  # degenerate vertex normals: fall back to the face normal
-                    shading[~good] = face_ng[~good]
+                shading = np.take(self.face_flat_ns, f, axis=0)
+                curved = np.nonzero(np.take(self.face_curved, f))[0]
+                if curved.size:
+                    shading[curved] = self._interpolated_normals(np.take(f, curved), np.take(r["u"], idx[curved]),
+                                                                 np.take(r["v"], idx[curved]), np.take(face_ng, curved, axis=0))
                 ns[idx] = shading
                 material[idx] = np.take(self.face_material, f)
 
@@ -167,6 +169,20 @@ class Accel:
         p = o + scale(d, np.where(hit, t, 0).astype(np.float32))
         self._timed(start)
         return Hits(hit, t, p.astype(np.float32), ng, ns, material, prim)
+
+    def _interpolated_normals(self, f: np.ndarray, u: np.ndarray, w: np.ndarray, face_ng: np.ndarray) -> np.ndarray:
+        """Unit shading normals at barycentrics (u, w) of faces f: the vertex normals
+        interpolated, or the face normal where they cancel."""
+        fv = np.take(self.faces, f, axis=0)
+        vn = self.vnormals
+        interp = (scale(np.take(vn, fv[:, 0], axis=0), 1 - u - w) + scale(np.take(vn, fv[:, 1], axis=0), u)
+                  + scale(np.take(vn, fv[:, 2], axis=0), w))
+        nrm = np.sqrt(dot(interp, interp))
+        good = nrm > 1e-12
+        shading = scale(interp, 1 / np.where(good, nrm, 1))
+        if not np.all(good):  # degenerate vertex normals: fall back to the face normal
+            shading[~good] = face_ng[~good]
+        return shading
 
     def _sphere_candidates(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
         """(S, N) bool: may ray n hit sphere s? A float32 discriminant test of every ray against

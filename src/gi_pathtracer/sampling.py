@@ -117,11 +117,13 @@ def cosine_hemisphere(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Returns the directions and their pdf ``cos(theta) / pi``.
     """
+    u = np.asarray(u, np.float32)
     r = np.sqrt(u[:, 0])
     phi = np.float32(2 * np.pi) * u[:, 1]
-    z = np.sqrt(np.maximum(0.0, 1.0 - u[:, 0]))
-    w = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1).astype(np.float32)
-    return w, (z / np.float32(np.pi)).astype(np.float32)
+    z = np.sqrt(np.maximum(np.float32(0), 1 - u[:, 0]))
+    w = np.empty((u.shape[0], 3), np.float32)
+    w[:, 0], w[:, 1], w[:, 2] = r * np.cos(phi), r * np.sin(phi), z
+    return w, z * np.float32(1 / np.pi)
 
 
 def uniform_sphere(u: np.ndarray) -> np.ndarray:

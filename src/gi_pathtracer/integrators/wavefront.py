@@ -29,18 +29,18 @@ class WavefrontIntegrator:
         ctx = self.ctx
         m = self.max_ray_depth
         n = origins.shape[0]
-        L = np.zeros((n, 3), np.float32)
+        L = np.zeros((3, n), np.float32)  # per channel: adding rows at indices is then three fast 1-D ops
         isect = ctx.accel.intersect(origins, dirs, ctx.znear, ctx.zfar)
         miss = ~isect.hit
         if np.any(miss) and (ctx.accumulate_bounces or m == 0):  # the sky seen directly: zero bounces
-            L[miss] += ctx.lights.camera_background(dirs[miss])
+            add_rows(L, np.nonzero(miss)[0], ctx.lights.camera_background(take(dirs, miss)))
 
         # Live paths: indices into the batch, with their hit, incoming direction and throughput.
         live = np.nonzero(isect.hit)[0]
         isect = isect.take(live)
         d = take(dirs, live)
         if ctx.accumulate_bounces or m == 0:
-            L[live] += self.zero_bounce_radiance(isect, d)
+            add_rows(L, live, self.zero_bounce_radiance(isect, d))
         throughput = np.ones((live.size, 3), np.float32)
 
         # at_least_one_bounce_radiance, unrolled: `depth` is the remaining depth of the live rays.
@@ -59,12 +59,12 @@ class WavefrontIntegrator:
                 if lit.size:
                     L_direct = self.one_bounce_radiance(isect.take(lit), frame.take(lit), take(wo, lit), take(ng, lit),
                                                         pid[lit], bounce)
-                    L[live[lit]] += take(throughput, lit) * L_direct  # live paths are distinct: no add.at
+                    add_rows(L, live[lit], take(throughput, lit) * L_direct)
 
             u = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.BSDF), bsdfs.SAMPLE_DIMS)
             w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo, u, exact=ctx.mode.physical)
             cos_theta = np.abs(w_in[:, 2])
-            ok = (pdf > 0) & np.any(f > 0, axis=1)
+            ok = (pdf > 0) & (channel_sum(f) > 0)  # f >= 0
             weight = scale(f, np.where(ok, cos_theta / np.where(ok, pdf, 1), 0).astype(np.float32))
 
             # Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5).
@@ -93,7 +93,7 @@ class WavefrontIntegrator:
                 # MIS: the BSDF-sampled ray found light that light sampling could also have found.
                 nd = np.nonzero(~is_delta)[0]
                 Le = self.mis_emission(next_isect.take(nd), take(p_prev, nd), take(wi, nd), bsdf_pdf[nd])
-                L[live[nd]] += take(throughput, nd) * Le
+                add_rows(L, live[nd], take(throughput, nd) * Le)
 
             if count_here and np.any(is_delta):
                 # After a delta bounce the next hit's emission (or the sky) is this path's light.
@@ -104,11 +104,11 @@ class WavefrontIntegrator:
                     Le[hit_dl] = self.zero_bounce_radiance(next_isect.take(dl[hit_dl]), wi[dl[hit_dl]])
                 if np.any(~hit_dl):
                     Le[~hit_dl] = ctx.lights.escaped(wi[dl[~hit_dl]])
-                L[live[dl]] += throughput[dl] * Le
+                add_rows(L, live[dl], take(throughput, dl) * Le)
 
             cont = np.nonzero(next_isect.hit)[0]  # compaction: missed rays leave the wavefront
             live, isect, d, throughput = live[cont], next_isect.take(cont), take(wi, cont), take(throughput, cont)
-        return L
+        return np.ascontiguousarray(L.T)
 
     # ------------------------------------------------------------------------------------------
     def mis_emission(self, hit, p_prev: np.ndarray, wi: np.ndarray, bsdf_pdf: np.ndarray) -> np.ndarray:
@@ -237,6 +237,13 @@ class WavefrontIntegrator:
                         exact=self.ctx.mode.physical)
         return per_point_sum(f * weighted, k, n)
 
+
+
+def add_rows(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:
+    """``L[:, idx] += x.T`` for distinct indices `idx` (live paths are distinct, so no add.at),
+    channel by channel: 1-D fancy indexing is several times faster than on (N, 3) rows."""
+    for c in range(3):
+        L[c, idx] += x[:, c]
 
 
 def per_point_sum(x: np.ndarray, k: int, n: int) -> np.ndarray:
