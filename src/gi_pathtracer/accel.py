@@ -137,30 +137,31 @@ class Accel:
         start = time.perf_counter()
         o, d, t_min, t_max = self._rays(origins, dirs, t_min, t_max)
         n = o.shape[0]
-        t = np.full(n, np.inf, np.float32)
-        prim = np.full(n, -1, np.int32)
-        ng = np.zeros((n, 3), np.float32)
-        ns = np.zeros((n, 3), np.float32)
-        material = np.full(n, -1, np.int32)
-
         if self._embree is not None and n:
+            # Gather per-face data for every ray (most rays hit a triangle) and blank the misses:
+            # cheaper than scattering the hits into blank arrays.
             r = self._embree_query(o, d, t_min, t_max, output=1)
             tri = r["primID"]
             got = (tri >= 0) & (r["geomID"] >= 0)
-            idx = np.nonzero(got)[0]
-            if idx.size:
-                f = np.take(tri, idx)
-                t[idx] = np.take(r["tfar"], idx) + np.take(t_min, idx)
-                prim[idx] = f
-                face_ng = np.take(self.face_ng, f, axis=0)
-                ng[idx] = face_ng
-                shading = np.take(self.face_flat_ns, f, axis=0)
-                curved = np.nonzero(np.take(self.face_curved, f))[0]
-                if curved.size:
-                    shading[curved] = self._interpolated_normals(np.take(f, curved), np.take(r["u"], idx[curved]),
-                                                                 np.take(r["v"], idx[curved]), np.take(face_ng, curved, axis=0))
-                ns[idx] = shading
-                material[idx] = np.take(self.face_material, f)
+            f = np.where(got, tri, 0)
+            t = np.where(got, r["tfar"] + t_min, np.float32(np.inf)).astype(np.float32, copy=False)
+            prim = np.where(got, tri, -1).astype(np.int32, copy=False)
+            material = np.where(got, np.take(self.face_material, f), -1).astype(np.int32, copy=False)
+            ng = np.take(self.face_ng, f, axis=0)
+            ns = np.take(self.face_flat_ns, f, axis=0)
+            curved = np.nonzero(got & np.take(self.face_curved, f))[0]
+            if curved.size:
+                ns[curved] = self._interpolated_normals(np.take(f, curved), np.take(r["u"], curved),
+                                                        np.take(r["v"], curved), np.take(ng, curved, axis=0))
+            if not np.all(got):
+                ng[~got] = 0
+                ns[~got] = 0
+        else:
+            t = np.full(n, np.inf, np.float32)
+            prim = np.full(n, -1, np.int32)
+            ng = np.zeros((n, 3), np.float32)
+            ns = np.zeros((n, 3), np.float32)
+            material = np.full(n, -1, np.int32)
 
         if self.sphere_radius.size and n:
             self._intersect_spheres(o, d, t_min, t_max, t, prim, ng, ns, material)

@@ -66,8 +66,11 @@ def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.n
 
 def pdf(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
     """(N,) solid-angle pdf with which `sample_f` would produce wi (0 for deltas)."""
+    groups = list(_groups(materials, mat))
+    if len(groups) == 1 and groups[0][0] in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
+        return diffuse.pdf(wo, wi)
     out = np.zeros(mat.shape[0], np.float32)
-    for kind, idx in _groups(materials, mat):
+    for kind, idx in groups:
         if kind in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
             out[idx] = diffuse.pdf(wo[idx], wi[idx])
         elif kind == BSDFKind.MICROFACET:

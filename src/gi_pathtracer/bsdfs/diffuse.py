@@ -11,7 +11,7 @@ INV_PI = np.float32(1.0 / np.pi)
 
 def f(reflectance: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
     """CS184's diffuse value for any pair of directions (callers skip wi below the surface)."""
-    return (reflectance * INV_PI).astype(np.float32)
+    return np.asarray(reflectance * INV_PI, np.float32)
 
 
 def pdf(wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
