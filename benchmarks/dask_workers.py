@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 import gi_pathtracer as gp
+from gi_pathtracer.renderer import RenderSettings, TileRenderer
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -36,10 +37,12 @@ def main() -> None:
     for n in (1, 2):
         import dask
 
-        from gi_pathtracer.distributed import WORKER_MALLOC_TRIM
+        from gi_pathtracer.distributed import WORKER_MALLOC_MMAP, WORKER_MALLOC_TRIM
 
         t = time.perf_counter()
-        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM)}):
+        env = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM),
+               "distributed.nanny.pre-spawn-environ.MALLOC_MMAP_THRESHOLD_": str(WORKER_MALLOC_MMAP)}
+        with dask.config.set(env):
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
         startup = time.perf_counter() - t
@@ -50,7 +53,7 @@ def main() -> None:
             assert np.array_equal(r.image, ref.image), "distributed image differs from the local one"
             t = time.perf_counter()
             gp.render(scene, scheduler=cluster.scheduler_address, **tiny)
-            overhead = (time.perf_counter() - t) / 180
+            overhead = (time.perf_counter() - t) / len(TileRenderer(scene, RenderSettings(**tiny)).tiles())
             print(f"{n} worker(s): {wall:.1f} s ({t_local / wall:.2f}x local 1 thread), cluster start-up {startup:.1f} s, "
                   f"about {overhead * 1000:.0f} ms per task (bit-identical: yes)")
         finally:

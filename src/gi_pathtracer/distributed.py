@@ -18,8 +18,9 @@ Running on a real cluster is the same call with the scheduler's address, e.g. wi
     gi-render --scheduler tcp://<scheduler-host>:8786 -s 4096 -m 5 -f out.exr scene.dae
 
 Workers need gi_pathtracer installed (same version); the scene travels with the tasks. Start them
-with a large glibc trim threshold (``distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_:
-1073741824`` in the Dask config): Dask's default of 64 KiB makes the wavefront 1.6x slower.
+with large glibc trim and mmap thresholds (``distributed.nanny.pre-spawn-environ`` in the Dask
+config: ``MALLOC_TRIM_THRESHOLD_: 1073741824`` and ``MALLOC_MMAP_THRESHOLD_: 33554432``): with
+Dask's trim default of 64 KiB the wavefront runs 1.6-1.8x slower.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from .film import Film
 
 _WORKER_CACHE: dict = {}  # render key -> TileRenderer, per worker process
 WORKER_MALLOC_TRIM = 1 << 30  # see render_distributed: glibc's trim threshold for worker processes
+WORKER_MALLOC_MMAP = 32 << 20  # ... and its mmap threshold (the largest glibc allows on 64-bit)
 
 
 def _render_tile_task(key: str, scene, settings, tile, state):
@@ -75,8 +77,12 @@ def render_distributed(scene, settings, scheduler: str | None = None, workers: i
 
         # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which makes glibc return
         # memory to the OS after every large free; the wavefront's big short-lived batches then
-        # page-fault constantly (measured: 1.57x slower). Keep glibc's default behaviour.
-        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM)}):
+        # page-fault constantly (measured: 1.57x slower). Setting any threshold also turns off
+        # glibc's adaptive mmap threshold, so arrays above 128 KiB would each be a fresh mmap
+        # (measured: 1.8x slower than a local thread); keep blocks up to 32 MiB on the heap.
+        env = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM),
+               "distributed.nanny.pre-spawn-environ.MALLOC_MMAP_THRESHOLD_": str(WORKER_MALLOC_MMAP)}
+        with dask.config.set(env):
             cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=50)
         client = Client(cluster)
