@@ -37,12 +37,10 @@ def main() -> None:
     for n in (1, 2):
         import dask
 
-        from gi_pathtracer.distributed import WORKER_MALLOC_MMAP, WORKER_MALLOC_TRIM
+        from gi_pathtracer.distributed import worker_environ
 
         t = time.perf_counter()
-        env = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM),
-               "distributed.nanny.pre-spawn-environ.MALLOC_MMAP_THRESHOLD_": str(WORKER_MALLOC_MMAP)}
-        with dask.config.set(env):
+        with dask.config.set(worker_environ()):
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
         startup = time.perf_counter() - t

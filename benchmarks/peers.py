@@ -50,7 +50,7 @@ def main() -> None:
     ap.add_argument("height", type=int)
     ap.add_argument("max_depth", type=int)
     ap.add_argument("seed", type=int)
-    ap.add_argument("--save", help="write the images to this .npz (keys run<i> and spp<n>)")
+    ap.add_argument("--save", help="write the images to this .npz (key run<i> for the i-th spp)")
     a = ap.parse_args()
     import tempfile
 
@@ -80,7 +80,6 @@ def main() -> None:
                 run = {"spp": spp, "seconds": time.perf_counter() - t, "first_seconds": first}
             run["samples_per_s"] = spp * a.width * a.height / run["seconds"]
             out["runs"].append(run)
-            images[f"spp{spp}"] = img  # the last render at this spp
             images[f"run{i}"] = img
     if a.save:
         np.savez(a.save, **images)

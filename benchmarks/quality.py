@@ -49,7 +49,7 @@ def equal_quality(width: int = 160, height: int = 120, max_depth: int = 5, spp=(
         for variant in ("llvm_ad_rgb", "scalar_rgb"):
             r = mitsuba(variant, SCENE, [ref_spp], width, height, max_depth, seed=7777, save=ref_file)
             if "error" not in r:
-                ref = np.load(ref_file)[f"spp{ref_spp}"].astype(np.float64)
+                ref = np.load(ref_file)["run0"].astype(np.float64)
                 out["reference"] = {"variant": variant, "seconds": r["runs"][0]["seconds"]}
                 break
             out.setdefault("reference_errors", {})[variant] = r["error"]

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .scene.model import Scene
-from .vec import dot, scale, take
+from .vec import dot, normalize, scale, take
 
 _FAR = np.float32(1e37)  # embreex's "no limit"
 
@@ -51,11 +51,6 @@ class Hits:
         return Hits(*(take(a, idx) for a in (self.hit, self.t, self.p, self.ng, self.ns, self.material, self.prim)))
 
 
-def _normalize(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
-
-
 class Accel:
     """Intersection structure of a `Scene`, built once and shared by all threads.
 
@@ -75,7 +70,7 @@ class Accel:
         v = self.vertices.astype(np.float64)
         if self.n_tri:
             a, b, c = v[self.faces[:, 0]], v[self.faces[:, 1]], v[self.faces[:, 2]]
-            self.face_ng = _normalize(np.cross(b - a, c - a)).astype(np.float32)
+            self.face_ng = normalize(np.cross(b - a, c - a)).astype(np.float32)
         else:
             self.face_ng = np.zeros((0, 3), np.float32)
         # Faces whose three vertex normals are equal (flat walls: most hits in box scenes) shade
@@ -274,17 +269,14 @@ class Accel:
         return blocked
 
     def _rays(self, origins, dirs, t_min, t_max):
-        """float32 contiguous rays and (N,) segment bounds; counts the rays (those with a
-        non-empty segment: callers may pass placeholders with t_max < t_min)."""
+        """float32 contiguous rays and (N,) segment bounds; counts the rays."""
         o = np.ascontiguousarray(origins, np.float32)
         d = np.ascontiguousarray(dirs, np.float32)
         n = o.shape[0]
-        t_min = np.broadcast_to(np.asarray(t_min, np.float32), (n,))
-        t_max = np.broadcast_to(np.asarray(t_max, np.float32), (n,))
-        traced = n if t_max.strides == (0,) and t_min.strides == (0,) else int(np.count_nonzero(t_max >= t_min))
         with self._count_lock:
-            self.rays_traced += traced
-        return o, d, t_min, t_max
+            self.rays_traced += n
+        return (o, d, np.broadcast_to(np.asarray(t_min, np.float32), (n,)),
+                np.broadcast_to(np.asarray(t_max, np.float32), (n,)))
 
     def _timed(self, start: float) -> None:
         with self._count_lock:

@@ -32,8 +32,22 @@ import uuid
 from .film import Film
 
 _WORKER_CACHE: dict = {}  # render key -> TileRenderer, per worker process
-WORKER_MALLOC_TRIM = 1 << 30  # see render_distributed: glibc's trim threshold for worker processes
+WORKER_MALLOC_TRIM = 1 << 30  # see worker_environ: glibc's trim threshold for worker processes
 WORKER_MALLOC_MMAP = 32 << 20  # ... and its mmap threshold (the largest glibc allows on 64-bit)
+
+
+def worker_environ() -> dict:
+    """Dask config for a LocalCluster's worker environment (``dask.config.set(worker_environ())``).
+
+    Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which makes glibc return
+    memory to the OS after every large free; the wavefront's big short-lived batches then
+    page-fault constantly (measured: 1.57x slower). Setting any threshold also turns off glibc's
+    adaptive mmap threshold, so arrays above 128 KiB would each be a fresh mmap (measured: 1.8x
+    slower than a local thread); keep blocks up to 32 MiB on the heap.
+    """
+    key = "distributed.nanny.pre-spawn-environ"
+    return {f"{key}.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM),
+            f"{key}.MALLOC_MMAP_THRESHOLD_": str(WORKER_MALLOC_MMAP)}
 
 
 def _render_tile_task(key: str, scene, settings, tile, state):
@@ -75,14 +89,7 @@ def render_distributed(scene, settings, scheduler: str | None = None, workers: i
     if scheduler is None:
         import dask
 
-        # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which makes glibc return
-        # memory to the OS after every large free; the wavefront's big short-lived batches then
-        # page-fault constantly (measured: 1.57x slower). Setting any threshold also turns off
-        # glibc's adaptive mmap threshold, so arrays above 128 KiB would each be a fresh mmap
-        # (measured: 1.8x slower than a local thread); keep blocks up to 32 MiB on the heap.
-        env = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM),
-               "distributed.nanny.pre-spawn-environ.MALLOC_MMAP_THRESHOLD_": str(WORKER_MALLOC_MMAP)}
-        with dask.config.set(env):
+        with dask.config.set(worker_environ()):
             cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=50)
         client = Client(cluster)
@@ -128,4 +135,4 @@ def worker_pids(client) -> dict[str, int]:
     return client.run(os.getpid)
 
 
-__all__ = ["render_distributed", "worker_pids"]
+__all__ = ["render_distributed", "worker_environ", "worker_pids"]

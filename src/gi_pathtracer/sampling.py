@@ -73,11 +73,7 @@ class Sampler:
         pid = np.asarray(path_id, dtype=np.uint64)
         with np.errstate(over="ignore"):
             h = _mix(self._seed_key ^ (pid * _GOLDEN))
-            h = _mix(h ^ (np.asarray(stream, dtype=np.uint64) * _K2 + _GOLDEN))
-            out = np.empty((pid.shape[0], dims), np.float32)
-            for k in range(dims):
-                out[:, k] = (_mix(h + np.uint64(k + 1) * _GOLDEN) >> _S40).astype(np.float32) * _INV24
-        return out
+            return _uniforms(_mix(h ^ (np.asarray(stream, dtype=np.uint64) * _K2 + _GOLDEN)), dims)
 
     def uniform_samples(self, path_id: np.ndarray, streams: np.ndarray, dims: int) -> np.ndarray:
         """``uniform(repeat(path_id, n), tile(streams, k), dims)`` for k paths and n streams each:
@@ -90,11 +86,15 @@ class Sampler:
         keys = np.asarray(streams, dtype=np.uint64)
         with np.errstate(over="ignore"):
             h_path = _mix(self._seed_key ^ (pid * _GOLDEN))
-            h = _mix((h_path[:, None] ^ (keys * _K2 + _GOLDEN)[None, :]).ravel())
-            out = np.empty((h.shape[0], dims), np.float32)
-            for k in range(dims):
-                out[:, k] = (_mix(h + np.uint64(k + 1) * _GOLDEN) >> _S40).astype(np.float32) * _INV24
-        return out
+            return _uniforms(_mix((h_path[:, None] ^ (keys * _K2 + _GOLDEN)[None, :]).ravel()), dims)
+
+
+def _uniforms(h: np.ndarray, dims: int) -> np.ndarray:
+    """(N, dims) float32 uniforms from the (seed, path, stream) hashes h: one more mix per dim."""
+    out = np.empty((h.shape[0], dims), np.float32)
+    for k in range(dims):
+        out[:, k] = (_mix(h + np.uint64(k + 1) * _GOLDEN) >> _S40).astype(np.float32) * _INV24
+    return out
 
 
 # --------------------------------------------------------------------------------------------

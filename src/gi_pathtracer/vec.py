@@ -54,16 +54,6 @@ def affine(u: np.ndarray, axes: np.ndarray, origin: np.ndarray) -> np.ndarray:
     return aug @ np.vstack([axes, origin]).astype(np.float32)
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(N, 3) row-wise cross products (one pass per component; `np.cross` is ~5x slower)."""
-    out = np.empty(a.shape, np.result_type(a, b))
-    a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
-    np.subtract(a1 * b2, a2 * b1, out=out[:, 0])
-    np.subtract(a2 * b0, a0 * b2, out=out[:, 1])
-    np.subtract(a0 * b1, a1 * b0, out=out[:, 2])
-    return out
-
-
 def normalize(a: np.ndarray) -> np.ndarray:
     """Rows scaled to unit length (zero rows stay zero)."""
     n = norm(a)

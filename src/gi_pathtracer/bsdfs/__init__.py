@@ -38,6 +38,15 @@ def _groups(materials: MaterialTable, mat: np.ndarray):
         yield BSDFKind(int(kind)), np.nonzero(kinds == kind)[0]
 
 
+def _single_kind(materials: MaterialTable, mat: np.ndarray) -> BSDFKind | None:
+    """The kind of a batch whose materials are all of one kind (its results need no scatter into
+    a blank batch), else None."""
+    kinds = materials.kind[mat]
+    if kinds.size == 0 or kinds.min() != kinds.max():
+        return None
+    return BSDFKind(int(kinds[0]))
+
+
 def direction_independent(materials: MaterialTable, mat: np.ndarray) -> bool:
     """True if every material of the batch has an f that ignores wo and wi (diffuse, emission):
     `f` may then be called with ``wo = wi = None``."""
@@ -49,11 +58,10 @@ def direction_independent(materials: MaterialTable, mat: np.ndarray) -> bool:
 def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None,
       exact: bool = False) -> np.ndarray:
     """(N, 3) BSDF values f(wo, wi); wo, wi may be None if `direction_independent`."""
-    groups = list(_groups(materials, mat))
-    if len(groups) == 1 and groups[0][0] == BSDFKind.DIFFUSE:
+    if _single_kind(materials, mat) == BSDFKind.DIFFUSE:
         return diffuse.f(take(materials.reflectance, mat), None, None)
     out = np.zeros((mat.shape[0], 3), np.float32)
-    for kind, idx in groups:
+    for kind, idx in _groups(materials, mat):
         m = mat[idx]
         if kind == BSDFKind.DIFFUSE:
             out[idx] = diffuse.f(take(materials.reflectance, m), None, None)
@@ -66,11 +74,10 @@ def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.n
 
 def pdf(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
     """(N,) solid-angle pdf with which `sample_f` would produce wi (0 for deltas)."""
-    groups = list(_groups(materials, mat))
-    if len(groups) == 1 and groups[0][0] in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
+    if _single_kind(materials, mat) in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
         return diffuse.pdf(wo, wi)
     out = np.zeros(mat.shape[0], np.float32)
-    for kind, idx in groups:
+    for kind, idx in _groups(materials, mat):
         if kind in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
             out[idx] = diffuse.pdf(wo[idx], wi[idx])
         elif kind == BSDFKind.MICROFACET:
@@ -85,13 +92,12 @@ def sample_f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, u: np.nd
     carries the matching ``1 / |cos(wi)|`` so that ``f |cos| / pdf`` is the sample's weight.
     """
     n = mat.shape[0]
-    groups = list(_groups(materials, mat))
-    if len(groups) == 1 and groups[0][0] == BSDFKind.DIFFUSE:  # the common case: no scatter into the batch
+    if _single_kind(materials, mat) == BSDFKind.DIFFUSE:  # the common case
         return diffuse.sample_f(take(materials.reflectance, mat), wo, u[:, :2])
     wi = np.zeros((n, 3), np.float32)
     p = np.zeros(n, np.float32)
     val = np.zeros((n, 3), np.float32)
-    for kind, idx in groups:
+    for kind, idx in _groups(materials, mat):
         m = mat[idx]
         if kind == BSDFKind.DIFFUSE:
             wi[idx], p[idx], val[idx] = diffuse.sample_f(take(materials.reflectance, m), wo[idx], u[idx, :2])

@@ -193,12 +193,7 @@ class WavefrontIntegrator:
                 continue
             weighted = scale(Li, np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0).astype(np.float32))
             if ctx.mis and not ctx.lights.lights[i].is_delta:
-                if n == 1:
-                    bsdf_pdf = bsdfs.pdf(ctx.scene.materials, isect.material, wo, frame.to_local(wi))
-                else:
-                    rep = np.repeat(np.arange(k), n)
-                    bsdf_pdf = bsdfs.pdf(ctx.scene.materials, isect.material[rep], take(wo, rep),
-                                         frame.repeat(n).to_local(wi))
+                bsdf_pdf = bsdfs.pdf(ctx.scene.materials, *per_sample(isect, frame, wo, wi, n))
                 weighted = scale(weighted, np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0))
             idx = np.nonzero(valid)[0]
             point = idx // n  # sample idx belongs to point idx // n
@@ -229,14 +224,17 @@ class WavefrontIntegrator:
         mats = self.ctx.scene.materials
         if bsdfs.direction_independent(mats, isect.material):
             return bsdfs.f(mats, isect.material, None, None) * per_point_sum(weighted, k, n)
-        if n == 1:
-            f = bsdfs.f(mats, isect.material, wo, frame.to_local(wi), exact=self.ctx.mode.physical)
-        else:
-            rep = np.repeat(np.arange(k), n)
-            f = bsdfs.f(mats, isect.material[rep], take(wo, rep), frame.repeat(n).to_local(wi),
-                        exact=self.ctx.mode.physical)
+        f = bsdfs.f(mats, *per_sample(isect, frame, wo, wi, n), exact=self.ctx.mode.physical)
         return per_point_sum(f * weighted, k, n)
 
+
+def per_sample(isect, frame, wo: np.ndarray, wi: np.ndarray, n: int):
+    """(material, wo, wi in the local frame) of each of the n contiguous samples of every point,
+    from per-point material, frame and wo and per-sample world wi."""
+    if n == 1:
+        return isect.material, wo, frame.to_local(wi)
+    rep = np.repeat(np.arange(len(isect)), n)
+    return isect.material[rep], take(wo, rep), frame.repeat(n).to_local(wi)
 
 
 def add_rows(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:
