@@ -1,0 +1,88 @@
+"""Fixed-seed golden renders: the images a pure refactor must leave bit for bit unchanged.
+
+`CONFIGS` covers every estimator path (both modes, light and hemisphere sampling, -o 0, MIS,
+every RR rule, delta and microfacet BSDFs, point and environment lights, thin lens, adaptive
+stopping, AOVs, a -p region, the recursive integrator). `tests/data/golden.npz` holds their
+images as rendered at commit bf91d55, before the architecture step. Regenerate it only for a deliberate change of the images::
+
+    python tests/golden.py --write
+"""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SCENES = ROOT / "scenes"
+GOLDEN = pathlib.Path(__file__).resolve().parent / "data" / "golden.npz"
+
+SMALL = dict(resolution=(48, 36), seed=3, threads=2)
+CONFIGS: dict[str, tuple[str, dict]] = {
+    "cs184_importance": ("cbox_spheres.dae", dict(spp=8, light_samples=4, max_depth=5)),
+    "cs184_adaptive": ("cbox_spheres.dae", dict(spp=32, light_samples=1, max_depth=3, adaptive=(8, 0.05))),
+    "cs184_hemisphere": ("cbox_spheres.dae", dict(spp=8, light_samples=2, max_depth=3, hemisphere=True)),
+    "cs184_o0": ("cbox_spheres.dae", dict(spp=8, max_depth=3, accumulate=False)),
+    "cs184_rr_cs184": ("cbox_mesh.dae", dict(spp=8, max_depth=6, rr="cs184")),
+    "cs184_rr_auto": ("cbox_mesh.dae", dict(spp=8, max_depth=6, rr="auto")),
+    "cs184_point": ("cbox_point.dae", dict(spp=8, max_depth=4)),
+    "cs184_mirror_glass": ("cbox_mirror_glass.dae", dict(spp=8, max_depth=6)),
+    "cs184_microfacet": ("cbox_microfacet.dae", dict(spp=8, max_depth=4, light_samples=2)),
+    "cs184_lens_region_aovs": ("cbox_spheres.dae", dict(spp=8, max_depth=3, lens_radius=0.05, focal_distance=4.5,
+                                                        region=(8, 4, 24, 20), aovs=("albedo", "normal", "depth"))),
+    "physical_mis": ("cbox_spheres.dae", dict(spp=8, max_depth=5, mode="physical", mis=True)),
+    "physical_hemisphere": ("cbox_mesh.dae", dict(spp=8, max_depth=4, mode="physical", hemisphere=True)),
+    "physical_point": ("cbox_point.dae", dict(spp=8, max_depth=4, mode="physical")),
+    "physical_mirror_glass_mis": ("cbox_mirror_glass.dae", dict(spp=8, max_depth=6, mode="physical", mis=True)),
+    "physical_microfacet_mis": ("cbox_microfacet.dae", dict(spp=8, max_depth=4, mode="physical", mis=True)),
+    "physical_envmap_mis": ("cbox_microfacet.dae", dict(spp=8, max_depth=3, mode="physical", mis=True, envmap="sky")),
+    "cs184_envmap": ("cbox_spheres.dae", dict(spp=8, max_depth=3, envmap="sky")),
+    "recursive_cs184": ("cbox_mirror_glass.dae", dict(spp=2, max_depth=4, integrator="recursive",
+                                                      resolution=(12, 9), light_samples=2)),
+    "recursive_physical_mis": ("cbox_microfacet.dae", dict(spp=2, max_depth=4, integrator="recursive",
+                                                           resolution=(12, 9), mode="physical", mis=True)),
+}
+
+
+def sky_map():
+    """A small deterministic environment map with a bright spot (for the env-map configs)."""
+    from gi_pathtracer.lights.environment import EnvironmentMap
+
+    h, w = 16, 32
+    y, x = np.mgrid[0:h, 0:w].astype(np.float32)
+    img = np.stack([0.2 + 0.1 * np.sin(x / 3), 0.3 + 0.2 * (y / h), 0.5 - 0.3 * (y / h)], axis=2)
+    img[3:5, 20:23] = (40, 35, 30)
+    return EnvironmentMap(img.astype(np.float32), "golden-sky")
+
+
+def render_config(name: str) -> dict[str, np.ndarray]:
+    """The image (and AOVs) of one golden configuration."""
+    import gi_pathtracer as gp
+
+    scene_file, kw = CONFIGS[name]
+    kw = {**SMALL, **kw}
+    if kw.get("envmap") == "sky":
+        kw["envmap"] = sky_map()
+    result = gp.render(gp.load_scene(SCENES / scene_file), **kw)
+    out = {f"{name}/image": result.image, f"{name}/counts": result.counts}
+    for k, v in result.aovs.items():
+        out[f"{name}/{k}"] = v
+    return out
+
+
+def main() -> None:
+    if "--write" not in sys.argv:
+        sys.exit("usage: python tests/golden.py --write   (regenerates tests/data/golden.npz)")
+    arrays = {}
+    for name in CONFIGS:
+        arrays.update(render_config(name))
+        print(name, float(arrays[f"{name}/image"].mean()))
+    GOLDEN.parent.mkdir(exist_ok=True)
+    np.savez_compressed(GOLDEN, **arrays)
+    print(f"wrote {GOLDEN} ({GOLDEN.stat().st_size} bytes)")
+
+
+if __name__ == "__main__":
+    main()
