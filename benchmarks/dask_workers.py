@@ -16,7 +16,8 @@ import time
 import numpy as np
 
 import gi_pathtracer as gp
-from gi_pathtracer.renderer import RenderSettings, TileRenderer
+from gi_pathtracer.driver.settings import RenderSettings
+from gi_pathtracer.driver.tiles import TileRenderer
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -37,7 +38,7 @@ def main() -> None:
     for n in (1, 2):
         import dask
 
-        from gi_pathtracer.distributed import worker_environ
+        from gi_pathtracer.driver.distributed import worker_environ
 
         t = time.perf_counter()
         with dask.config.set(worker_environ()):

@@ -44,7 +44,7 @@ def idioms(n: int = 524288) -> dict:
 
 
 def main() -> None:
-    from gi_pathtracer.renderer import blas_single_threaded
+    from gi_pathtracer.driver.tiles import blas_single_threaded
 
     with blas_single_threaded():
         res = idioms()

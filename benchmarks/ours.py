@@ -6,7 +6,7 @@ profiler) and charges each sample to the gi_pathtracer module nearest the top of
 * intersection: ``accel.py`` (Embree calls, the analytic spheres, ray set-up);
 * sampling: ``sampling.py``, ``lights/``, ``camera.py`` (random numbers, warps, light samples);
 * shading: ``bsdfs/``, ``integrators/common.py``, ``modes.py`` (BSDFs, emission, frames);
-* bookkeeping: ``integrators/wavefront.py``, ``renderer.py``, ``film.py`` (the path loop's
+* bookkeeping: ``integrators/wavefront.py``, ``driver/``, ``film.py`` (the path loop's
   masks and compaction, accumulation, tiles).
 
 NumPy and ``vec.py`` helpers count for the module that called them. Separately, the renderer's
@@ -24,7 +24,7 @@ CATEGORIES = (
     ("intersection", ("accel.py",)),
     ("sampling", ("sampling.py", f"lights{os.sep}", "camera.py")),
     ("shading", (f"bsdfs{os.sep}", f"integrators{os.sep}common.py", "modes.py")),
-    ("bookkeeping", (f"integrators{os.sep}wavefront.py", f"integrators{os.sep}recursive.py", "renderer.py", "film.py")),
+    ("bookkeeping", (f"integrators{os.sep}wavefront.py", f"integrators{os.sep}recursive.py", f"driver{os.sep}", "film.py")),
 )
 
 
@@ -55,7 +55,8 @@ def time_split(scene, spp: int, light_samples: int, max_depth: int = 5, every: i
     """Seconds and shares of the four categories on one thread (see the module docstring)."""
     from pyinstrument import Profiler
 
-    from gi_pathtracer.renderer import RenderSettings, TileRenderer, TileState, blas_single_threaded
+    from gi_pathtracer.driver.settings import RenderSettings
+    from gi_pathtracer.driver.tiles import TileRenderer, TileState, blas_single_threaded
 
     s = RenderSettings(spp=spp, light_samples=light_samples, max_depth=max_depth, resolution=(480, 360), seed=1)
     tr = TileRenderer(scene, s)

@@ -41,7 +41,7 @@ def test_a_killed_worker_loses_only_its_tiles(scene, local):
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     client = distributed.Client(cluster)
     try:
-        pids = list(gp.distributed.worker_pids(client).values())
+        pids = list(gp.driver.distributed.worker_pids(client).values())
         done = []
         result = {}
         thread = threading.Thread(target=lambda: result.update(r=gp.render(

@@ -9,7 +9,7 @@ import pytest
 
 import gi_pathtracer as gp
 from gi_pathtracer.lights.environment import EnvironmentMap
-from gi_pathtracer.renderer import with_environment
+from gi_pathtracer.driver.tiles import with_environment
 from gi_pathtracer.output import write_image
 
 from conftest import SCENES

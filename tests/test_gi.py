@@ -328,7 +328,7 @@ def test_mis_agrees_with_plain_light_sampling(scene_name):
 
 def test_mis_with_an_environment_and_less_noise_on_glossy_metal():
     from gi_pathtracer.lights.environment import EnvironmentMap
-    from gi_pathtracer.renderer import with_environment
+    from gi_pathtracer.driver.tiles import with_environment
     from test_environment import sky
 
     scene = with_environment(gp.load_scene(SCENES / "cbox_microfacet.dae"), EnvironmentMap(sky()))

@@ -37,7 +37,8 @@ def test_same_seed_is_bit_identical_for_any_threads_and_batch(cbox):
 
 
 def test_tiling_never_changes_the_image(cbox):
-    from gi_pathtracer.renderer import RenderSettings, TileRenderer
+    from gi_pathtracer.driver.settings import RenderSettings
+    from gi_pathtracer.driver.tiles import TileRenderer
 
     kw = dict(resolution=(256, 192), max_depth=2, light_samples=2, spp=8, seed=3, adaptive=(4, 0.05))
     big, small = (TileRenderer(cbox, RenderSettings(batch=b, **kw).validate()) for b in (0, 1000))
@@ -48,7 +49,8 @@ def test_tiling_never_changes_the_image(cbox):
 
 
 def test_tile_shape_and_auto_batch_rules(cbox):
-    from gi_pathtracer.renderer import RenderSettings, TileRenderer, tile_shape
+    from gi_pathtracer.driver.settings import RenderSettings
+    from gi_pathtracer.driver.tiles import TileRenderer, tile_shape
 
     # the largest tile whose pass fits the batch, keeping at least 8 tiles
     assert tile_shape((480, 360), 32, 32768) == (32, 32)

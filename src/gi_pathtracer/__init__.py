@@ -21,7 +21,8 @@ _PUBLIC = {
     "SceneError": "errors", "SceneWarning": "errors",
     "BSDFKind": "scene", "CameraInfo": "scene", "Light": "scene", "LightKind": "scene", "Material": "scene",
     "Scene": "scene", "load_collada": "scene", "load_mesh": "scene", "load_scene": "scene",
-    "RenderResult": "renderer", "RenderSettings": "renderer", "render": "renderer", "save": "renderer",
+    "RenderResult": "driver.result", "RenderSettings": "driver.settings", "render": "renderer",
+    "save": "driver.result",
     "Camera": "camera", "Film": "film",
 }
 

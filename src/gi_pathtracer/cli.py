@@ -124,7 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     from .errors import SceneError, SceneWarning
     from .film import Film
     from .output import check_output_path
-    from .renderer import RenderSettings, render, save
+    from .driver.result import save
+    from .driver.settings import RenderSettings
+    from .renderer import render
     from .scene import load_scene
 
     if args.merge:
@@ -228,7 +230,8 @@ def _merge(args) -> int:
     from .errors import SceneError
     from .film import Film, merge
     from .output import check_output_path
-    from .renderer import RenderResult, RenderSettings, save
+    from .driver.result import RenderResult, save
+    from .driver.settings import RenderSettings
 
     try:
         output = args.output or "merged.png"

@@ -30,7 +30,7 @@ class Purpose(enum.IntEnum):
 
     PIXEL = 0  # position inside the pixel
     LENS = 1  # thin-lens point
-    LIGHT = 2  # light sample (index = light * 65536 + sample)
+    LIGHT = 2  # light sample (index: `light_sample_index`)
     HEMISPHERE = 3  # uniform-hemisphere direct lighting sample
     BSDF = 4  # BSDF direction sample
     RR = 5  # Russian roulette decision
@@ -50,6 +50,23 @@ def stream_key(bounce: int, purpose: Purpose, index: int | np.ndarray = 0) -> np
     """Stream key of (bounce, purpose, index) as uint64 (index may be an array)."""
     base = (int(bounce) & 0xFFFF) << 48 | (int(purpose) & 0xFF) << 40
     return np.uint64(base) + np.asarray(index, dtype=np.uint64)
+
+
+#: Path ids: pixel index x PIXEL_STRIDE + sample index (so at most 2^24 samples per pixel).
+PIXEL_STRIDE = 1 << 24
+#: Light-sample stream indices: light index x LIGHT_STRIDE + sample index (``-l`` < 2^16).
+LIGHT_STRIDE = 1 << 16
+
+
+def path_ids(pixel: np.ndarray, sample: np.ndarray) -> np.ndarray:
+    """uint64 path ids of camera sample `sample` of pixel `pixel` (``y * width + x``): the name
+    from which every random number of that path is derived."""
+    return np.asarray(pixel, np.uint64) * np.uint64(PIXEL_STRIDE) + np.asarray(sample).astype(np.uint64)
+
+
+def light_sample_index(light: int, sample: int | np.ndarray) -> int | np.ndarray:
+    """Stream index of sample `sample` of light `light` at one shading point (Purpose.LIGHT)."""
+    return light * LIGHT_STRIDE + sample
 
 
 class Sampler:

@@ -1,8 +1,8 @@
 """Distributed rendering on Dask: one render across many worker processes, merged exactly.
 
-A work item is one 32 x 32 tile with all its sample passes (and CS184's adaptive stopping, which
-only looks at the tile's own pixels): it starts from the film's values for those pixels (zeros, or
-a checkpoint's) and returns the new totals. Because every random number is keyed by (seed, pixel,
+A work item is one tile (sized by `tiles.tile_shape`, 32 x 32 to 256 x 256 pixels) with all its
+sample passes (and CS184's adaptive stopping, which only looks at the tile's own pixels): it starts
+from the film's values for those pixels (zeros, or a checkpoint's) and returns the new totals. Because every random number is keyed by (seed, pixel,
 sample index, ...) and the pass sums are added in the same order as in a local render, the merged
 image is **bit-identical** to a single-process render with the same seed and settings.
 
@@ -29,7 +29,11 @@ import threading
 import time
 import uuid
 
-from .film import Film
+from ..film import Film
+from ..scene.model import Scene
+from .result import RenderResult, RenderStats, finish, start_film
+from .settings import RenderSettings
+from .tiles import TileRenderer, TileState, TileTracker, blas_single_threaded
 
 _WORKER_CACHE: dict = {}  # render key -> TileRenderer, per worker process
 WORKER_MALLOC_TRIM = 1 << 30  # see worker_environ: glibc's trim threshold for worker processes
@@ -52,8 +56,6 @@ def worker_environ() -> dict:
 
 def _render_tile_task(key: str, scene, settings, tile, state):
     """Runs on a Dask worker: the tile's passes from `state`; returns (tile, state, rays)."""
-    from .renderer import TileRenderer, blas_single_threaded
-
     tiler = _WORKER_CACHE.get(key)
     if tiler is None:
         _WORKER_CACHE.clear()  # one render at a time per worker: drop older ones
@@ -66,23 +68,28 @@ def _render_tile_task(key: str, scene, settings, tile, state):
     return tile, state, tiler.ctx.accel.rays_traced - before
 
 
-def render_distributed(scene, settings, scheduler: str | None = None, workers: int | None = None,
-                       progress=None, stop: threading.Event | None = None, resume: Film | None = None):
+def render_distributed(
+    scene: Scene,
+    settings: RenderSettings,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress=None,
+    stop: threading.Event | None = None,
+    resume: Film | None = None,
+) -> RenderResult:
     """Render on Dask: `scheduler` (an address) or a LocalCluster of `workers` processes.
 
-    Returns the same `RenderResult` as `renderer.render`, bit-identical to it.
+    Returns the same `RenderResult` as the local backend (`threads.render_threads`), bit-identical.
     """
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
         raise ValueError("distributed rendering needs Dask: pip install 'gi_pathtracer[dask]'") from None
-    from .renderer import TileRenderer, TileState, TileTracker, _start_film, finish
-
     if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
         raise ValueError(f"--workers must be >= 1, got {workers!r}")
     local = TileRenderer(scene, settings)  # validates the scene here, and gives the tile list
     tiles = local.tiles()
-    film = _start_film(settings, resume)
+    film = start_film(settings, resume)
     stop = stop or threading.Event()
     cluster = None
     t0 = time.perf_counter()
@@ -125,7 +132,8 @@ def render_distributed(scene, settings, scheduler: str | None = None, workers: i
         client.close()
         if cluster is not None:
             cluster.close()
-    return finish(film, settings, resume, time.perf_counter() - t0, rays, discarded, stop.is_set())
+    stats = RenderStats(seconds=time.perf_counter() - t0, rays=rays, discarded=discarded)
+    return finish(film, settings, resume, stats, stop.is_set())
 
 
 def worker_pids(client) -> dict[str, int]:

@@ -1,0 +1,129 @@
+"""What a render starts from and what it returns: the film, `RenderResult`, and `save`."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import SceneError
+from ..film import Film, merge
+from .settings import RenderSettings
+
+
+@dataclass
+class RenderStats:
+    """Counters of one render (for the summary line and the benchmarks)."""
+
+    seconds: float = 0.0
+    camera_samples: int = 0
+    rays: int = 0
+    discarded: int = 0  # samples whose radiance was NaN, infinite or negative (counted as black)
+    intersect_seconds: float = 0.0  # thread-seconds inside ray queries (Embree + spheres)
+    embree_seconds: float = 0.0  # the part of intersect_seconds inside embreex calls
+
+    def line(self) -> str:
+        s = max(self.seconds, 1e-9)
+        out = (
+            f"{self.seconds:.2f} s, {self.camera_samples / s / 1e3:.1f} k samples/s, "
+            f"{self.rays / s / 1e6:.2f} Mrays/s ({self.rays} rays)"
+        )
+        return out + (f", {self.discarded} non-finite samples discarded" if self.discarded else "")
+
+
+@dataclass
+class RenderResult:
+    """A finished (or interrupted) render. Images are top row first, like the files."""
+
+    image: np.ndarray  # (H, W, 3) float32 linear radiance, mean of the samples
+    counts: np.ndarray  # (H, W) int32 samples taken per pixel
+    settings: RenderSettings
+    stats: RenderStats = field(default_factory=RenderStats)
+    film: Film | None = None  # the sums behind the image (for checkpoints and merging)
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (H, W[, 3]) float32
+    interrupted: bool = False  # stopped early (Ctrl-C, SIGTERM, stop event)
+
+    @property
+    def region_image(self) -> np.ndarray:
+        """The image cropped to the rendered region (the whole frame without ``-p``)."""
+        return crop(self.image, self.settings.region)
+
+    def _repr_png_(self) -> bytes:
+        import tempfile
+
+        from ..output import write_image
+
+        with tempfile.TemporaryDirectory() as d:
+            p = os.path.join(d, "preview.png")
+            write_image(p, self.region_image)
+            with open(p, "rb") as fh:
+                return fh.read()
+
+    def show(self):
+        """Display in Jupyter (an IPython Image), or return the PNG bytes elsewhere."""
+        data = self._repr_png_()
+        try:
+            from IPython.display import Image
+
+            return Image(data=data)
+        except ImportError:
+            return data
+
+
+def crop(img: np.ndarray, region: tuple[int, int, int, int] | None) -> np.ndarray:
+    """Crop a top-row-first image to a CS184 region (X, Y from the bottom, DX, DY)."""
+    if region is None:
+        return img
+    x, y, dx, dy = region
+    h = img.shape[0]
+    return img[h - (y + dy) : h - y, x : x + dx]
+
+
+def start_film(s: RenderSettings, resume: Film | None) -> Film:
+    """The film a render adds its samples to: empty, or a copy of the checkpoint `resume`
+    (refused with `SceneError` if it was rendered with other settings)."""
+    w, h = s.resolution
+    key = s.resume_key()
+    if resume is None:
+        film = Film(w, h)
+    else:
+        film = merge([resume])  # a copy: the caller's checkpoint stays as it was
+        old = resume.meta.get("settings", {})
+        for k, v in key.items():
+            if k in old and old[k] != v:
+                raise SceneError(
+                    f"checkpoint was rendered with {k} = {old[k]!r}, not {v!r}; resume needs the same settings"
+                )
+        if (film.width, film.height) != (w, h):
+            raise SceneError(f"checkpoint is {film.width}x{film.height}, not {w}x{h}")
+    for a in s.aovs:
+        if a != "spp":
+            film.add_aov(a)
+    film.meta = {"settings": key, "spp": s.spp, "aovs": list(s.aovs)}
+    return film
+
+
+def finish(
+    film: Film, s: RenderSettings, resume: Film | None, stats: RenderStats, interrupted: bool
+) -> RenderResult:
+    """The result of a render (and its final checkpoint); `stats.camera_samples` is filled in."""
+    if s.checkpoint:
+        film.save(s.checkpoint)
+    stats.camera_samples = int(film.count.sum()) - (int(resume.count.sum()) if resume else 0)
+    return RenderResult(film.image(), film.counts(), s, stats, film, film.aovs(), interrupted=interrupted)
+
+
+def save(result: RenderResult, path: str | os.PathLike, tonemap: str = "cs184", rate: bool | None = None) -> list[str]:
+    """Write a render to `path` (format by extension; AOVs go into EXR files as extra channels)
+    and, for adaptive renders, CS184's sample-rate image ``<name>_rate.png``. Returns the paths."""
+    from ..output import rate_path, write_image, write_rate_image
+
+    p = os.fspath(path)
+    extra = {k: crop(v, result.settings.region) for k, v in result.aovs.items()}
+    written = [write_image(p, result.region_image, tonemap=tonemap, extra=extra or None)]
+    if rate is None:
+        rate = result.settings.adaptive_on
+    if rate:
+        written.append(write_rate_image(rate_path(p), result.counts, result.settings.spp))
+    return written
