@@ -94,7 +94,7 @@ def test_chi_square_detects_a_wrong_pdf(monkeypatch):
     from gi_pathtracer.bsdfs import diffuse
 
     good = diffuse.pdf
-    monkeypatch.setattr(diffuse, "pdf", lambda wo, wi: good(wo, wi) * np.where(wi[:, 0] > 0, 1.1, 0.9).astype(np.float32))
+    monkeypatch.setattr(diffuse, "pdf", lambda mats, m, wo, wi: good(mats, m, wo, wi) * np.where(wi[:, 0] > 0, 1.1, 0.9).astype(np.float32))
     assert chi_square(table(DIFFUSE), direction(20.0)) > SIGNIFICANCE_Z
 
 

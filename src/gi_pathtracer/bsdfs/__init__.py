@@ -1,13 +1,23 @@
-"""BSDFs over batches with a material-id dispatch.
+"""BSDFs over batches, one module per kind, dispatched through one table (`BSDFS`).
 
-Every function takes a `MaterialTable`, an (N,) array of material ids and local-frame directions
-(normal = +z, `wo` toward the viewer, `wi` toward the light), and works kind by kind on the subsets
-of the batch that use each kind; one module per kind holds the math. `exact` selects the
---physical formulas where the course code approximates (Fresnel, Smith's Lambda, radiance
-scaling across refractive interfaces).
+Every BSDF module has the same interface, over a `MaterialTable`, an (N,) array `m` of material
+ids of that kind and local-frame directions (normal = +z, `wo` toward the viewer, `wi` toward
+the light):
 
-Delta BSDFs (mirror, refraction, glass) return ``f / pdf`` pairs whose ratio is the sampled
-weight; their `f` and `pdf` for given direction pairs are 0 (a delta is never hit by chance).
+* ``f(materials, m, wo, wi, exact) -> (N, 3)`` -- the BSDF value;
+* ``pdf(materials, m, wo, wi) -> (N,)`` -- the solid-angle density of `sample_f` producing wi;
+* ``sample_f(materials, m, wo, u, exact) -> (wi, pdf, f)`` -- a sampled direction, from
+  uniforms ``u`` (N, `SAMPLE_DIMS`);
+* flags ``IS_DELTA`` (a Dirac-delta lobe: no direct lighting there), ``DIRECTION_INDEPENDENT``
+  (f ignores wo and wi, so callers may pass None) and ``REFRACTIVE`` (the normal tells inside
+  from outside, so the shading frame keeps it).
+
+`exact` selects the --physical formulas where the course code approximates (Fresnel, Smith's
+Lambda, radiance scaling across refractive interfaces). Delta BSDFs (mirror, refraction, glass)
+return ``f / pdf`` pairs whose ratio is the sampled weight; their `f` and `pdf` for given
+direction pairs are 0 (a delta is never hit by chance). The functions below split a batch by
+kind and call each kind's module on its part; a batch of one kind (the common case) is passed
+through whole, without gathers or scatters.
 """
 
 from __future__ import annotations
@@ -16,13 +26,33 @@ import numpy as np
 
 from ..scene.model import BSDFKind, MaterialTable
 from ..vec import take
-from . import dielectric, diffuse, emission, microfacet, mirror
+from . import diffuse, emission, glass, microfacet, mirror, refraction
 
-#: Kinds whose f does not depend on the directions (so callers may skip local frames).
-DIRECTION_INDEPENDENT = (BSDFKind.DIFFUSE, BSDFKind.EMISSION)
+#: The BSDF module of each material kind.
+BSDFS = {
+    BSDFKind.DIFFUSE: diffuse,
+    BSDFKind.EMISSION: emission,
+    BSDFKind.MIRROR: mirror,
+    BSDFKind.REFRACTION: refraction,
+    BSDFKind.GLASS: glass,
+    BSDFKind.MICROFACET: microfacet,
+}
 
 #: Uniform numbers `sample_f` uses per sample (direction, plus glass's reflect/refract choice).
 SAMPLE_DIMS = 3
+
+
+def _flag(name: str) -> np.ndarray:
+    """A bool lookup table indexed by BSDFKind value."""
+    table = np.zeros(max(BSDFS) + 1, bool)
+    for kind, module in BSDFS.items():
+        table[kind] = getattr(module, name)
+    return table
+
+
+_IS_DELTA = _flag("IS_DELTA")
+_DIRECTION_INDEPENDENT = _flag("DIRECTION_INDEPENDENT")
+_REFRACTIVE = _flag("REFRACTIVE")
 
 
 def _groups(materials: MaterialTable, mat: np.ndarray):
@@ -47,41 +77,30 @@ def _single_kind(materials: MaterialTable, mat: np.ndarray) -> BSDFKind | None:
     return BSDFKind(int(kinds[0]))
 
 
-def direction_independent(materials: MaterialTable, mat: np.ndarray) -> bool:
-    """True if every material of the batch has an f that ignores wo and wi (diffuse, emission):
-    `f` may then be called with ``wo = wi = None``."""
-    kinds = np.unique(materials.kind)
-    return bool(np.all(np.isin(kinds, DIRECTION_INDEPENDENT))) or bool(
-        np.all(np.isin(materials.kind[mat], DIRECTION_INDEPENDENT)))
+def _part(a: np.ndarray | None, idx) -> np.ndarray | None:
+    return None if a is None else a[idx]
 
 
 def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None,
       exact: bool = False) -> np.ndarray:
     """(N, 3) BSDF values f(wo, wi); wo, wi may be None if `direction_independent`."""
-    if _single_kind(materials, mat) == BSDFKind.DIFFUSE:
-        return diffuse.f(take(materials.reflectance, mat), None, None)
+    kind = _single_kind(materials, mat)
+    if kind is not None:
+        return BSDFS[kind].f(materials, mat, wo, wi, exact)
     out = np.zeros((mat.shape[0], 3), np.float32)
     for kind, idx in _groups(materials, mat):
-        m = mat[idx]
-        if kind == BSDFKind.DIFFUSE:
-            out[idx] = diffuse.f(take(materials.reflectance, m), None, None)
-        elif kind == BSDFKind.MICROFACET:
-            out[idx] = microfacet.f(materials.alpha[m], materials.eta[m],
-                                    materials.k[m], wo[idx], wi[idx], exact)
-        # emission and the deltas: 0
+        out[idx] = BSDFS[kind].f(materials, mat[idx], _part(wo, idx), _part(wi, idx), exact)
     return out
 
 
 def pdf(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
     """(N,) solid-angle pdf with which `sample_f` would produce wi (0 for deltas)."""
-    if _single_kind(materials, mat) in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
-        return diffuse.pdf(wo, wi)
+    kind = _single_kind(materials, mat)
+    if kind is not None:
+        return BSDFS[kind].pdf(materials, mat, wo, wi)
     out = np.zeros(mat.shape[0], np.float32)
     for kind, idx in _groups(materials, mat):
-        if kind in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
-            out[idx] = diffuse.pdf(wo[idx], wi[idx])
-        elif kind == BSDFKind.MICROFACET:
-            out[idx] = microfacet.pdf(materials.alpha[mat[idx]], wo[idx], wi[idx])
+        out[idx] = BSDFS[kind].pdf(materials, mat[idx], wo[idx], wi[idx])
     return out
 
 
@@ -91,35 +110,34 @@ def sample_f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, u: np.nd
     For delta BSDFs pdf is the discrete probability of the chosen lobe (1 for a mirror) and f
     carries the matching ``1 / |cos(wi)|`` so that ``f |cos| / pdf`` is the sample's weight.
     """
+    kind = _single_kind(materials, mat)
+    if kind is not None:
+        return BSDFS[kind].sample_f(materials, mat, wo, u, exact)
     n = mat.shape[0]
-    if _single_kind(materials, mat) == BSDFKind.DIFFUSE:  # the common case
-        return diffuse.sample_f(take(materials.reflectance, mat), wo, u[:, :2])
     wi = np.zeros((n, 3), np.float32)
     p = np.zeros(n, np.float32)
     val = np.zeros((n, 3), np.float32)
     for kind, idx in _groups(materials, mat):
-        m = mat[idx]
-        if kind == BSDFKind.DIFFUSE:
-            wi[idx], p[idx], val[idx] = diffuse.sample_f(take(materials.reflectance, m), wo[idx], u[idx, :2])
-        elif kind == BSDFKind.EMISSION:
-            wi[idx], p[idx], val[idx] = emission.sample_f(wo[idx], u[idx, :2])
-        elif kind == BSDFKind.MIRROR:
-            wi[idx], p[idx], val[idx] = mirror.sample_f(materials.reflectance[m], wo[idx])
-        elif kind == BSDFKind.REFRACTION:
-            wi[idx], p[idx], val[idx] = dielectric.sample_refraction(materials.transmittance[m], materials.ior[m],
-                                                                     wo[idx], exact)
-        elif kind == BSDFKind.GLASS:
-            wi[idx], p[idx], val[idx] = dielectric.sample_glass(materials.reflectance[m], materials.transmittance[m],
-                                                                materials.ior[m], wo[idx], u[idx, 2], exact)
-        elif kind == BSDFKind.MICROFACET:
-            wi[idx], p[idx], val[idx] = microfacet.sample_f(materials.alpha[m], materials.eta[m], materials.k[m],
-                                                            wo[idx], u[idx, :2], exact)
+        wi[idx], p[idx], val[idx] = BSDFS[kind].sample_f(materials, mat[idx], wo[idx], u[idx], exact)
     return wi, p, val
 
 
 def is_delta(materials: MaterialTable, mat: np.ndarray) -> np.ndarray:
     """(N,) bool: Dirac-delta BSDFs (mirror, refraction, glass): no direct lighting there."""
-    return materials.is_delta()[mat]
+    return _IS_DELTA[materials.kind[mat]]
+
+
+def is_refractive(materials: MaterialTable, mat: np.ndarray) -> np.ndarray:
+    """(N,) bool: dielectrics (refraction, glass), whose normal tells inside from outside."""
+    return _REFRACTIVE[materials.kind[mat]]
+
+
+def direction_independent(materials: MaterialTable, mat: np.ndarray) -> bool:
+    """True if every material of the batch has an f that ignores wo and wi (diffuse, emission):
+    `f` may then be called with ``wo = wi = None``."""
+    return bool(np.all(_DIRECTION_INDEPENDENT[materials.kind])) or bool(
+        np.all(_DIRECTION_INDEPENDENT[materials.kind[mat]])
+    )
 
 
 def Le(materials: MaterialTable, mat: np.ndarray, ng: np.ndarray, wo_world: np.ndarray) -> np.ndarray:

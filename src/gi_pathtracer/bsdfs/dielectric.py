@@ -1,4 +1,5 @@
-"""Smooth dielectrics: pure refraction and Fresnel-weighted glass (spec 2.3), both deltas.
+"""Smooth dielectric interfaces: refraction, Fresnel and radiance scaling, shared by the
+`refraction` and `glass` BSDFs (spec 2.3).
 
 Conventions (local frame, normal +z): a ray entering from the +z side has ``eta = 1 / ior``,
 leaving has ``eta = ior`` (eta = n(wo side) / n(wi side)).
@@ -15,8 +16,6 @@ Quirks of the course code, fixed in --physical mode (the `exact` flag):
 from __future__ import annotations
 
 import numpy as np
-
-from .mirror import reflect
 
 
 def refract(wo: np.ndarray, ior: np.ndarray):
@@ -48,29 +47,7 @@ def fresnel_dielectric(cos_o: np.ndarray, eta: np.ndarray) -> np.ndarray:
     return np.where(tir, 1, 0.5 * (rs * rs + rp * rp)).astype(np.float32)
 
 
-def _radiance_scale(eta: np.ndarray, exact: bool) -> np.ndarray:
+def radiance_scale(eta: np.ndarray, exact: bool) -> np.ndarray:
+    """Factor on radiance refracted into a medium (eta = n(wo side) / n(wi side)): CS184's
+    ``1 / eta^2``, or ``eta^2`` from radiance invariance in physical mode."""
     return (eta * eta) if exact else 1 / (eta * eta)
-
-
-def sample_refraction(transmittance: np.ndarray, ior: np.ndarray, wo: np.ndarray, exact: bool):
-    wi, eta, tir = refract(wo, ior)
-    cos = np.maximum(np.abs(wi[:, 2]), np.float32(1e-8))
-    val = transmittance * (_radiance_scale(eta, exact) / cos)[:, None]
-    val = np.where(tir[:, None], 0, val).astype(np.float32)
-    return wi, np.where(tir, 0, 1).astype(np.float32), val
-
-
-def sample_glass(reflectance: np.ndarray, transmittance: np.ndarray, ior: np.ndarray, wo: np.ndarray,
-                 u: np.ndarray, exact: bool):
-    """Reflect with probability F (pdf F), else refract (pdf 1 - F); TIR always reflects."""
-    t_wi, eta, tir = refract(wo, ior)
-    F = fresnel_dielectric(wo[:, 2], eta) if exact else schlick(wo[:, 2], ior)
-    F = np.where(tir, 1, F).astype(np.float32)
-    r_wi = reflect(wo)
-    do_reflect = u < F
-    wi = np.where(do_reflect[:, None], r_wi, t_wi).astype(np.float32)
-    cos = np.maximum(np.abs(wi[:, 2]), np.float32(1e-8))
-    pdf = np.where(do_reflect, F, 1 - F).astype(np.float32)
-    val_r = reflectance * (F / cos)[:, None]
-    val_t = transmittance * ((1 - F) * _radiance_scale(eta, exact) / cos)[:, None]
-    return wi, pdf, np.where(do_reflect[:, None], val_r, val_t).astype(np.float32)

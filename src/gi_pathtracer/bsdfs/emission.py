@@ -10,19 +10,24 @@ import numpy as np
 
 from ..sampling import cosine_hemisphere
 from ..vec import dot, scale
+from .diffuse import cosine_pdf
+
+IS_DELTA = False
+DIRECTION_INDEPENDENT = True
+REFRACTIVE = False
 
 
-def f(wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
-    return np.zeros((wo.shape[0], 3), np.float32)
+def f(materials, m: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None, exact: bool = False) -> np.ndarray:
+    return np.zeros((m.shape[0], 3), np.float32)
 
 
-def pdf(wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
-    return (np.maximum(wi[:, 2], 0) / np.float32(np.pi)).astype(np.float32)
+def pdf(materials, m: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
+    return cosine_pdf(wi)
 
 
-def sample_f(wo: np.ndarray, u: np.ndarray):
-    wi, p = cosine_hemisphere(u)
-    return wi, p, f(wo, wi)
+def sample_f(materials, m: np.ndarray, wo: np.ndarray, u: np.ndarray, exact: bool = False):
+    wi, p = cosine_hemisphere(u[:, :2])
+    return wi, p, f(materials, m, wo, wi)
 
 
 def Le(emission: np.ndarray, two_sided: np.ndarray, ng: np.ndarray, wo_world: np.ndarray) -> np.ndarray:

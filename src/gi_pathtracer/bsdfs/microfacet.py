@@ -64,8 +64,29 @@ def fresnel_conductor_exact(c: np.ndarray, eta: np.ndarray, k: np.ndarray) -> np
     return (rs + rp) / 2
 
 
-def f(alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, wi: np.ndarray, exact: bool) -> np.ndarray:
-    """(N, 3) BSDF values; zero unless both directions are above the surface."""
+IS_DELTA = False
+DIRECTION_INDEPENDENT = False
+REFRACTIVE = False
+
+
+def f(materials, m: np.ndarray, wo: np.ndarray, wi: np.ndarray, exact: bool = False) -> np.ndarray:
+    """(N, 3) BSDF values of materials `m`; zero unless both directions are above the surface."""
+    return beckmann_f(materials.alpha[m], materials.eta[m], materials.k[m], wo, wi, exact)
+
+
+def pdf(materials, m: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
+    """(N,) solid-angle pdf of `sample_f` producing wi."""
+    return beckmann_pdf(materials.alpha[m], wo, wi)
+
+
+def sample_f(materials, m: np.ndarray, wo: np.ndarray, u: np.ndarray, exact: bool = False):
+    """Half vector from the Beckmann NDF; returns (wi, pdf, f)."""
+    return beckmann_sample_f(materials.alpha[m], materials.eta[m], materials.k[m], wo, u[:, :2], exact)
+
+
+def beckmann_f(alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, wi: np.ndarray,
+               exact: bool) -> np.ndarray:
+    """(N, 3) ``F G D / (4 cos(wo) cos(wi))``; zero unless both directions are above the surface."""
     ok = (wo[:, 2] > 0) & (wi[:, 2] > 0)
     h = wo + wi
     h = h / np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-12)
@@ -82,7 +103,7 @@ def f(alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, wi: np.
     return np.where(ok[:, None], val, 0).astype(np.float32)
 
 
-def pdf(alpha: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
+def beckmann_pdf(alpha: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
     ok = (wo[:, 2] > 0) & (wi[:, 2] > 0)
     h = wo + wi
     h = h / np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-12)
@@ -91,7 +112,8 @@ def pdf(alpha: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarray:
     return np.where(ok & (wh > 0), p, 0).astype(np.float32)
 
 
-def sample_f(alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, u: np.ndarray, exact: bool):
+def beckmann_sample_f(alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, u: np.ndarray,
+                      exact: bool):
     """Half vector from the Beckmann NDF: ``theta_h = atan(sqrt(-alpha^2 ln(1 - u0)))``, ``phi = 2 pi u1``."""
     tan2 = -alpha * alpha * np.log(np.maximum(1 - u[:, 0], 1e-12))
     cos_h = 1 / np.sqrt(1 + tan2)
@@ -100,7 +122,7 @@ def sample_f(alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, 
     h = np.stack([sin_h * np.cos(phi), sin_h * np.sin(phi), cos_h], axis=1)
     wi = 2 * np.einsum("ij,ij->i", wo, h)[:, None] * h - wo
     wi = wi.astype(np.float32)
-    p = pdf(alpha, wo, wi)
-    val = f(alpha, eta, k, wo, wi, exact)
+    p = beckmann_pdf(alpha, wo, wi)
+    val = beckmann_f(alpha, eta, k, wo, wi, exact)
     bad = p <= 0
     return wi, np.where(bad, 0, p).astype(np.float32), np.where(bad[:, None], 0, val).astype(np.float32)

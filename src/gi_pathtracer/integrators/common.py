@@ -59,7 +59,7 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Fra
         # Turn by the shading normal: triangle winding (hence ng) is arbitrary in the course
         # files -- the CB walls are wound outward and only CS184's normal rule turns them inward.
         # Dielectrics keep their normal: it tells inside from outside.
-        back = (dot(n, wo_world) < 0) & ~materials.is_refractive()[hits.material]
+        back = (dot(n, wo_world) < 0) & ~bsdfs.is_refractive(materials, hits.material)
         n = scale(n, np.where(back, np.float32(-1), np.float32(1)))
     frame = Frame(n)
     return frame, frame.to_local(wo_world), ng

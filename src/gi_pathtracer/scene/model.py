@@ -25,10 +25,6 @@ class BSDFKind(enum.IntEnum):
     MICROFACET = 5
 
 
-#: Kinds whose sampling is a Dirac delta (no direct lighting at such a vertex).
-DELTA_KINDS = (BSDFKind.MIRROR, BSDFKind.REFRACTION, BSDFKind.GLASS)
-
-
 @dataclass
 class Material:
     """One material as read from a file; `MaterialTable` packs many of them into arrays."""
@@ -107,13 +103,6 @@ class MaterialTable:
         """(M,) bool: materials that emit light."""
         return np.any(self.emission > 0, axis=1)
 
-    def is_refractive(self) -> np.ndarray:
-        """(M,) bool: dielectrics (refraction, glass), whose normal tells inside from outside."""
-        return np.isin(self.kind, np.array((BSDFKind.REFRACTION, BSDFKind.GLASS), dtype=np.int8))
-
-    def is_delta(self) -> np.ndarray:
-        """(M,) bool: materials with a Dirac-delta BSDF."""
-        return np.isin(self.kind, np.array(DELTA_KINDS, dtype=np.int8))
 
 
 class LightKind(enum.IntEnum):
