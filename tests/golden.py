@@ -39,6 +39,9 @@ CONFIGS: dict[str, tuple[str, dict]] = {
     "physical_microfacet_mis": ("cbox_microfacet.dae", dict(spp=8, max_depth=4, mode="physical", mis=True)),
     "physical_envmap_mis": ("cbox_microfacet.dae", dict(spp=8, max_depth=3, mode="physical", mis=True, envmap="sky")),
     "cs184_envmap": ("cbox_spheres.dae", dict(spp=8, max_depth=3, envmap="sky")),
+    "physical_emissive_sphere_mis": ("cbox_spheres.dae", dict(spp=8, max_depth=4, mode="physical", mis=True,
+                                                              light_samples=2, emissive_sphere=True)),
+    "cs184_emissive_sphere_H": ("cbox_spheres.dae", dict(spp=8, max_depth=3, hemisphere=True, emissive_sphere=True)),
     "recursive_cs184": ("cbox_mirror_glass.dae", dict(spp=2, max_depth=4, integrator="recursive",
                                                       resolution=(12, 9), light_samples=2)),
     "recursive_physical_mis": ("cbox_microfacet.dae", dict(spp=2, max_depth=4, integrator="recursive",
@@ -57,6 +60,18 @@ def sky_map():
     return EnvironmentMap(img.astype(np.float32), "golden-sky")
 
 
+def with_emissive_sphere(scene):
+    """`scene` with its first sphere's material made a diffuse emitter (an emissive primitive that
+    physical mode samples as a MESH light)."""
+    from gi_pathtracer.scene.model import Material, MaterialTable
+
+    mats = [scene.materials.material(i) for i in range(len(scene.materials))]
+    mats.append(Material("glow", reflectance=(0.5, 0.5, 0.5), emission=(2.0, 1.5, 1.0)))
+    sphere_material = scene.sphere_material.copy()
+    sphere_material[0] = len(mats) - 1
+    return scene.replace(materials=MaterialTable.from_materials(mats), sphere_material=sphere_material)
+
+
 def render_config(name: str) -> dict[str, np.ndarray]:
     """The image (and AOVs) of one golden configuration."""
     import gi_pathtracer as gp
@@ -65,7 +80,10 @@ def render_config(name: str) -> dict[str, np.ndarray]:
     kw = {**SMALL, **kw}
     if kw.get("envmap") == "sky":
         kw["envmap"] = sky_map()
-    result = gp.render(gp.load_scene(SCENES / scene_file), **kw)
+    scene = gp.load_scene(SCENES / scene_file)
+    if kw.pop("emissive_sphere", False):
+        scene = with_emissive_sphere(scene)
+    result = gp.render(scene, **kw)
     out = {f"{name}/image": result.image, f"{name}/counts": result.counts}
     for k, v in result.aovs.items():
         out[f"{name}/{k}"] = v
@@ -74,9 +92,13 @@ def render_config(name: str) -> dict[str, np.ndarray]:
 
 def main() -> None:
     if "--write" not in sys.argv:
-        sys.exit("usage: python tests/golden.py --write   (regenerates tests/data/golden.npz)")
+        sys.exit("usage: python tests/golden.py --write [NAME ...]  (regenerates tests/data/golden.npz, or its NAMEs)")
+    names = [a for a in sys.argv[1:] if a != "--write"] or list(CONFIGS)
     arrays = {}
-    for name in CONFIGS:
+    if names != list(CONFIGS):
+        with np.load(GOLDEN) as z:
+            arrays = {k: z[k] for k in z.files if k.split("/")[0] not in names}
+    for name in names:
         arrays.update(render_config(name))
         print(name, float(arrays[f"{name}/image"].mean()))
     GOLDEN.parent.mkdir(exist_ok=True)

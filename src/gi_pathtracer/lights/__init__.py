@@ -1,8 +1,10 @@
-"""Lights: each kind returns ``(L, wi, dist, pdf)`` for a batch of shading points (spec 4).
+"""Lights: where light is sampled. One module per kind, each an `Emitter` (see `base.py`),
+looked up in one table (`EMITTERS`).
 
-`LightSet` is built once per render; it holds what the samplers need (e.g. the emissive
-triangles' arrays) and answers the two questions the integrators ask: how many samples a light
-gets (delta lights once, others ``-l`` times), and what radiance escaped rays see.
+`LightSet` is built once per render from the mode-prepared scene. It holds one emitter per light
+and answers what the integrators ask of the lights as a whole: how many samples a light gets
+(delta lights once, others ``-l`` times), which light a hit primitive belongs to (for MIS), and
+what radiance rays that escape the scene see in each mode.
 """
 
 from __future__ import annotations
@@ -10,15 +12,24 @@ from __future__ import annotations
 import numpy as np
 
 from ..scene.model import Light, LightKind, Scene
-from . import ambient, area, directional, point, spot
+from .ambient import AmbientEmitter
+from .area import AreaEmitter
+from .base import Emitter
+from .directional import DirectionalEmitter
+from .environment import EnvironmentEmitter
 from .mesh import MeshEmitter
+from .point import PointEmitter
+from .spot import SpotEmitter
 
-_SAMPLERS = {
-    LightKind.AREA: area.sample_L,
-    LightKind.POINT: point.sample_L,
-    LightKind.DIRECTIONAL: directional.sample_L,
-    LightKind.AMBIENT: ambient.sample_L,
-    LightKind.SPOT: spot.sample_L,
+#: The emitter class of each light kind.
+EMITTERS: dict[LightKind, type[Emitter]] = {
+    LightKind.AREA: AreaEmitter,
+    LightKind.POINT: PointEmitter,
+    LightKind.DIRECTIONAL: DirectionalEmitter,
+    LightKind.AMBIENT: AmbientEmitter,
+    LightKind.SPOT: SpotEmitter,
+    LightKind.MESH: MeshEmitter,
+    LightKind.ENVIRONMENT: EnvironmentEmitter,
 }
 
 
@@ -35,7 +46,7 @@ class LightSet:
     def __init__(self, scene: Scene, mode) -> None:
         self.mode = mode
         self.lights: list[Light] = list(scene.lights)
-        self._mesh = {i: MeshEmitter(lt, scene) for i, lt in enumerate(self.lights) if lt.kind == LightKind.MESH}
+        self.emitters: list[Emitter] = [EMITTERS[LightKind(lt.kind)](lt, scene, mode) for lt in self.lights]
         # Which light (if any) a primitive's emission belongs to: MIS needs the light's pdf there.
         self.prim_light = np.full(scene.n_triangles + scene.n_spheres, -1, np.int32)
         for i, lt in enumerate(self.lights):
@@ -49,70 +60,42 @@ class LightSet:
 
     def n_samples(self, i: int, ns_area_light: int) -> int:
         """Samples per shading point: 1 for delta lights, `ns_area_light` (``-l``) otherwise."""
-        return 1 if self.lights[i].is_delta else ns_area_light
+        return 1 if self.emitters[i].is_delta else ns_area_light
 
     def dims(self, i: int) -> int:
         """Uniform numbers a sample of light `i` uses (emissive meshes pick a primitive too)."""
-        return 3 if self.lights[i].kind == LightKind.MESH else 2
+        return self.emitters[i].dims
 
     def emits(self, i: int) -> bool:
         """False for lights that cannot contribute (CS184's spot lights), so no ray is wasted."""
-        return not (self.lights[i].kind == LightKind.SPOT and not self.mode.spot_emits)
+        return self.emitters[i].emits
 
     def environment(self):
         """The environment map light's map, or None."""
-        for light in self.lights:
-            if light.kind == LightKind.ENVIRONMENT:
-                return light.envmap
+        for e in self.emitters:
+            if isinstance(e, EnvironmentEmitter):
+                return e.envmap
         return None
 
     def sample_L(self, i: int, p: np.ndarray, u: np.ndarray):
-        """Sample light `i` from points `p` (K, 3) with uniforms `u` (K, `dims(i)`).
-
-        Returns
-        -------
-        L : (K, 3) float32 incoming radiance (0 where the sample cannot light p)
-        wi : (K, 3) float32 unit direction from p toward the light
-        dist : (K,) float32 distance to the sample (inf for lights at infinity)
-        pdf : (K,) float32 solid-angle pdf (1 for delta lights)
-        """
-        light = self.lights[i]
-        if light.kind == LightKind.MESH:
-            return self._mesh[i].sample_L(p, u, self.mode)
-        if light.kind == LightKind.ENVIRONMENT:
-            return light.envmap.sample_L(light, p, u, self.mode)
-        return _SAMPLERS[LightKind(light.kind)](light, p, u, self.mode)
+        """Sample light `i` from points `p` (K, 3) with uniforms `u` (K, `dims(i)`); returns
+        ``(L, wi, dist, pdf)`` (see `Emitter.sample_L`)."""
+        return self.emitters[i].sample_L(p, u)
 
     def pdf_hit(self, i: int, p: np.ndarray, x: np.ndarray, n_x: np.ndarray, wi: np.ndarray) -> np.ndarray:
         """Solid-angle pdf with which light `i`'s sampler picks the point x (normal n_x) seen from
         p along wi -- for MIS weights of BSDF-sampled rays that hit the light's geometry."""
-        light = self.lights[i]
-        d2 = np.sum((x - p) ** 2, axis=1)
-        if light.kind == LightKind.AREA:
-            cos_l = wi @ light.direction.astype(np.float32)
-            return self.mode.area_light_pdf(np.sqrt(d2), cos_l, light.area)
-        if light.kind == LightKind.MESH:
-            cos_l = np.abs(np.sum(wi * n_x, axis=1))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                return np.where(cos_l > 0, d2 / (self._mesh[i].total_area * cos_l), 0).astype(np.float32)
-        return np.zeros(len(p), np.float32)
+        return self.emitters[i].pdf_hit(p, x, n_x, wi)
 
     def pdf_escaped(self, i: int, wi: np.ndarray) -> np.ndarray:
         """Solid-angle pdf of an infinite light `i` (ambient, environment) producing wi."""
-        light = self.lights[i]
-        if light.kind == LightKind.AMBIENT:
-            return np.where(wi[:, 1] > 0, 1 / (2 * np.pi), 0).astype(np.float32)
-        if light.kind == LightKind.ENVIRONMENT:
-            return light.envmap.pdf(wi)
-        return np.zeros(len(wi), np.float32)
+        return self.emitters[i].pdf_escaped(wi)
 
     def escaped_by_light(self, d: np.ndarray):
-        """(light index, radiance) of each infinite light for rays escaping along d (physical)."""
-        for i, light in enumerate(self.lights):
-            if light.kind == LightKind.AMBIENT:
-                yield i, ambient.radiance(light, d)
-            elif light.kind == LightKind.ENVIRONMENT:
-                yield i, light.envmap.radiance(d)
+        """(light index, radiance) of each light at infinity for rays escaping along d."""
+        for i, e in enumerate(self.emitters):
+            if e.at_infinity:
+                yield i, e.radiance(d)
 
     def camera_background(self, d: np.ndarray) -> np.ndarray:
         """(N, 3) radiance seen by camera rays that miss everything: the environment map in both

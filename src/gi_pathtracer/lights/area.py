@@ -6,16 +6,31 @@ import numpy as np
 
 from ..sampling import uniform_parallelogram
 from ..vec import norm, outer, scale
+from .base import Emitter
 
 
-def sample_L(light, p: np.ndarray, u: np.ndarray, mode):
-    """Sample the light from shading points `p` (K, 3); returns (L, wi, dist, pdf)."""
-    q = uniform_parallelogram(light.position, light.dim_x, light.dim_y, u)
-    d = q - p
-    dist = norm(d).astype(np.float32)
-    wi = scale(d, 1 / np.maximum(dist, np.float32(1e-30)))
-    cos_light = wi @ light.direction.astype(np.float32)
-    pdf = mode.area_light_pdf(dist, cos_light, light.area)  # the CS184 pdf quirk lives in the mode
-    lit = cos_light < 0  # one-sided: p must be on the side D points to
-    L = outer(lit.astype(np.float32), light.color.astype(np.float32))
-    return L, wi.astype(np.float32, copy=False), dist, pdf
+class AreaEmitter(Emitter):
+    def __init__(self, light, scene, mode) -> None:
+        super().__init__(light, scene, mode)
+        self.D = light.direction.astype(np.float32)
+        self.color = light.color.astype(np.float32)
+
+    def solid_angle_pdf(self, dist: np.ndarray, cos_light: np.ndarray) -> np.ndarray:
+        """The area pdf 1/A as a solid-angle pdf, for a light point at `dist` whose normal makes
+        `cos_light` with wi. The CS184 quirk of this conversion lives in `Mode.area_light_pdf`."""
+        return self.mode.area_light_pdf(dist, cos_light, self.light.area)
+
+    def sample_L(self, p: np.ndarray, u: np.ndarray):
+        light = self.light
+        q = uniform_parallelogram(light.position, light.dim_x, light.dim_y, u)
+        d = q - p
+        dist = norm(d).astype(np.float32)
+        wi = scale(d, 1 / np.maximum(dist, np.float32(1e-30)))
+        cos_light = wi @ self.D
+        pdf = self.solid_angle_pdf(dist, cos_light)
+        lit = cos_light < 0  # one-sided: p must be on the side D points to
+        L = outer(lit.astype(np.float32), self.color)
+        return L, wi.astype(np.float32, copy=False), dist, pdf
+
+    def pdf_hit(self, p: np.ndarray, x: np.ndarray, n_x: np.ndarray, wi: np.ndarray) -> np.ndarray:
+        return self.solid_angle_pdf(np.sqrt(np.sum((x - p) ** 2, axis=1)), wi @ self.D)

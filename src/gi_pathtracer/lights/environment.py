@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..sampling import illum
+from .base import Emitter
 
 
 class EnvironmentMap:
@@ -144,8 +145,24 @@ class EnvironmentMap:
             p = self.p[j, i] * self.w * self.h / (2 * np.pi ** 2 * sin_t)
         return np.where(sin_t > 0, p, 0).astype(np.float32)
 
-    def sample_L(self, light, p: np.ndarray, u: np.ndarray, mode):
+
+class EnvironmentEmitter(Emitter):
+    """The environment map as a light: importance-sampled directions, radiance at infinity."""
+
+    at_infinity = True
+
+    def __init__(self, light, scene, mode) -> None:
+        super().__init__(light, scene, mode)
+        self.envmap: EnvironmentMap = light.envmap
+
+    def sample_L(self, p: np.ndarray, u: np.ndarray):
         k = p.shape[0]
-        wi, pdf = self.sample(u)
-        L = self.radiance(wi)
+        wi, pdf = self.envmap.sample(u)
+        L = self.envmap.radiance(wi)
         return L, wi, np.full(k, np.inf, np.float32), np.where(pdf > 0, pdf, 1).astype(np.float32)
+
+    def pdf_escaped(self, wi: np.ndarray) -> np.ndarray:
+        return self.envmap.pdf(wi)
+
+    def radiance(self, d: np.ndarray) -> np.ndarray:
+        return self.envmap.radiance(d)

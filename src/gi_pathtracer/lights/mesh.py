@@ -7,12 +7,16 @@ import numpy as np
 
 from ..sampling import uniform_sphere, uniform_triangle
 from ..vec import dot, norm
+from .base import Emitter
 
 
-class MeshEmitter:
+class MeshEmitter(Emitter):
     """Precomputed arrays of the emissive triangles and spheres of one MESH light."""
 
-    def __init__(self, light, scene) -> None:
+    dims = 3  # a point on a primitive, and which primitive
+
+    def __init__(self, light, scene, mode) -> None:
+        super().__init__(light, scene, mode)
         tri = np.asarray(light.triangles if light.triangles is not None else [], np.int64)
         sph = np.asarray(light.spheres if light.spheres is not None else [], np.int64)
         v = scene.vertices.astype(np.float64)
@@ -33,7 +37,12 @@ class MeshEmitter:
         self.total_area = float(area.sum())
         self.cdf = np.cumsum(area) / max(self.total_area, 1e-300)
 
-    def sample_L(self, p: np.ndarray, u: np.ndarray, mode):
+    def solid_angle_pdf(self, dist2: np.ndarray, abs_cos_light: np.ndarray) -> np.ndarray:
+        """The area pdf 1 / A_total as a solid-angle pdf (inf or nan where the cosine is 0)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return dist2 / (self.total_area * abs_cos_light)
+
+    def sample_L(self, p: np.ndarray, u: np.ndarray):
         k = p.shape[0]
         prim = np.minimum(np.searchsorted(self.cdf, u[:, 2], side="right"), self.cdf.size - 1)
         q = np.zeros((k, 3), np.float32)
@@ -54,9 +63,12 @@ class MeshEmitter:
         wi = d / np.maximum(dist, np.float32(1e-30))[:, None]
         cos_l = -dot(wi, nq)  # cosine at the light, toward p
         lit = self.two_sided[prim] | (cos_l > 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            pdf = (dist * dist / (self.total_area * np.abs(cos_l))).astype(np.float32)
+        pdf = self.solid_angle_pdf(dist * dist, np.abs(cos_l)).astype(np.float32)
         good = lit & np.isfinite(pdf) & (pdf > 0)
         L = np.where(good[:, None], self.Le[prim], 0).astype(np.float32)
         pdf = np.where(good, pdf, 1).astype(np.float32)
         return L, wi.astype(np.float32), dist, pdf
+
+    def pdf_hit(self, p: np.ndarray, x: np.ndarray, n_x: np.ndarray, wi: np.ndarray) -> np.ndarray:
+        cos_l = np.abs(np.sum(wi * n_x, axis=1))
+        return np.where(cos_l > 0, self.solid_angle_pdf(np.sum((x - p) ** 2, axis=1), cos_l), 0).astype(np.float32)

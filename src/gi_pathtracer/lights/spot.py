@@ -9,16 +9,23 @@ import math
 import numpy as np
 
 from ..vec import norm
+from .base import Emitter
 
 
-def sample_L(light, p: np.ndarray, u: np.ndarray, mode):
-    d = light.position.astype(np.float32) - p
-    dist = norm(d).astype(np.float32)
-    wi = (d / np.maximum(dist, np.float32(1e-30))[:, None]).astype(np.float32)
-    k = p.shape[0]
-    if not mode.spot_emits:
-        return np.zeros((k, 3), np.float32), wi, dist, np.ones(k, np.float32)
-    cos_axis = -(wi @ light.direction.astype(np.float32))
-    inside = cos_axis >= math.cos(math.radians(min(light.falloff_angle, 360.0) / 2))
-    scale = np.where(inside, np.power(np.maximum(cos_axis, 0), light.falloff_exponent), 0) / (dist * dist)
-    return (light.color[None] * scale[:, None]).astype(np.float32), wi, dist, np.ones(k, np.float32)
+class SpotEmitter(Emitter):
+    @property
+    def emits(self) -> bool:
+        return self.mode.spot_emits
+
+    def sample_L(self, p: np.ndarray, u: np.ndarray):
+        light = self.light
+        d = light.position.astype(np.float32) - p
+        dist = norm(d).astype(np.float32)
+        wi = (d / np.maximum(dist, np.float32(1e-30))[:, None]).astype(np.float32)
+        k = p.shape[0]
+        if not self.mode.spot_emits:
+            return np.zeros((k, 3), np.float32), wi, dist, np.ones(k, np.float32)
+        cos_axis = -(wi @ light.direction.astype(np.float32))
+        inside = cos_axis >= math.cos(math.radians(min(light.falloff_angle, 360.0) / 2))
+        scale = np.where(inside, np.power(np.maximum(cos_axis, 0), light.falloff_exponent), 0) / (dist * dist)
+        return (light.color[None] * scale[:, None]).astype(np.float32), wi, dist, np.ones(k, np.float32)
