@@ -16,7 +16,7 @@ from ..lights import LightSet
 from ..modes import Mode
 from ..sampling import Frame, Sampler, illum
 from ..scene.model import Scene
-from ..vec import dot, scale
+from ..vec import dot, scale, take
 
 
 @dataclass
@@ -63,6 +63,35 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Fra
         n = scale(n, np.where(back, np.float32(-1), np.float32(1)))
     frame = Frame(n)
     return frame, frame.to_local(wo_world), ng
+
+
+@dataclass
+class ShadingPoint:
+    """What shading needs at the hits of a batch: the hit, its local frame, ``wo`` in that frame,
+    the geometric normal (to push new rays off the surface), and the names of the paths' random
+    streams (path id and bounce)."""
+
+    isect: Hits
+    frame: Frame
+    wo: np.ndarray  # (K, 3) local direction toward the viewer (-d in the frame)
+    ng: np.ndarray  # (K, 3) world geometric normal
+    path_id: np.ndarray  # (K,) uint64
+    bounce: int  # vertices before this one on the path (0: the camera ray's hit)
+
+    def __len__(self) -> int:
+        return len(self.isect)
+
+    def take(self, idx: np.ndarray) -> ShadingPoint:
+        """The shading points `idx` (an index array or mask)."""
+        return ShadingPoint(self.isect.take(idx), self.frame.take(idx), take(self.wo, idx), take(self.ng, idx),
+                            self.path_id[idx], self.bounce)
+
+
+def shading_point(hits: Hits, d: np.ndarray, mode: Mode, materials, path_id: np.ndarray,
+                  bounce: int) -> ShadingPoint:
+    """The `ShadingPoint` of hits of rays with directions `d` (see `shading_frame`)."""
+    frame, wo, ng = shading_frame(hits, d, mode, materials)
+    return ShadingPoint(hits, frame, wo, ng, path_id, bounce)
 
 
 def zero_bounce_radiance(ctx: Context, hits: Hits, d: np.ndarray) -> np.ndarray:

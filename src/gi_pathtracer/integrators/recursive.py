@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import bsdfs
-from ..sampling import Purpose, UNIFORM_HEMISPHERE_PDF, stream_key, uniform_hemisphere
+from ..sampling import UNIFORM_HEMISPHERE_PDF, Purpose, light_sample_index, stream_key, uniform_hemisphere
 from .common import Context, continuation_probability, power_heuristic, shading_frame, shadow_ray, zero_bounce_radiance
 
 
@@ -105,7 +105,7 @@ class RecursiveIntegrator:
                 continue
             n = ctx.lights.n_samples(i, ctx.ns_area_light)
             for k in range(n):
-                u = self._uniform(r, Purpose.LIGHT, i * 65536 + k, dims=ctx.lights.dims(i))
+                u = self._uniform(r, Purpose.LIGHT, light_sample_index(i, k), dims=ctx.lights.dims(i))
                 Li, wi, dist, pdf = ctx.lights.sample_L(i, hit_p, u)
                 cos_theta = frame.cos_theta(wi)[0]
                 if cos_theta <= 0 or not np.any(Li) or not pdf[0] > 0:
@@ -132,9 +132,11 @@ class RecursiveIntegrator:
         count_here = ctx.accumulate_bounces or last_bounce
 
         L_out = np.zeros(3, np.float32)
+        # -- emitter sampling: direct light, except at delta vertices
         if not is_delta and count_here:
             L_out += self.one_bounce_radiance(r, isect)
 
+        # -- BSDF sampling
         w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo,
                                        self._uniform(r, Purpose.BSDF, dims=bsdfs.SAMPLE_DIMS), exact=ctx.mode.physical)
         pdf, f = pdf[0], f[0]
@@ -143,7 +145,7 @@ class RecursiveIntegrator:
             return L_out
         weight = f * cos_theta / pdf
 
-        # Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5).
+        # -- Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5)
         forced = ctx.forced_first_bounce and self.max_ray_depth > 1 and r.depth == self.max_ray_depth
         if forced:
             p_continue = 1.0
@@ -154,6 +156,7 @@ class RecursiveIntegrator:
         if last_bounce and not is_delta and not ctx.mis:
             return L_out  # the next vertex would have depth 0: it adds nothing unless we are delta
 
+        # -- next intersection
         wi = frame.to_world(w_in)
         next_ray = Ray(ctx.accel.spawn(isect.p, ng, wi)[0], wi[0], r.depth - 1, r.path_id,
                        throughput=r.throughput * weight / p_continue)
@@ -164,7 +167,8 @@ class RecursiveIntegrator:
             L_next = self.at_least_one_bounce_radiance(next_ray, next_isect)
             if is_delta and count_here:
                 L_next = L_next + self.zero_bounce_radiance(next_ray, next_isect)  # emitters seen in mirrors
-        if ctx.mis and not is_delta and count_here:
+        # -- light the BSDF sample found
+        if ctx.mis and not is_delta and count_here:  # MIS: weighted against light sampling
             L_next = L_next + self.mis_emission(isect.p, wi, next_isect, pdf)
         return L_out + weight * L_next / p_continue
 

@@ -1,20 +1,53 @@
 """The wavefront integrator: `recursive.py`'s estimator over whole batches of paths.
 
-The recursion is unrolled into a loop over the remaining depth. Each live path carries its
-`throughput` (the product of ``f cos / (pdf p_continue)`` so far); each step shades all live paths
-at once: direct lighting (every shadow ray of every light in one `occluded` call), a BSDF sample,
-the Russian-roulette mask, one `intersect` call for all continuing rays, and compaction of the
-live set. Step for step it is the recursive code; read the two side by side.
+The recursion is unrolled into a loop over the remaining depth. The live paths of a batch travel
+as one `PathState` (their batch index, path id, current hit, incoming direction and
+`throughput`, the product of ``f cos / (pdf p_continue)`` so far). Each step,
+`at_least_one_bounce_radiance`, shades all live paths at once, in the recursion's order: emitter
+sampling (every shadow ray of every light in one `occluded` call), BSDF sampling, the
+Russian-roulette mask, one `intersect` call for all continuing rays, and compaction of the live
+set (`PathState.take`). Read it side by side with `RecursiveIntegrator.at_least_one_bounce_radiance`.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import bsdfs
-from ..sampling import Purpose, UNIFORM_HEMISPHERE_PDF, stream_key, uniform_hemisphere
+from ..accel import Hits
+from ..sampling import UNIFORM_HEMISPHERE_PDF, Purpose, light_sample_index, stream_key, uniform_hemisphere
 from ..vec import channel_sum, dot, scale, take
-from .common import Context, continuation_probability, power_heuristic, shading_frame, shadow_ray, zero_bounce_radiance
+from .common import (
+    Context,
+    ShadingPoint,
+    continuation_probability,
+    power_heuristic,
+    shading_point,
+    shadow_ray,
+    zero_bounce_radiance,
+)
+
+
+@dataclass
+class PathState:
+    """The live paths of a batch at one depth (all at their current hit)."""
+
+    index: np.ndarray  # (K,) position in the batch: where the path's radiance is added
+    path_id: np.ndarray  # (K,) uint64: names the camera sample; all its random numbers derive from it
+    isect: Hits  # (K) the current hit
+    d: np.ndarray  # (K, 3) world direction of the ray that arrived there
+    throughput: np.ndarray  # (K, 3) product of f cos / (pdf p_continue) along the path so far
+    depth: int  # remaining bounces (the recursion's ray depth), the same for every live path
+
+    def __len__(self) -> int:
+        return self.index.size
+
+    def take(self, idx: np.ndarray) -> PathState:
+        """The paths `idx` (compaction: paths that ended leave the wavefront)."""
+        return PathState(self.index[idx], self.path_id[idx], self.isect.take(idx), take(self.d, idx),
+                         take(self.throughput, idx), self.depth)
 
 
 class WavefrontIntegrator:
@@ -35,83 +68,93 @@ class WavefrontIntegrator:
         if np.any(miss) and (ctx.accumulate_bounces or m == 0):  # the sky seen directly: zero bounces
             add_rows(L, np.nonzero(miss)[0], ctx.lights.camera_background(take(dirs, miss)))
 
-        # Live paths: indices into the batch, with their hit, incoming direction and throughput.
         live = np.nonzero(isect.hit)[0]
-        isect = isect.take(live)
-        d = take(dirs, live)
+        state = PathState(live, path_ids[live], isect.take(live), take(dirs, live),
+                          np.ones((live.size, 3), np.float32), depth=m)
         if ctx.accumulate_bounces or m == 0:
-            add_rows(L, live, self.zero_bounce_radiance(isect, d))
-        throughput = np.ones((live.size, 3), np.float32)
-
-        # at_least_one_bounce_radiance, unrolled: `depth` is the remaining depth of the live rays.
-        for depth in range(m, 0, -1):
-            if live.size == 0:
-                break
-            bounce = m - depth
-            pid = path_ids[live]
-            frame, wo, ng = shading_frame(isect, d, ctx.mode, ctx.scene.materials)
-            is_delta = bsdfs.is_delta(ctx.scene.materials, isect.material)
-            last_bounce = depth == 1
-            count_here = ctx.accumulate_bounces or last_bounce
-
-            if count_here:
-                lit = np.nonzero(~is_delta)[0]
-                if lit.size:
-                    L_direct = self.one_bounce_radiance(isect.take(lit), frame.take(lit), take(wo, lit), take(ng, lit),
-                                                        pid[lit], bounce)
-                    add_rows(L, live[lit], take(throughput, lit) * L_direct)
-
-            u = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.BSDF), bsdfs.SAMPLE_DIMS)
-            w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo, u, exact=ctx.mode.physical)
-            cos_theta = np.abs(w_in[:, 2])
-            ok = (pdf > 0) & (channel_sum(f) > 0)  # f >= 0
-            weight = scale(f, np.where(ok, cos_theta / np.where(ok, pdf, 1), 0).astype(np.float32))
-
-            # Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5).
-            forced = ctx.forced_first_bounce and m > 1 and depth == m
-            if forced:
-                p_continue = np.ones(live.size, np.float32)
-                survive = ok
-            else:
-                p_continue = continuation_probability(ctx.rr, f, weight, throughput)
-                u_rr = ctx.sampler.uniform(pid, stream_key(bounce, Purpose.RR), 1)[:, 0]
-                survive = ok & (u_rr < p_continue)
-            if last_bounce and not ctx.mis:
-                survive &= is_delta  # a depth-0 vertex adds nothing unless reached through a delta
-
-            keep = np.nonzero(survive)[0]
-            if keep.size == 0:
-                break
-            wi = frame.take(keep).to_world(take(w_in, keep))
-            throughput = scale(take(throughput, keep) * take(weight, keep), 1 / p_continue[keep])
-            p_prev, bsdf_pdf = take(isect.p, keep), pdf[keep]
-            origin = ctx.accel.spawn(p_prev, take(ng, keep), wi)
-            live, is_delta = live[keep], is_delta[keep]
-            next_isect = ctx.accel.intersect(origin, wi)
-
-            if count_here and ctx.mis and not np.all(is_delta):
-                # MIS: the BSDF-sampled ray found light that light sampling could also have found.
-                nd = np.nonzero(~is_delta)[0]
-                Le = self.mis_emission(next_isect.take(nd), take(p_prev, nd), take(wi, nd), bsdf_pdf[nd])
-                add_rows(L, live[nd], take(throughput, nd) * Le)
-
-            if count_here and np.any(is_delta):
-                # After a delta bounce the next hit's emission (or the sky) is this path's light.
-                dl = np.nonzero(is_delta)[0]
-                hit_dl = next_isect.hit[dl]
-                Le = np.zeros((dl.size, 3), np.float32)
-                if np.any(hit_dl):
-                    Le[hit_dl] = self.zero_bounce_radiance(next_isect.take(dl[hit_dl]), wi[dl[hit_dl]])
-                if np.any(~hit_dl):
-                    Le[~hit_dl] = ctx.lights.escaped(wi[dl[~hit_dl]])
-                add_rows(L, live[dl], take(throughput, dl) * Le)
-
-            cont = np.nonzero(next_isect.hit)[0]  # compaction: missed rays leave the wavefront
-            live, isect, d, throughput = live[cont], next_isect.take(cont), take(wi, cont), take(throughput, cont)
+            add_rows(L, state.index, self.zero_bounce_radiance(state.isect, state.d))
+        while state.depth > 0 and len(state):
+            state = self.at_least_one_bounce_radiance(state, L)
         return np.ascontiguousarray(L.T)
 
+    def at_least_one_bounce_radiance(self, state: PathState, L: np.ndarray) -> PathState:
+        """One vertex of every live path: adds the light found there (times each path's
+        throughput) to `L` (3, N) and returns the paths that go on, at their next hit.
+
+        The recursion returns ``L_out + weight * L_next / p_continue``; here ``L_next`` of the
+        next call is added with the next vertex's throughput, which already holds
+        ``weight / p_continue``.
+        """
+        ctx = self.ctx
+        mats = ctx.scene.materials
+        sp = shading_point(state.isect, state.d, ctx.mode, mats, state.path_id, self.max_ray_depth - state.depth)
+        is_delta = bsdfs.is_delta(mats, sp.isect.material)
+        last_bounce = state.depth == 1  # -o 0 keeps only light that made exactly max_ray_depth bounces
+        count_here = ctx.accumulate_bounces or last_bounce
+
+        # -- emitter sampling: direct light, except at delta vertices
+        if count_here:
+            lit = np.nonzero(~is_delta)[0]
+            if lit.size:
+                add_rows(L, state.index[lit], take(state.throughput, lit) * self.one_bounce_radiance(sp.take(lit)))
+
+        # -- BSDF sampling
+        u = ctx.sampler.uniform(sp.path_id, stream_key(sp.bounce, Purpose.BSDF), bsdfs.SAMPLE_DIMS)
+        w_in, pdf, f = bsdfs.sample_f(mats, sp.isect.material, sp.wo, u, exact=ctx.mode.physical)
+        cos_theta = np.abs(w_in[:, 2])
+        ok = (pdf > 0) & (channel_sum(f) > 0)  # f >= 0
+        weight = scale(f, np.where(ok, cos_theta / np.where(ok, pdf, 1), 0).astype(np.float32))
+
+        # -- Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5)
+        forced = ctx.forced_first_bounce and self.max_ray_depth > 1 and state.depth == self.max_ray_depth
+        if forced:
+            p_continue = np.ones(len(state), np.float32)
+            survive = ok
+        else:
+            p_continue = continuation_probability(ctx.rr, f, weight, state.throughput)
+            u_rr = ctx.sampler.uniform(sp.path_id, stream_key(sp.bounce, Purpose.RR), 1)[:, 0]
+            survive = ok & (u_rr < p_continue)
+        if last_bounce and not ctx.mis:
+            survive &= is_delta  # the next vertex would have depth 0: it adds nothing unless we are delta
+
+        # -- next intersection
+        keep = np.nonzero(survive)[0]
+        if keep.size == 0:
+            return state.take(keep)
+        wi = sp.frame.take(keep).to_world(take(w_in, keep))
+        throughput = scale(take(state.throughput, keep) * take(weight, keep), 1 / p_continue[keep])
+        p_prev, bsdf_pdf = take(sp.isect.p, keep), pdf[keep]
+        origin = ctx.accel.spawn(p_prev, take(sp.ng, keep), wi)
+        index, path_id, is_delta = state.index[keep], state.path_id[keep], is_delta[keep]
+        next_isect = ctx.accel.intersect(origin, wi)
+
+        # -- light the BSDF sample found (the recursion adds these to L_next at this vertex)
+        if count_here and ctx.mis and not np.all(is_delta):
+            # MIS: emission that light sampling could also have found, weighted against it.
+            nd = np.nonzero(~is_delta)[0]
+            Le = self.mis_emission(next_isect.take(nd), take(p_prev, nd), take(wi, nd), bsdf_pdf[nd])
+            add_rows(L, index[nd], take(throughput, nd) * Le)
+        if count_here and np.any(is_delta):
+            # After a delta bounce the next hit's emission (or the sky) is this path's light. The
+            # recursion adds it here too, but only once the next call has returned
+            # (`L_next + zero_bounce_radiance(next_ray, next_isect)`); the wavefront adds it now,
+            # before the next vertex is shaded, with the throughput that reaches that hit. The
+            # terms are the same; only the order of the float additions differs.
+            dl = np.nonzero(is_delta)[0]
+            hit_dl = next_isect.hit[dl]
+            Le = np.zeros((dl.size, 3), np.float32)
+            if np.any(hit_dl):
+                Le[hit_dl] = self.zero_bounce_radiance(next_isect.take(dl[hit_dl]), wi[dl[hit_dl]])
+            if np.any(~hit_dl):
+                Le[~hit_dl] = ctx.lights.escaped(wi[dl[~hit_dl]])
+            add_rows(L, index[dl], take(throughput, dl) * Le)
+
+        # -- compaction: rays that missed everything leave the wavefront
+        following = PathState(index, path_id, next_isect, wi, throughput, state.depth - 1)
+        return following.take(np.nonzero(next_isect.hit)[0])
+
     # ------------------------------------------------------------------------------------------
-    def mis_emission(self, hit, p_prev: np.ndarray, wi: np.ndarray, bsdf_pdf: np.ndarray) -> np.ndarray:
+    def mis_emission(self, hit: Hits, p_prev: np.ndarray, wi: np.ndarray, bsdf_pdf: np.ndarray) -> np.ndarray:
         """Emission reached by BSDF-sampled rays, times the power-heuristic weight against the
         light sampler that could have produced the same direction."""
         ctx = self.ctx
@@ -136,26 +179,26 @@ class WavefrontIntegrator:
                 Le[miss] += radiance * w[:, None]
         return Le
 
-    def zero_bounce_radiance(self, isect, d: np.ndarray) -> np.ndarray:
+    def zero_bounce_radiance(self, isect: Hits, d: np.ndarray) -> np.ndarray:
         return zero_bounce_radiance(self.ctx, isect, d)
 
-    def one_bounce_radiance(self, isect, frame, wo, ng, pid, bounce) -> np.ndarray:
+    def one_bounce_radiance(self, sp: ShadingPoint) -> np.ndarray:
         if self.ctx.direct_hemisphere_sample:
-            return self.estimate_direct_lighting_hemisphere(isect, frame, wo, ng, pid, bounce)
-        return self.estimate_direct_lighting_importance(isect, frame, wo, ng, pid, bounce)
+            return self.estimate_direct_lighting_hemisphere(sp)
+        return self.estimate_direct_lighting_importance(sp)
 
-    def estimate_direct_lighting_hemisphere(self, isect, frame, wo, ng, pid, bounce) -> np.ndarray:
+    def estimate_direct_lighting_hemisphere(self, sp: ShadingPoint) -> np.ndarray:
         """Uniform hemisphere samples (N per point, contiguous); each counts what it hits."""
         ctx = self.ctx
-        k = len(isect)
+        k = len(sp)
         num_samples = ctx.mode.hemisphere_sample_count(len(ctx.lights), ctx.ns_area_light)
         if num_samples == 0:
             return np.zeros((k, 3), np.float32)
         sample = np.tile(np.arange(num_samples), k)
-        u = ctx.sampler.uniform(np.repeat(pid, num_samples), stream_key(bounce, Purpose.HEMISPHERE, sample), 2)
+        u = ctx.sampler.uniform(np.repeat(sp.path_id, num_samples), stream_key(sp.bounce, Purpose.HEMISPHERE, sample), 2)
         w_in = uniform_hemisphere(u)
-        wi = frame.repeat(num_samples).to_world(w_in)
-        origin = ctx.accel.spawn(np.repeat(isect.p, num_samples, axis=0), np.repeat(ng, num_samples, axis=0), wi)
+        wi = sp.frame.repeat(num_samples).to_world(w_in)
+        origin = ctx.accel.spawn(np.repeat(sp.isect.p, num_samples, axis=0), np.repeat(sp.ng, num_samples, axis=0), wi)
         light_hit = ctx.accel.intersect(origin, wi)
         Le = np.zeros((k * num_samples, 3), np.float32)
         h = light_hit.hit
@@ -164,9 +207,9 @@ class WavefrontIntegrator:
         if np.any(~h):
             Le[~h] = ctx.lights.escaped(wi[~h])
         weighted = Le * (w_in[:, 2] / (num_samples * UNIFORM_HEMISPHERE_PDF))[:, None]
-        return self._apply_f(isect, frame, wo, wi, weighted, num_samples)
+        return self._apply_f(sp, wi, weighted, num_samples)
 
-    def estimate_direct_lighting_importance(self, isect, frame, wo, ng, pid, bounce) -> np.ndarray:
+    def estimate_direct_lighting_importance(self, sp: ShadingPoint) -> np.ndarray:
         """All lights x all their samples for all points; one `occluded` call for every shadow ray.
 
         A point's n samples of a light are contiguous, so per-point data is repeated (not
@@ -174,7 +217,7 @@ class WavefrontIntegrator:
         shadow ray (often half of them do not: points facing away, lights seen from behind).
         """
         ctx = self.ctx
-        k = len(isect)
+        k = len(sp)
         L_out = np.zeros((k, 3), np.float32)
         pending = []  # (light's n, its weighted samples, wi, their shadow rays' samples, first ray)
         origins, dirs, t_maxs = [], [], []
@@ -183,21 +226,21 @@ class WavefrontIntegrator:
             if not ctx.lights.emits(i):
                 continue
             n = ctx.lights.n_samples(i, ctx.ns_area_light)
-            u = ctx.sampler.uniform_samples(pid, stream_key(bounce, Purpose.LIGHT, i * 65536 + np.arange(n)),
-                                            ctx.lights.dims(i))
-            p = np.repeat(isect.p, n, axis=0)
+            stream = stream_key(sp.bounce, Purpose.LIGHT, light_sample_index(i, np.arange(n)))
+            u = ctx.sampler.uniform_samples(sp.path_id, stream, ctx.lights.dims(i))
+            p = np.repeat(sp.isect.p, n, axis=0)
             Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
-            cos_theta = dot(wi, np.repeat(frame.z, n, axis=0))
+            cos_theta = dot(wi, np.repeat(sp.frame.z, n, axis=0))
             valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
             if not np.any(valid):
                 continue
             weighted = scale(Li, np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0).astype(np.float32))
-            if ctx.mis and not ctx.lights.lights[i].is_delta:
-                bsdf_pdf = bsdfs.pdf(ctx.scene.materials, *per_sample(isect, frame, wo, wi, n))
+            if ctx.mis and not ctx.lights.lights[i].is_delta:  # BSDF sampling could find it too
+                bsdf_pdf = bsdfs.pdf(ctx.scene.materials, *per_sample(sp, wi, n))
                 weighted = scale(weighted, np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0))
             idx = np.nonzero(valid)[0]
             point = idx // n  # sample idx belongs to point idx // n
-            o, dd, t_max = shadow_ray(ctx, np.take(p, idx, axis=0), np.take(ng, point, axis=0),
+            o, dd, t_max = shadow_ray(ctx, np.take(p, idx, axis=0), np.take(sp.ng, point, axis=0),
                                       np.take(wi, idx, axis=0), np.take(dist, idx))
             origins.append(o)
             dirs.append(dd)
@@ -212,29 +255,29 @@ class WavefrontIntegrator:
             blocked = ctx.accel.occluded(np.concatenate(origins), np.concatenate(dirs), np.concatenate(t_maxs))
         for n, weighted, wi, idx, start in pending:
             weighted[idx[blocked[start:start + idx.size]]] = 0
-            L_out += self._apply_f(isect, frame, wo, wi, weighted, n)
+            L_out += self._apply_f(sp, wi, weighted, n)
         return L_out
 
-    def _apply_f(self, isect, frame, wo, wi, weighted, n: int) -> np.ndarray:
+    def _apply_f(self, sp: ShadingPoint, wi: np.ndarray, weighted: np.ndarray, n: int) -> np.ndarray:
         """Sum over each point's n contiguous samples of ``f(wo, wi) x weighted``.
 
         For BSDFs whose f ignores the directions (diffuse, emission) f factors out of the sum.
         """
-        k = len(isect)
+        k = len(sp)
         mats = self.ctx.scene.materials
-        if bsdfs.direction_independent(mats, isect.material):
-            return bsdfs.f(mats, isect.material, None, None) * per_point_sum(weighted, k, n)
-        f = bsdfs.f(mats, *per_sample(isect, frame, wo, wi, n), exact=self.ctx.mode.physical)
+        if bsdfs.direction_independent(mats, sp.isect.material):
+            return bsdfs.f(mats, sp.isect.material, None, None) * per_point_sum(weighted, k, n)
+        f = bsdfs.f(mats, *per_sample(sp, wi, n), exact=self.ctx.mode.physical)
         return per_point_sum(f * weighted, k, n)
 
 
-def per_sample(isect, frame, wo: np.ndarray, wi: np.ndarray, n: int):
+def per_sample(sp: ShadingPoint, wi: np.ndarray, n: int):
     """(material, wo, wi in the local frame) of each of the n contiguous samples of every point,
-    from per-point material, frame and wo and per-sample world wi."""
+    from the points' material, frame and wo and per-sample world wi."""
     if n == 1:
-        return isect.material, wo, frame.to_local(wi)
-    rep = np.repeat(np.arange(len(isect)), n)
-    return isect.material[rep], take(wo, rep), frame.repeat(n).to_local(wi)
+        return sp.isect.material, sp.wo, sp.frame.to_local(wi)
+    rep = np.repeat(np.arange(len(sp)), n)
+    return sp.isect.material[rep], take(sp.wo, rep), sp.frame.repeat(n).to_local(wi)
 
 
 def add_rows(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:
