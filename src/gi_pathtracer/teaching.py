@@ -18,8 +18,16 @@ def course_view(scene, width: int = 160, height: int = 120, course: tuple[int, i
     return Camera(v.position, v.c2w, v.hfov, v.vfov, width, height, v.znear, v.zfar)
 
 
-def path_samples(scene, n: int, seed: int, integrator: str = "wavefront", mode: str = "cs184",
-                 pixels: tuple[np.ndarray, np.ndarray] | None = None, resolution=(480, 360), **settings) -> np.ndarray:
+def path_samples(
+    scene,
+    n: int,
+    seed: int,
+    integrator: str = "wavefront",
+    mode: str = "cs184",
+    pixels: tuple[np.ndarray, np.ndarray] | None = None,
+    resolution=(480, 360),
+    **settings,
+) -> np.ndarray:
     """Radiance (n, 3) of `n` independent camera paths through random pixels of a region.
 
     Each path picks a pixel of `pixels` (default: the whole CS184 frame of `resolution`) and a
@@ -50,3 +58,26 @@ def mean_se(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def display(img: np.ndarray) -> np.ndarray:
     """A linear image as CS184's PNG bytes would show it (for ``plt.imshow``)."""
     return cs184_tonemap(img)
+
+
+def render_small(scene, spp: int = 16, size: tuple[int, int] = (160, 120), seed: int = 1, **settings):
+    """Render the course's 480 x 360 view of `scene` at a small `size` (see `course_view`), with
+    adaptive stopping off unless ``adaptive`` is given; `settings` are `RenderSettings` fields."""
+    from .renderer import render
+
+    settings.setdefault("adaptive", (spp, 0.0))
+    w, h = size
+    return render(scene, spp=spp, resolution=(w, h), camera=course_view(scene, w, h), seed=seed, **settings)
+
+
+def show(images: list[np.ndarray], titles: list[str], size: float = 3.2) -> None:
+    """Show linear images side by side as CS184's PNGs would look (matplotlib)."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(images), figsize=(size * len(images), size * 0.8))
+    for ax, img, title in zip(np.atleast_1d(axes), images, titles, strict=True):
+        ax.imshow(display(img))
+        ax.set_title(title)
+        ax.axis("off")
+    plt.tight_layout()
+    plt.show()

@@ -1,0 +1,91 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # One estimator, two forms
+#
+# `integrators/recursive.py` follows the lecture: one ray at a time, recursion for bounces.
+# `integrators/wavefront.py` runs the same steps for a whole batch of paths, with throughput arrays and
+# Russian-roulette masks. Both draw every random number from the same (path, bounce, purpose) stream, so
+# with one seed they trace the very same paths.
+
+# %%
+import inspect
+import time
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import gi_pathtracer as gp
+from gi_pathtracer.teaching import course_view, path_samples, render_small
+
+ROOT = next(p for p in [Path.cwd(), *Path.cwd().parents] if (p / "scenes").is_dir())
+scene = gp.load_scene(ROOT / "scenes" / "cbox_spheres.dae")
+W, H = 160, 120
+cam = course_view(scene, W, H)  # the course's 480 x 360 view, at a third of the resolution
+
+
+def render(s=scene, spp=16, **kw):
+    """The course view of `s` at W x H (see `teaching.render_small`)."""
+    return render_small(s, spp=spp, size=(W, H), **kw)
+
+
+# %%
+from gi_pathtracer.integrators.recursive import RecursiveIntegrator
+from gi_pathtracer.integrators.wavefront import WavefrontIntegrator
+
+print(inspect.getsource(RecursiveIntegrator.at_least_one_bounce_radiance))
+
+# %%
+src = inspect.getsource(WavefrontIntegrator.Li)
+print(src[src.index("# at_least_one_bounce_radiance") :])
+
+# %% [markdown]
+# **Same paths, same numbers; very different speed.**
+
+# %%
+n = 300
+t = time.perf_counter()
+rec = path_samples(scene, n, seed=5, integrator="recursive", max_ray_depth=5)
+t_rec = time.perf_counter() - t
+t = time.perf_counter()
+wav = path_samples(scene, n, seed=5, max_ray_depth=5)
+t_wav = time.perf_counter() - t
+print("largest difference per path:", np.abs(rec - wav).max())
+big = 60000
+t = time.perf_counter()
+path_samples(scene, big, seed=6, max_ray_depth=5)
+t_big = time.perf_counter() - t
+rate_rec, rate_wav = n / t_rec, big / t_big
+print(
+    f"recursive: {rate_rec:,.0f} paths/s    wavefront: {rate_wav:,.0f} paths/s ({rate_wav / rate_rec:.0f}x)"
+)
+
+# %% [markdown]
+# **Convergence.** Monte Carlo error falls as 1/sqrt(samples): on a log-log plot the RMSE against a
+# reference has slope -1/2.
+
+# %%
+ref = render(max_depth=3, spp=1024, light_samples=2, seed=100).image
+spps = [2, 4, 8, 16, 32, 64]
+err = [np.sqrt(np.mean((render(max_depth=3, spp=s, light_samples=2, seed=s).image - ref) ** 2)) for s in spps]
+slope = np.polyfit(np.log(spps), np.log(err), 1)[0]
+plt.loglog(spps, err, "o-", label=f"measured, slope {slope:.2f}")
+plt.loglog(spps, err[0] * (np.array(spps) / spps[0]) ** -0.5, "--", label="slope -1/2")
+plt.xlabel("samples per pixel")
+plt.ylabel("RMSE")
+plt.legend()
+plt.show()
+assert -0.65 < slope < -0.35

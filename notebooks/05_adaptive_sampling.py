@@ -1,0 +1,79 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Adaptive sampling
+#
+# CS184 stops sampling a pixel when the 95 % confidence interval of its illuminance is within `TOL` of its
+# mean (`1.96 sigma / sqrt(n) <= TOL mu`), checked every `B` samples (`-a B TOL`, default 32 0.05). The
+# sample-rate image shows where the samples went: blue few, red all.
+
+# %%
+import time
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import gi_pathtracer as gp
+from gi_pathtracer.teaching import course_view, display, render_small
+
+ROOT = next(p for p in [Path.cwd(), *Path.cwd().parents] if (p / "scenes").is_dir())
+scene = gp.load_scene(ROOT / "scenes" / "cbox_spheres.dae")
+W, H = 160, 120
+cam = course_view(scene, W, H)  # the course's 480 x 360 view, at a third of the resolution
+
+
+def render(s=scene, spp=16, **kw):
+    """The course view of `s` at W x H (see `teaching.render_small`)."""
+    return render_small(s, spp=spp, size=(W, H), **kw)
+
+
+# %%
+from gi_pathtracer.output import rate_image
+
+ref = render(max_depth=3, spp=1024, light_samples=2, seed=7).image
+t = time.perf_counter()
+fixed = render(max_depth=3, spp=256, light_samples=2, seed=8)
+t_fixed = time.perf_counter() - t
+t = time.perf_counter()
+adapt = render(max_depth=3, spp=256, light_samples=2, seed=9, adaptive=(32, 0.05))
+t_adapt = time.perf_counter() - t
+
+
+def rmse(a):
+    return float(np.sqrt(np.mean((a - ref) ** 2)))
+
+
+fig, ax = plt.subplots(1, 3, figsize=(11, 3))
+ax[0].imshow(display(adapt.image))
+ax[0].set_title("adaptive")
+ax[1].imshow(rate_image(adapt.counts, 256))
+ax[1].set_title("sample rate")
+ax[2].hist(adapt.counts.ravel(), bins=8)
+ax[2].set_title("samples per pixel")
+for a in ax[:2]:
+    a.axis("off")
+plt.tight_layout()
+plt.show()
+print(f"fixed 256 spp: {t_fixed:.1f} s, RMSE {rmse(fixed.image):.4f}")
+print(
+    f"adaptive:      {t_adapt:.1f} s, RMSE {rmse(adapt.image):.4f}, {adapt.counts.mean():.0f} spp on average"
+)
+
+# %% [markdown]
+# Flat, converged regions (the lamp, the black outside of the box, smooth walls) stop after the first batch;
+# the noisy regions (penumbrae, the spheres' shadowed sides) get all the samples. The stopping rule looks at
+# the samples it stops on, so it is very slightly biased; the image mean stays within its statistical error
+# (tests/test_production.py checks it).
