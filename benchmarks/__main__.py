@@ -34,11 +34,19 @@ def _fmt(v) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scale", type=float, default=1.0,
-                    help="fraction of the seed command's 64 spp for parts 2 and 3 [1 = the full command]")
-    ap.add_argument("--quick", action="store_true", help="small sizes everywhere (a smoke run, not for figures)")
+    ap.add_argument(
+        "--scale",
+        type=float,
+        default=1.0,
+        help="fraction of the seed command's 64 spp for parts 2 and 3 [1 = the full command]",
+    )
+    ap.add_argument(
+        "--quick", action="store_true", help="small sizes everywhere (a smoke run, not for figures)"
+    )
     ap.add_argument("--json", default="benchmark.json", help="where to write the results [benchmark.json]")
-    ap.add_argument("--skip", default="", help="comma-separated parts to skip: limit,ours,split,mitsuba,quality,scaling")
+    ap.add_argument(
+        "--skip", default="", help="comma-separated parts to skip: limit,ours,split,mitsuba,quality,scaling"
+    )
     a = ap.parse_args()
     skip = set(filter(None, a.skip.split(",")))
 
@@ -54,9 +62,16 @@ def main() -> None:
     scale = 1 / 32 if a.quick else a.scale
     spp = max(1, round(64 * scale))
     scene = gp.load_scene(SCENE)
-    res: dict = {"machine": {"cores": os.cpu_count(), "cpu": platform.processor() or platform.machine(),
-                             "python": platform.python_version()},
-                 "spp": spp, "scale": scale, "quick": a.quick}
+    res: dict = {
+        "machine": {
+            "cores": os.cpu_count(),
+            "cpu": platform.processor() or platform.machine(),
+            "python": platform.python_version(),
+        },
+        "spp": spp,
+        "scale": scale,
+        "quick": a.quick,
+    }
     t0 = time.perf_counter()
     if "limit" not in skip:
         res["limit"] = embree_limit(scene, n=200_000 if a.quick else 1_000_000)
@@ -70,10 +85,13 @@ def main() -> None:
             r = mitsuba(variant, SCENE, [spp], 480, 360, 5, seed=1)
             res[f"mitsuba_{variant}"] = r if "error" in r else r["runs"][0]
     if "quality" not in skip:
-        res["quality"] = (equal_quality(80, 60, spp=(2, 8), ref_spp=256, fit_spp=8, repeats=2) if a.quick
-                          else equal_quality())
+        res["quality"] = (
+            equal_quality(80, 60, spp=(2, 8), ref_spp=256, fit_spp=8, repeats=2)
+            if a.quick
+            else equal_quality()
+        )
     if "scaling" not in skip:
-        res["scaling"] = (scaling((96, 72), 1, (2_000, 20_000), quick=True) if a.quick else scaling())
+        res["scaling"] = scaling((96, 72), 1, (2_000, 20_000), quick=True) if a.quick else scaling()
     res["targets"] = targets(res)
     res["total_seconds"] = time.perf_counter() - t0
     report(res)
@@ -84,6 +102,7 @@ def main() -> None:
 
 def targets(res: dict) -> list[dict]:
     """The issue's targets with the measured values (None where a part was skipped or failed)."""
+
     def get(*keys):
         d = res
         for k in keys:
@@ -95,27 +114,55 @@ def targets(res: dict) -> list[dict]:
     seed_s = get("ours_l16", "seconds")
     full = res.get("scale") == 1.0
     out = [
-        {"target": "seed command <= 62 s" + ("" if full else " (scaled: not the full command)"),
-         "value": seed_s, "met": (seed_s <= 62 * res["scale"]) if seed_s is not None else None},
-        {"target": ">= 60 % of thread time inside embreex (seed command)", "value": get("ours_l16", "embree_share"),
-         "met": (get("ours_l16", "embree_share") or 0) >= 0.6 if get("ours_l16") else None},
-        {"target": "1 -> 2 thread speedup >= 1.7", "value": get("scaling", "speedup_1_to_2_threads"),
-         "met": (get("scaling", "speedup_1_to_2_threads") or 0) >= 1.7 if get("scaling", "speedup_1_to_2_threads") else None},
+        {
+            "target": "seed command <= 62 s" + ("" if full else " (scaled: not the full command)"),
+            "value": seed_s,
+            "met": (seed_s <= 62 * res["scale"]) if seed_s is not None else None,
+        },
+        {
+            "target": ">= 60 % of thread time inside embreex (seed command)",
+            "value": get("ours_l16", "embree_share"),
+            "met": (get("ours_l16", "embree_share") or 0) >= 0.6 if get("ours_l16") else None,
+        },
+        {
+            "target": "1 -> 2 thread speedup >= 1.7",
+            "value": get("scaling", "speedup_1_to_2_threads"),
+            "met": (get("scaling", "speedup_1_to_2_threads") or 0) >= 1.7
+            if get("scaling", "speedup_1_to_2_threads")
+            else None,
+        },
     ]
     for variant, bound in (("llvm_ad_rgb", 2.0), ("scalar_rgb", 1.0)):
         ratio = get("quality", variant, "time_ratio_ours_over_mitsuba")
         cmp = "within 2x of" if bound == 2.0 else "faster than"
-        out.append({"target": f"time to equal RMSE {cmp} Mitsuba {variant}", "value": ratio,
-                    "met": (ratio <= bound if bound == 2.0 else ratio < bound) if ratio is not None else None})
+        out.append(
+            {
+                "target": f"time to equal RMSE {cmp} Mitsuba {variant}",
+                "value": ratio,
+                "met": (ratio <= bound if bound == 2.0 else ratio < bound) if ratio is not None else None,
+            }
+        )
     for part in ("resolution", "spp"):
         m = get("scaling", f"{part}_marginal_us_per_path") or []
         ratio = m[-1] / m[0] if len(m) >= 2 and m[0] > 0 else None
         # "linear" as an upper bound: bigger passes make a path cheaper, never dearer
-        out.append({"target": f"time at most linear in pixels x spp ({part}: marginal cost per path, last / first "
-                              "step <= 1.25)", "value": ratio, "met": ratio <= 1.25 if ratio is not None else None})
+        out.append(
+            {
+                "target": f"time at most linear in pixels x spp ({part}: marginal cost per path, "
+                f"last / first "
+                "step <= 1.25)",
+                "value": ratio,
+                "met": ratio <= 1.25 if ratio is not None else None,
+            }
+        )
     tri_ratio, log_ratio = get("scaling", "triangle_time_ratio"), get("scaling", "log_triangle_ratio")
-    out.append({"target": "time at most logarithmic in triangles (t(1M)/t(10k) <= log(1M)/log(10k))",
-                "value": tri_ratio, "met": tri_ratio <= log_ratio if tri_ratio is not None else None})
+    out.append(
+        {
+            "target": "time at most logarithmic in triangles (t(1M)/t(10k) <= log(1M)/log(10k))",
+            "value": tri_ratio,
+            "met": tri_ratio <= log_ratio if tri_ratio is not None else None,
+        }
+    )
     return out
 
 
@@ -126,10 +173,13 @@ def report(res: dict) -> None:
     for k, label in (("ours_l16", "-l 16"), ("ours_l1", "-l 1")):
         if k in res:
             r = res[k]
-            rows += [(f"ours {label} -s {res['spp']} -m 5 -t 2: seconds", r["seconds"]),
-                     (f"ours {label}: k samples/s", r["samples_per_s"] / 1e3), (f"ours {label}: Mrays/s", r["Mrays_s"]),
-                     (f"ours {label}: share in ray queries", r["ray_query_share"]),
-                     (f"ours {label}: share in embreex", r["embree_share"])]
+            rows += [
+                (f"ours {label} -s {res['spp']} -m 5 -t 2: seconds", r["seconds"]),
+                (f"ours {label}: k samples/s", r["samples_per_s"] / 1e3),
+                (f"ours {label}: Mrays/s", r["Mrays_s"]),
+                (f"ours {label}: share in ray queries", r["ray_query_share"]),
+                (f"ours {label}: share in embreex", r["embree_share"]),
+            ]
     if "split" in res:
         for k in ("intersection", "sampling", "shading", "bookkeeping", "embree"):
             rows.append((f"split (1 thread, -l 16): {k} share", res["split"][f"{k}_share"]))
@@ -142,7 +192,9 @@ def report(res: dict) -> None:
         for who in ("ours", "scalar_rgb", "llvm_ad_rgb"):
             r = q.get(who, {})
             for p in r.get("points", []):
-                rows.append((f"quality {who} {p['spp']} spp: seconds / RMSE", f"{p['seconds']:.2f} / {p['rmse']:.4f}"))
+                rows.append(
+                    (f"quality {who} {p['spp']} spp: seconds / RMSE", f"{p['seconds']:.2f} / {p['rmse']:.4f}")
+                )
             if "time_ratio_ours_over_mitsuba" in r:
                 rows.append((f"time to equal RMSE, ours / {who}", r["time_ratio_ours_over_mitsuba"]))
             if "error" in r:
@@ -154,13 +206,26 @@ def report(res: dict) -> None:
                 if "error" in p:
                     rows.append((f"scaling {part}", p["error"]))
                     continue
-                what = {"resolution": "x".join(map(str, p["resolution"])), "spp": f"{p['spp']} spp",
-                        "threads": f"{p['threads']} threads", "triangles": f"{p['triangles']} tris"}[part]
-                rows.append((f"scaling {what}: s / ns per path / MiB",
-                             f"{p['seconds']:.2f} / {p['ns_per_path']:.0f} / {p['peak_MiB']:.0f}"))
+                what = {
+                    "resolution": "x".join(map(str, p["resolution"])),
+                    "spp": f"{p['spp']} spp",
+                    "threads": f"{p['threads']} threads",
+                    "triangles": f"{p['triangles']} tris",
+                }[part]
+                rows.append(
+                    (
+                        f"scaling {what}: s / ns per path / MiB",
+                        f"{p['seconds']:.2f} / {p['ns_per_path']:.0f} / {p['peak_MiB']:.0f}",
+                    )
+                )
     for t in res["targets"]:
         v = t["value"]
-        rows.append((f"TARGET {t['target']}", f"{v:.3f} {'met' if t['met'] else 'NOT met'}" if v is not None else "n/a"))
+        rows.append(
+            (
+                f"TARGET {t['target']}",
+                f"{v:.3f} {'met' if t['met'] else 'NOT met'}" if v is not None else "n/a",
+            )
+        )
     width = max(len(r[0]) for r in rows)
     for name, v in rows:
         print(f"{name:{width}s} {_fmt(v) if not isinstance(v, str) else v:>14}")

@@ -29,8 +29,11 @@ def find_libllvm() -> str | None:
     """
     if os.environ.get("DRJIT_LIBLLVM_PATH"):
         return os.environ["DRJIT_LIBLLVM_PATH"]
-    for pattern in ("/usr/lib/*-linux-gnu/libLLVM-19.so*", "/usr/lib/*-linux-gnu/libLLVM.so.19*",
-                    "/usr/lib/llvm-19/lib/libLLVM*.so*"):
+    for pattern in (
+        "/usr/lib/*-linux-gnu/libLLVM-19.so*",
+        "/usr/lib/*-linux-gnu/libLLVM.so.19*",
+        "/usr/lib/llvm-19/lib/libLLVM*.so*",
+    ):
         found = sorted(glob.glob(pattern))
         if found:
             return found[0]
@@ -45,8 +48,9 @@ def run_json(module: str, args: list[str], env: dict | None = None, timeout: flo
     """
     cmd = [sys.executable, "-m", f"benchmarks.{module}", *args]
     try:
-        out = subprocess.run(cmd, cwd=ROOT, env={**os.environ, **(env or {})}, capture_output=True, text=True,
-                             timeout=timeout)
+        out = subprocess.run(
+            cmd, cwd=ROOT, env={**os.environ, **(env or {})}, capture_output=True, text=True, timeout=timeout
+        )
     except subprocess.TimeoutExpired:
         return {"error": f"timed out after {timeout:.0f} s"}
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]

@@ -53,8 +53,11 @@ def main() -> None:
             t = time.perf_counter()
             gp.render(scene, scheduler=cluster.scheduler_address, **tiny)
             overhead = (time.perf_counter() - t) / len(TileRenderer(scene, RenderSettings(**tiny)).tiles())
-            print(f"{n} worker(s): {wall:.1f} s ({t_local / wall:.2f}x local 1 thread), cluster start-up {startup:.1f} s, "
-                  f"about {overhead * 1000:.0f} ms per task (bit-identical: yes)")
+            print(
+                f"{n} worker(s): {wall:.1f} s ({t_local / wall:.2f}x local 1 thread), "
+                f"cluster start-up {startup:.1f} s, "
+                f"about {overhead * 1000:.0f} ms per task (bit-identical: yes)"
+            )
         finally:
             client.close()
             cluster.close()

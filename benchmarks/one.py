@@ -20,11 +20,30 @@ def main() -> None:
 
     scene = gp.load_scene(scene_path)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    r = gp.render(scene, spp=spp, light_samples=light_samples, max_depth=max_depth, resolution=(w, h),
-                  camera=camera(scene, w, h), threads=threads, adaptive=(32, 0.0), seed=1)
+    r = gp.render(
+        scene,
+        spp=spp,
+        light_samples=light_samples,
+        max_depth=max_depth,
+        resolution=(w, h),
+        camera=camera(scene, w, h),
+        threads=threads,
+        adaptive=(32, 0.0),
+        seed=1,
+    )
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
-    print(json.dumps({"seconds": r.stats.seconds, "rays": r.stats.rays, "samples": r.stats.camera_samples,
-                      "triangles": scene.n_triangles, "peak_MiB": peak / 1024, "loaded_MiB": before / 1024}))
+    print(
+        json.dumps(
+            {
+                "seconds": r.stats.seconds,
+                "rays": r.stats.rays,
+                "samples": r.stats.camera_samples,
+                "triangles": scene.n_triangles,
+                "peak_MiB": peak / 1024,
+                "loaded_MiB": before / 1024,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

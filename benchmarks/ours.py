@@ -24,7 +24,15 @@ CATEGORIES = (
     ("intersection", ("accel.py",)),
     ("sampling", ("sampling.py", f"lights{os.sep}", "camera.py")),
     ("shading", (f"bsdfs{os.sep}", f"integrators{os.sep}common.py", "modes.py")),
-    ("bookkeeping", (f"integrators{os.sep}wavefront.py", f"integrators{os.sep}recursive.py", f"driver{os.sep}", "film.py")),
+    (
+        "bookkeeping",
+        (
+            f"integrators{os.sep}wavefront.py",
+            f"integrators{os.sep}recursive.py",
+            f"driver{os.sep}",
+            "film.py",
+        ),
+    ),
 )
 
 
@@ -32,14 +40,25 @@ def seed_command(scene, spp: int, light_samples: int, threads: int = 2, max_dept
     """Wall time and rates of ``-t threads -s spp -l light_samples -m max_depth -r 480 360``."""
     import gi_pathtracer as gp
 
-    r = gp.render(scene, spp=spp, light_samples=light_samples, max_depth=max_depth, resolution=(480, 360),
-                  threads=threads, seed=1)
+    r = gp.render(
+        scene,
+        spp=spp,
+        light_samples=light_samples,
+        max_depth=max_depth,
+        resolution=(480, 360),
+        threads=threads,
+        seed=1,
+    )
     st = r.stats
-    return {"seconds": st.seconds, "samples_per_s": st.camera_samples / st.seconds, "rays": st.rays,
-            "Mrays_s": st.rays / st.seconds / 1e6,
-            # thread-seconds over the thread-seconds available
-            "ray_query_share": st.intersect_seconds / (threads * st.seconds),
-            "embree_share": st.embree_seconds / (threads * st.seconds)}
+    return {
+        "seconds": st.seconds,
+        "samples_per_s": st.camera_samples / st.seconds,
+        "rays": st.rays,
+        "Mrays_s": st.rays / st.seconds / 1e6,
+        # thread-seconds over the thread-seconds available
+        "ray_query_share": st.intersect_seconds / (threads * st.seconds),
+        "embree_share": st.embree_seconds / (threads * st.seconds),
+    }
 
 
 def _category(path: str) -> str | None:
@@ -58,7 +77,9 @@ def time_split(scene, spp: int, light_samples: int, max_depth: int = 5, every: i
     from gi_pathtracer.driver.settings import RenderSettings
     from gi_pathtracer.driver.tiles import TileRenderer, TileState, blas_single_threaded
 
-    s = RenderSettings(spp=spp, light_samples=light_samples, max_depth=max_depth, resolution=(480, 360), seed=1)
+    s = RenderSettings(
+        spp=spp, light_samples=light_samples, max_depth=max_depth, resolution=(480, 360), seed=1
+    )
     tr = TileRenderer(scene, s)
     tiles = tr.tiles()[::every]
     prof = Profiler(interval=0.0005)
@@ -66,8 +87,12 @@ def time_split(scene, spp: int, light_samples: int, max_depth: int = 5, every: i
         prof.start()
         for tile in tiles:
             k = tile[2] * tile[3]
-            tr.render_tile(tile, TileState(np.zeros((k, 3)), np.zeros(k), np.zeros(k), np.zeros(k, np.int64),
-                                           np.zeros(k, bool), {}))
+            tr.render_tile(
+                tile,
+                TileState(
+                    np.zeros((k, 3)), np.zeros(k), np.zeros(k), np.zeros(k, np.int64), np.zeros(k, bool), {}
+                ),
+            )
         prof.stop()
     totals: dict = defaultdict(float)
 

@@ -24,13 +24,23 @@ def mitsuba_env(variant: str) -> tuple[dict, str | None]:
         return {}, None
     lib = find_libllvm()
     if lib is None:
-        return {}, ("libLLVM not found: llvm_ad_rgb skipped (install Debian's libllvm19 or set "
-                    "DRJIT_LIBLLVM_PATH; libllvm15 aborts in Dr.Jit on this CPU)")
+        return {}, (
+            "libLLVM not found: llvm_ad_rgb skipped (install Debian's libllvm19 or set "
+            "DRJIT_LIBLLVM_PATH; libllvm15 aborts in Dr.Jit on this CPU)"
+        )
     return {"DRJIT_LIBLLVM_PATH": lib}, None
 
 
-def mitsuba(variant: str, scene_path: str, spp: list[int], width: int, height: int, max_depth: int, seed: int,
-            save: str | None = None) -> dict:
+def mitsuba(
+    variant: str,
+    scene_path: str,
+    spp: list[int],
+    width: int,
+    height: int,
+    max_depth: int,
+    seed: int,
+    save: str | None = None,
+) -> dict:
     """Time Mitsuba renders of `scene_path` at each of `spp` in a subprocess (see `main`)."""
     env, why = mitsuba_env(variant)
     if why:

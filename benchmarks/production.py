@@ -29,7 +29,9 @@ def thread_scaling(scene_path: str) -> dict:
     scene = gp.load_scene(scene_path)
     times = {}
     for t in (1, 2):
-        r = gp.render(scene, spp=8, light_samples=16, max_depth=5, resolution=(480, 360), threads=t, adaptive=(32, 0.05))
+        r = gp.render(
+            scene, spp=8, light_samples=16, max_depth=5, resolution=(480, 360), threads=t, adaptive=(32, 0.05)
+        )
         times[t] = r.stats.seconds
         print(f"threads {t}: {r.stats.line()}")
     print(f"1 -> 2 thread speedup: {times[1] / times[2]:.2f}x")
@@ -39,8 +41,25 @@ def thread_scaling(scene_path: str) -> dict:
 def peak_memory(scene_path: str, seconds: float) -> float:
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "uhd.exr")
-        cmd = [sys.executable, "-m", "gi_pathtracer", "-r", "3840", "2160", "-s", "64", "-l", "16", "-m", "5",
-               "-t", "2", "-f", out, scene_path]
+        cmd = [
+            sys.executable,
+            "-m",
+            "gi_pathtracer",
+            "-r",
+            "3840",
+            "2160",
+            "-s",
+            "64",
+            "-l",
+            "16",
+            "-m",
+            "5",
+            "-t",
+            "2",
+            "-f",
+            out,
+            scene_path,
+        ]
         t0 = time.time()
         proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
         try:
@@ -50,8 +69,10 @@ def peak_memory(scene_path: str, seconds: float) -> float:
         _, err = proc.communicate()
         rss_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         print(err.strip().splitlines()[-1] if err.strip() else "")
-        print(f"3840x2160 -s 64 -l 16 -m 5: peak RSS {rss_mib:.0f} MiB after {time.time() - t0:.0f} s "
-              f"(exit {proc.returncode}, image written: {os.path.exists(out)})")
+        print(
+            f"3840x2160 -s 64 -l 16 -m 5: peak RSS {rss_mib:.0f} MiB after {time.time() - t0:.0f} s "
+            f"(exit {proc.returncode}, image written: {os.path.exists(out)})"
+        )
         return rss_mib
 
 

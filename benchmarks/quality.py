@@ -35,14 +35,27 @@ def efficiency(points: list[dict]) -> float:
     return float(np.mean([p["rmse"] ** 2 * p["seconds"] for p in points]))
 
 
-def equal_quality(width: int = 160, height: int = 120, max_depth: int = 5, spp=(4, 16, 64, 256),
-                  ref_spp: int = 4096, fit_spp: int = 128, repeats: int = 4, threads: int = 2) -> dict:
+def equal_quality(
+    width: int = 160,
+    height: int = 120,
+    max_depth: int = 5,
+    spp=(4, 16, 64, 256),
+    ref_spp: int = 4096,
+    fit_spp: int = 128,
+    repeats: int = 4,
+    threads: int = 2,
+) -> dict:
     import gi_pathtracer as gp
 
     scene = gp.load_scene(SCENE)
     cam = camera(scene, width, height)
-    out: dict = {"resolution": [width, height], "max_depth": max_depth, "ref_spp": ref_spp, "fit_spp": fit_spp,
-                 "repeats": repeats}
+    out: dict = {
+        "resolution": [width, height],
+        "max_depth": max_depth,
+        "ref_spp": ref_spp,
+        "fit_spp": fit_spp,
+        "repeats": repeats,
+    }
     with tempfile.TemporaryDirectory() as tmp:
         ref_file = os.path.join(tmp, "ref.npz")
         ref = None
@@ -58,13 +71,28 @@ def equal_quality(width: int = 160, height: int = 120, max_depth: int = 5, spp=(
             return out
 
         def ours(n: int, seed: int) -> dict:
-            r = gp.render(scene, spp=n, light_samples=1, max_depth=max_depth, resolution=(width, height),
-                          camera=cam, threads=threads, mode="physical", mis=True, adaptive=(n, 0.0), seed=seed)
+            r = gp.render(
+                scene,
+                spp=n,
+                light_samples=1,
+                max_depth=max_depth,
+                resolution=(width, height),
+                camera=cam,
+                threads=threads,
+                mode="physical",
+                mis=True,
+                adaptive=(n, 0.0),
+                seed=seed,
+            )
             return {"spp": n, "seconds": r.stats.seconds, "rmse": rmse(r.image, ref)}
 
         ours(1, 0)  # warm-up: imports, first-call costs
         fit = [ours(fit_spp, 500 + i) for i in range(repeats)]
-        out["ours"] = {"points": [ours(n, 100 + i) for i, n in enumerate(spp)], "fit": fit, "efficiency": efficiency(fit)}
+        out["ours"] = {
+            "points": [ours(n, 100 + i) for i, n in enumerate(spp)],
+            "fit": fit,
+            "efficiency": efficiency(fit),
+        }
 
         for variant in ("scalar_rgb", "llvm_ad_rgb"):
             f = os.path.join(tmp, f"{variant}.npz")
@@ -74,10 +102,16 @@ def equal_quality(width: int = 160, height: int = 120, max_depth: int = 5, spp=(
                 out[variant] = {"error": r["error"]}
                 continue
             imgs = np.load(f)
-            pts = [{"spp": run["spp"], "seconds": run["seconds"], "rmse": rmse(imgs[f"run{i}"], ref)}
-                   for i, run in enumerate(r["runs"])]
-            eff = efficiency(pts[len(spp):])
-            out[variant] = {"points": pts[:len(spp)], "fit": pts[len(spp):], "efficiency": eff,
-                            # > 1: we need that many times Mitsuba's time to reach the same RMSE
-                            "time_ratio_ours_over_mitsuba": out["ours"]["efficiency"] / eff}
+            pts = [
+                {"spp": run["spp"], "seconds": run["seconds"], "rmse": rmse(imgs[f"run{i}"], ref)}
+                for i, run in enumerate(r["runs"])
+            ]
+            eff = efficiency(pts[len(spp) :])
+            out[variant] = {
+                "points": pts[: len(spp)],
+                "fit": pts[len(spp) :],
+                "efficiency": eff,
+                # > 1: we need that many times Mitsuba's time to reach the same RMSE
+                "time_ratio_ours_over_mitsuba": out["ours"]["efficiency"] / eff,
+            }
     return out

@@ -17,7 +17,9 @@ from .common import ROOT, SCENE, run_json
 
 
 def _generate():
-    spec = importlib.util.spec_from_file_location("scene_generate", os.path.join(ROOT, "scenes", "generate.py"))
+    spec = importlib.util.spec_from_file_location(
+        "scene_generate", os.path.join(ROOT, "scenes", "generate.py")
+    )
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -30,7 +32,9 @@ def _point(scene: str, spp: int, w: int, h: int, threads: int) -> dict:
     return {"spp": spp, "resolution": [w, h], "threads": threads, **r}
 
 
-def scaling(base_res=(240, 180), base_spp: int = 4, triangles=(10_000, 100_000, 1_000_000), quick: bool = False) -> dict:
+def scaling(
+    base_res=(240, 180), base_spp: int = 4, triangles=(10_000, 100_000, 1_000_000), quick: bool = False
+) -> dict:
     w, h = base_res
     out: dict = {}
     res_list = [(w // 2, h // 2), (w, h), (w * 2, h * 2)] if not quick else [(w // 2, h // 2), (w, h)]
@@ -53,9 +57,14 @@ def scaling(base_res=(240, 180), base_spp: int = 4, triangles=(10_000, 100_000, 
         # marginal thread-free cost of one more camera path between consecutive points: constant
         # if time is linear in pixels x spp (the first point also carries the start-up)
         out[f"{part}_marginal_us_per_path"] = [
-            (b["seconds"] - a["seconds"]) / (b["spp"] * b["resolution"][0] * b["resolution"][1]
-                                             - a["spp"] * a["resolution"][0] * a["resolution"][1]) * 1e6
-            for a, b in zip(pts, pts[1:])]
+            (b["seconds"] - a["seconds"])
+            / (
+                b["spp"] * b["resolution"][0] * b["resolution"][1]
+                - a["spp"] * a["resolution"][0] * a["resolution"][1]
+            )
+            * 1e6
+            for a, b in zip(pts[:-1], pts[1:], strict=True)
+        ]
     t = out["threads"]
     if all("error" not in p for p in t):
         out["speedup_1_to_2_threads"] = t[0]["seconds"] / t[1]["seconds"]

@@ -49,7 +49,8 @@ class Doc:
         return self._material(name)
 
     def cgl(self, name: str, body: str) -> str:
-        """A CGL BSDF material from its XML body, e.g. ``<mirror><reflectance>1 1 1</reflectance></mirror>``."""
+        """A CGL BSDF material from its XML body, e.g.
+        ``<mirror><reflectance>1 1 1</reflectance></mirror>``."""
         eff = ET.SubElement(self.effects, "effect", id=f"{name}-effect")
         cgl = ET.SubElement(ET.SubElement(eff, "extra"), "technique", profile="CGL")
         cgl.append(ET.fromstring(body))
@@ -63,21 +64,31 @@ class Doc:
     # -- nodes -------------------------------------------------------------------------------
     def _node(self, name: str, matrix: np.ndarray) -> ET.Element:
         node = ET.SubElement(self.scene, "node", id=name, name=name, type="NODE")
-        ET.SubElement(node, "matrix", sid="transform").text = " ".join(f"{v:.9g}" for v in np.asarray(matrix).ravel())
+        ET.SubElement(node, "matrix", sid="transform").text = " ".join(
+            f"{v:.9g}" for v in np.asarray(matrix).ravel()
+        )
         return node
 
     def _bind(self, inst: ET.Element, material: str) -> None:
         tc = ET.SubElement(ET.SubElement(inst, "bind_material"), "technique_common")
         ET.SubElement(tc, "instance_material", symbol=material, target=f"#{material}")
 
-    def mesh(self, name: str, vertices: np.ndarray, faces: np.ndarray, material: str, matrix=np.eye(4)) -> None:
+    def mesh(
+        self, name: str, vertices: np.ndarray, faces: np.ndarray, material: str, matrix=None
+    ) -> None:
+        matrix = np.eye(4) if matrix is None else matrix
         geom = ET.SubElement(self.geometries, "geometry", id=f"{name}-mesh", name=name)
         mesh = ET.SubElement(geom, "mesh")
         src = ET.SubElement(mesh, "source", id=f"{name}-positions")
         fa = ET.SubElement(src, "float_array", id=f"{name}-positions-array", count=str(vertices.size))
         fa.text = " ".join(f"{v:.9g}" for v in vertices.ravel())
-        acc = ET.SubElement(ET.SubElement(src, "technique_common"), "accessor", source=f"#{name}-positions-array",
-                            count=str(len(vertices)), stride="3")
+        acc = ET.SubElement(
+            ET.SubElement(src, "technique_common"),
+            "accessor",
+            source=f"#{name}-positions-array",
+            count=str(len(vertices)),
+            stride="3",
+        )
         for axis in "XYZ":
             ET.SubElement(acc, "param", name=axis, type="float")
         verts = ET.SubElement(mesh, "vertices", id=f"{name}-vertices")
@@ -168,8 +179,11 @@ def cornell_box(doc: Doc, light_quad: bool = True) -> None:
     if light_quad:
         # The visible lamp: an emissive quad covering exactly the area light's rectangle.
         lamp = doc.emission("lamp", (10, 10, 10))
-        doc.mesh("lightQuad", *quad([(-0.3, 1.49, -0.4), (0.3, 1.49, -0.4), (0.3, 1.49, 0.4), (-0.3, 1.49, 0.4)],
-                                    (0, -1, 0)), lamp)
+        doc.mesh(
+            "lightQuad",
+            *quad([(-0.3, 1.49, -0.4), (0.3, 1.49, -0.4), (0.3, 1.49, 0.4), (-0.3, 1.49, 0.4)], (0, -1, 0)),
+            lamp,
+        )
         doc.area_light("Area", (0, 1.49, 0), 0.6, 0.8, (10, 10, 10))
     doc.camera("Camera", (0, 0, 4.8))
 
@@ -182,7 +196,10 @@ def main() -> None:
     doc.sphere("Sphere2", (-0.4, 0.3, -0.3), 0.3, ball)
     doc.write("cbox_spheres.dae", "Cornell box, two diffuse spheres, area light + its visible lamp quad.")
     # The same scene under the course's file name, so course commands work with scenes/ verbatim.
-    doc.write("CBspheres_lambertian.dae", "gi_pathtracer's own CBspheres_lambertian layout (same as cbox_spheres.dae).")
+    doc.write(
+        "CBspheres_lambertian.dae",
+        "gi_pathtracer's own CBspheres_lambertian layout (same as cbox_spheres.dae).",
+    )
 
     doc = Doc()
     cornell_box(doc, light_quad=False)
@@ -204,7 +221,9 @@ def dense_mesh_scene(filename: str, triangles: int) -> int:
     benchmarks' triangle-count scaling; not stored in scenes/). Returns the mesh's triangle count."""
     import trimesh
 
-    n = max(4, int(round(np.sqrt(triangles / 4))))  # trimesh's uv-sphere with count [n, n] has ~4 n^2 triangles
+    n = max(
+        4, int(round(np.sqrt(triangles / 4)))
+    )  # trimesh's uv-sphere with count [n, n] has ~4 n^2 triangles
     blob = trimesh.creation.uv_sphere(radius=1.0, count=[n, n])
     v = np.asarray(blob.vertices, np.float64)
     theta = np.arccos(np.clip(v[:, 2], -1, 1))
@@ -223,21 +242,35 @@ def dense_mesh_scene(filename: str, triangles: int) -> int:
 def more_scenes() -> None:
     doc = Doc()
     cornell_box(doc)
-    glass = doc.cgl("glass", "<glass><reflectance>1 1 1</reflectance><transmittance>1 1 1</transmittance>"
-                             "<roughness>0</roughness><ior>1.45</ior></glass>")
+    glass = doc.cgl(
+        "glass",
+        "<glass><reflectance>1 1 1</reflectance><transmittance>1 1 1</transmittance>"
+        "<roughness>0</roughness><ior>1.45</ior></glass>",
+    )
     mirror = doc.cgl("mirror", "<mirror><reflectance>1 1 1</reflectance></mirror>")
     doc.sphere("GlassSphere", (0.4, 0.3, 0.3), 0.3, glass)
     doc.sphere("MirrorSphere", (-0.4, 0.3, -0.3), 0.3, mirror)
-    doc.write("cbox_mirror_glass.dae", "Cornell box, glass sphere (ior 1.45) and mirror sphere, as in CBspheres.")
+    doc.write(
+        "cbox_mirror_glass.dae", "Cornell box, glass sphere (ior 1.45) and mirror sphere, as in CBspheres."
+    )
 
     doc = Doc()
     cornell_box(doc)
-    alu = doc.cgl("aluminium", "<microfacet><alpha>0.05</alpha><eta>1.3352 1.0109 0.68955</eta>"
-                               "<k>7.3398 6.6157 5.6471</k></microfacet>")
-    silver = doc.cgl("silver", "<microfacet><alpha>0.25</alpha><eta>0.059193 0.059881 0.047366</eta>"
-                               "<k>4.1283 3.5892 2.8132</k></microfacet>")
-    copper = doc.cgl("copper", "<microfacet><alpha>0.15</alpha><eta>0.33228 1.0162 1.2474</eta>"
-                               "<k>3.1646 2.5785 2.4603</k></microfacet>")
+    alu = doc.cgl(
+        "aluminium",
+        "<microfacet><alpha>0.05</alpha><eta>1.3352 1.0109 0.68955</eta>"
+        "<k>7.3398 6.6157 5.6471</k></microfacet>",
+    )
+    silver = doc.cgl(
+        "silver",
+        "<microfacet><alpha>0.25</alpha><eta>0.059193 0.059881 0.047366</eta>"
+        "<k>4.1283 3.5892 2.8132</k></microfacet>",
+    )
+    copper = doc.cgl(
+        "copper",
+        "<microfacet><alpha>0.15</alpha><eta>0.33228 1.0162 1.2474</eta>"
+        "<k>3.1646 2.5785 2.4603</k></microfacet>",
+    )
     doc.sphere("Aluminium", (-0.55, 0.25, -0.35), 0.25, alu)
     doc.sphere("Silver", (0.55, 0.25, -0.3), 0.25, silver)
     v, f = icosphere(2)
@@ -245,7 +278,10 @@ def more_scenes() -> None:
     m[:3, :3] = np.diag([0.3, 0.42, 0.3])
     m[:3, 3] = (0.0, 0.42, 0.25)
     doc.mesh("copperMesh", v, f, copper, m)
-    doc.write("cbox_microfacet.dae", "Cornell box, aluminium and silver microfacet spheres, a copper ellipsoid mesh.")
+    doc.write(
+        "cbox_microfacet.dae",
+        "Cornell box, aluminium and silver microfacet spheres, a copper ellipsoid mesh.",
+    )
 
 
 if __name__ == "__main__":

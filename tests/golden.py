@@ -30,22 +30,46 @@ CONFIGS: dict[str, tuple[str, dict]] = {
     "cs184_point": ("cbox_point.dae", dict(spp=8, max_depth=4)),
     "cs184_mirror_glass": ("cbox_mirror_glass.dae", dict(spp=8, max_depth=6)),
     "cs184_microfacet": ("cbox_microfacet.dae", dict(spp=8, max_depth=4, light_samples=2)),
-    "cs184_lens_region_aovs": ("cbox_spheres.dae", dict(spp=8, max_depth=3, lens_radius=0.05, focal_distance=4.5,
-                                                        region=(8, 4, 24, 20), aovs=("albedo", "normal", "depth"))),
+    "cs184_lens_region_aovs": (
+        "cbox_spheres.dae",
+        dict(
+            spp=8,
+            max_depth=3,
+            lens_radius=0.05,
+            focal_distance=4.5,
+            region=(8, 4, 24, 20),
+            aovs=("albedo", "normal", "depth"),
+        ),
+    ),
     "physical_mis": ("cbox_spheres.dae", dict(spp=8, max_depth=5, mode="physical", mis=True)),
     "physical_hemisphere": ("cbox_mesh.dae", dict(spp=8, max_depth=4, mode="physical", hemisphere=True)),
     "physical_point": ("cbox_point.dae", dict(spp=8, max_depth=4, mode="physical")),
-    "physical_mirror_glass_mis": ("cbox_mirror_glass.dae", dict(spp=8, max_depth=6, mode="physical", mis=True)),
+    "physical_mirror_glass_mis": (
+        "cbox_mirror_glass.dae",
+        dict(spp=8, max_depth=6, mode="physical", mis=True),
+    ),
     "physical_microfacet_mis": ("cbox_microfacet.dae", dict(spp=8, max_depth=4, mode="physical", mis=True)),
-    "physical_envmap_mis": ("cbox_microfacet.dae", dict(spp=8, max_depth=3, mode="physical", mis=True, envmap="sky")),
+    "physical_envmap_mis": (
+        "cbox_microfacet.dae",
+        dict(spp=8, max_depth=3, mode="physical", mis=True, envmap="sky"),
+    ),
     "cs184_envmap": ("cbox_spheres.dae", dict(spp=8, max_depth=3, envmap="sky")),
-    "physical_emissive_sphere_mis": ("cbox_spheres.dae", dict(spp=8, max_depth=4, mode="physical", mis=True,
-                                                              light_samples=2, emissive_sphere=True)),
-    "cs184_emissive_sphere_H": ("cbox_spheres.dae", dict(spp=8, max_depth=3, hemisphere=True, emissive_sphere=True)),
-    "recursive_cs184": ("cbox_mirror_glass.dae", dict(spp=2, max_depth=4, integrator="recursive",
-                                                      resolution=(12, 9), light_samples=2)),
-    "recursive_physical_mis": ("cbox_microfacet.dae", dict(spp=2, max_depth=4, integrator="recursive",
-                                                           resolution=(12, 9), mode="physical", mis=True)),
+    "physical_emissive_sphere_mis": (
+        "cbox_spheres.dae",
+        dict(spp=8, max_depth=4, mode="physical", mis=True, light_samples=2, emissive_sphere=True),
+    ),
+    "cs184_emissive_sphere_H": (
+        "cbox_spheres.dae",
+        dict(spp=8, max_depth=3, hemisphere=True, emissive_sphere=True),
+    ),
+    "recursive_cs184": (
+        "cbox_mirror_glass.dae",
+        dict(spp=2, max_depth=4, integrator="recursive", resolution=(12, 9), light_samples=2),
+    ),
+    "recursive_physical_mis": (
+        "cbox_microfacet.dae",
+        dict(spp=2, max_depth=4, integrator="recursive", resolution=(12, 9), mode="physical", mis=True),
+    ),
 }
 
 
@@ -92,7 +116,9 @@ def render_config(name: str) -> dict[str, np.ndarray]:
 
 def main() -> None:
     if "--write" not in sys.argv:
-        sys.exit("usage: python tests/golden.py --write [NAME ...]  (regenerates tests/data/golden.npz, or its NAMEs)")
+        sys.exit(
+            "usage: python tests/golden.py --write [NAME ...]  (regenerates tests/data/golden.npz, or its NAMEs)"
+        )
     names = [a for a in sys.argv[1:] if a != "--write"] or list(CONFIGS)
     arrays = {}
     if names != list(CONFIGS):

@@ -19,7 +19,7 @@ def z_scores(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """z of the difference of the means of two independent sample sets (per channel)."""
     ma, sa = mean_se(a)
     mb, sb = mean_se(b)
-    return (ma - mb) / np.sqrt(sa ** 2 + sb ** 2)
+    return (ma - mb) / np.sqrt(sa**2 + sb**2)
 
 
 def z_scores_pooled(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -43,4 +43,6 @@ def z_vs_value(a: np.ndarray, expected) -> np.ndarray:
 def assert_z(z: np.ndarray, what: str) -> None:
     z = np.atleast_1d(z)
     assert np.all(np.isfinite(z)), f"{what}: z not finite ({z})"
-    assert np.all(np.abs(z) < Z_MAX), f"{what}: |z| = {np.abs(z).max():.2f} >= {Z_MAX} (z per channel {np.round(z, 2)})"
+    assert np.all(np.abs(z) < Z_MAX), (
+        f"{what}: |z| = {np.abs(z).max():.2f} >= {Z_MAX} (z per channel {np.round(z, 2)})"
+    )

@@ -17,11 +17,16 @@ def random_scene(seed: int = 0, n_tri: int = 200, n_sph: int = 5) -> Scene:
     faces = np.arange(3 * n_tri).reshape(-1, 3)
     mats = MaterialTable.from_materials([Material("a"), Material("b"), Material("c")])
     return Scene(
-        vertices=tri.astype(np.float32), faces=faces.astype(np.int32),
-        normals=cs184_vertex_normals(tri, faces), face_material=rng.integers(0, 2, n_tri).astype(np.int32),
+        vertices=tri.astype(np.float32),
+        faces=faces.astype(np.int32),
+        normals=cs184_vertex_normals(tri, faces),
+        face_material=rng.integers(0, 2, n_tri).astype(np.int32),
         sphere_center=rng.uniform(-2, 2, (n_sph, 3)).astype(np.float32),
         sphere_radius=rng.uniform(0.1, 0.6, n_sph).astype(np.float32),
-        sphere_material=np.full(n_sph, 2, np.int32), materials=mats, lights=[], camera=None,
+        sphere_material=np.full(n_sph, 2, np.int32),
+        materials=mats,
+        lights=[],
+        camera=None,
     )
 
 
@@ -117,9 +122,18 @@ def test_occluded_matches_brute_force():
 
 def test_sphere_inside_takes_far_root_and_spawn_avoids_self_hits():
     mats = MaterialTable.from_materials([Material("a")])
-    scene = Scene(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros((0, 3), np.float32),
-                  np.zeros(0, np.int32), np.array([[0, 0, 0]], np.float32), np.array([1.0], np.float32),
-                  np.zeros(1, np.int32), mats, [], None)
+    scene = Scene(
+        np.zeros((0, 3), np.float32),
+        np.zeros((0, 3), np.int32),
+        np.zeros((0, 3), np.float32),
+        np.zeros(0, np.int32),
+        np.array([[0, 0, 0]], np.float32),
+        np.array([1.0], np.float32),
+        np.zeros(1, np.int32),
+        mats,
+        [],
+        None,
+    )
     accel = Accel(scene)
     o, d = np.zeros((1, 3), np.float32), np.array([[0, 0, 1]], np.float32)
     h = accel.intersect(o, d)

@@ -19,16 +19,30 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def report(tmp_path_factory):
     pytest.importorskip("pyinstrument")
     out = tmp_path_factory.mktemp("bench") / "bench.json"
-    run = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--json", str(out)], cwd=ROOT,
-                         capture_output=True, text=True, timeout=900)
+    run = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--quick", "--json", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert run.returncode == 0, run.stderr[-2000:]
     return json.loads(out.read_text()), run.stdout
 
 
 def test_every_part_is_reported(report):
     res, text = report
-    assert {"limit", "ours_l16", "ours_l1", "split", "mitsuba_scalar_rgb", "mitsuba_llvm_ad_rgb", "quality",
-            "scaling", "targets"} <= set(res)
+    assert {
+        "limit",
+        "ours_l16",
+        "ours_l1",
+        "split",
+        "mitsuba_scalar_rgb",
+        "mitsuba_llvm_ad_rgb",
+        "quality",
+        "scaling",
+        "targets",
+    } <= set(res)
     for k in ("intersect_1t_Mrays_s", "occluded_2t_Mrays_s"):
         assert res["limit"][k] > 0
     for k in ("ours_l16", "ours_l1"):

@@ -7,12 +7,11 @@ import math
 
 import numpy as np
 import pytest
+from stats import assert_z, z_vs_value
 
 from gi_pathtracer import bsdfs
 from gi_pathtracer.bsdfs import dielectric
 from gi_pathtracer.scene.model import BSDFKind, Material, MaterialTable
-
-from stats import assert_z, z_vs_value
 
 SIGNIFICANCE_Z = 4.265  # one-sided normal quantile of 1e-5: each chi-square test's significance
 
@@ -26,8 +25,15 @@ def direction(theta_deg: float, phi_deg: float = 30.0) -> np.ndarray:
     return np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), math.cos(t)], np.float32)
 
 
-def chi_square(mats: MaterialTable, wo: np.ndarray, n: int = 400_000, n_theta: int = 40, n_phi: int = 80,
-               seed: int = 0, exact: bool = True) -> float:
+def chi_square(
+    mats: MaterialTable,
+    wo: np.ndarray,
+    n: int = 400_000,
+    n_theta: int = 40,
+    n_phi: int = 80,
+    seed: int = 0,
+    exact: bool = True,
+) -> float:
     """Wilson-Hilferty z of the chi-square statistic of sampled directions against the pdf.
 
     The sphere is cut into bins equal in theta and phi (fine at the poles, where lobes peak);
@@ -50,7 +56,9 @@ def chi_square(mats: MaterialTable, wo: np.ndarray, n: int = 400_000, n_theta: i
     phs = (np.arange(n_phi * sub) + 0.5) * 2 * math.pi / (n_phi * sub)
     TH, PH = np.meshgrid(ths, phs, indexing="ij")
     dirs = np.stack([np.sin(TH) * np.cos(PH), np.sin(TH) * np.sin(PH), np.cos(TH)], axis=-1).reshape(-1, 3)
-    p = bsdfs.pdf(mats, np.zeros(len(dirs), np.int32), np.broadcast_to(wo, dirs.shape).copy(), dirs.astype(np.float32))
+    p = bsdfs.pdf(
+        mats, np.zeros(len(dirs), np.int32), np.broadcast_to(wo, dirs.shape).copy(), dirs.astype(np.float32)
+    )
     cell = (np.sin(TH) * (math.pi / (n_theta * sub)) * (2 * math.pi / (n_phi * sub))).ravel()
     expected = ((p * cell).reshape(n_theta, sub, n_phi, sub).sum(axis=(1, 3)) * n).ravel()
     observed = np.append(observed, (~ok).sum())
@@ -94,7 +102,11 @@ def test_chi_square_detects_a_wrong_pdf(monkeypatch):
     from gi_pathtracer.bsdfs import diffuse
 
     good = diffuse.pdf
-    monkeypatch.setattr(diffuse, "pdf", lambda mats, m, wo, wi: good(mats, m, wo, wi) * np.where(wi[:, 0] > 0, 1.1, 0.9).astype(np.float32))
+    monkeypatch.setattr(
+        diffuse,
+        "pdf",
+        lambda mats, m, wo, wi: good(mats, m, wo, wi) * np.where(wi[:, 0] > 0, 1.1, 0.9).astype(np.float32),
+    )
     assert chi_square(table(DIFFUSE), direction(20.0)) > SIGNIFICANCE_Z
 
 
@@ -102,7 +114,9 @@ def sample_weights(mat: Material, wo: np.ndarray, n: int, exact: bool, seed: int
     mats = table(mat)
     rng = np.random.default_rng(seed)
     w = np.broadcast_to(wo, (n, 3)).copy()
-    wi, pdf, f = bsdfs.sample_f(mats, np.zeros(n, np.int32), w, rng.uniform(size=(n, 3)).astype(np.float32), exact)
+    wi, pdf, f = bsdfs.sample_f(
+        mats, np.zeros(n, np.int32), w, rng.uniform(size=(n, 3)).astype(np.float32), exact
+    )
     weight = np.where(pdf[:, None] > 0, f * (np.abs(wi[:, 2]) / np.where(pdf > 0, pdf, 1))[:, None], 0)
     return wi, pdf, weight
 
@@ -112,7 +126,9 @@ def test_white_furnace_diffuse_and_mirror(exact):
     for theta in (0.0, 40.0, 80.0):
         _, _, w = sample_weights(DIFFUSE, direction(theta), 1000, exact)
         np.testing.assert_allclose(w, 0.8, rtol=1e-5)
-        wi, _, w = sample_weights(Material("mi", BSDFKind.MIRROR, reflectance=(1, 1, 1)), direction(theta), 10, exact)
+        wi, _, w = sample_weights(
+            Material("mi", BSDFKind.MIRROR, reflectance=(1, 1, 1)), direction(theta), 10, exact
+        )
         np.testing.assert_allclose(w, 1, rtol=1e-5)
         np.testing.assert_allclose(wi, np.broadcast_to(direction(theta) * [-1, -1, 1], wi.shape), atol=1e-6)
 
@@ -143,11 +159,17 @@ def test_glass_lobes_are_exact_and_chosen_with_fresnel_probability(exact, theta,
     reflected = np.all(np.abs(wi - wo * np.float32([-1, -1, 1])) < 1e-6, axis=1)
     refracted = np.all(np.abs(wi - t_wi[0]) < 1e-6, axis=1)
     assert np.all(reflected | refracted)
-    F = float(dielectric.fresnel_dielectric(wo[None, 2], eta)[0] if exact else dielectric.schlick(wo[None, 2], np.float32([ior]))[0])
+    F = float(
+        dielectric.fresnel_dielectric(wo[None, 2], eta)[0]
+        if exact
+        else dielectric.schlick(wo[None, 2], np.float32([ior]))[0]
+    )
     if tir[0]:
         F = 1.0
     # The reflect/refract choice is a Bernoulli(F): z-test of the observed frequency.
-    assert_z(z_vs_value(reflected.astype(float), F) if 0 < F < 1 else np.array([0.0]), "glass lobe probability")
+    assert_z(
+        z_vs_value(reflected.astype(float), F) if 0 < F < 1 else np.array([0.0]), "glass lobe probability"
+    )
     if F == 1.0:
         assert reflected.all()
     np.testing.assert_allclose(w[reflected], 1, rtol=1e-5)  # lossless: each lobe carries its full weight
@@ -175,9 +197,13 @@ def test_microfacet_reciprocity_in_physical_mode():
     b = (b / np.linalg.norm(b, axis=1, keepdims=True)).astype(np.float32)
     mats = table(microfacet(0.3))
     mat = np.zeros(n, np.int32)
-    np.testing.assert_allclose(bsdfs.f(mats, mat, a, b, exact=True), bsdfs.f(mats, mat, b, a, exact=True), rtol=2e-4, atol=1e-6)
+    np.testing.assert_allclose(
+        bsdfs.f(mats, mat, a, b, exact=True), bsdfs.f(mats, mat, b, a, exact=True), rtol=2e-4, atol=1e-6
+    )
     # CS184's Fresnel at the angle of wi to the macro normal is not reciprocal (a documented quirk).
-    assert not np.allclose(bsdfs.f(mats, mat, a, b, exact=False), bsdfs.f(mats, mat, b, a, exact=False), rtol=1e-3)
+    assert not np.allclose(
+        bsdfs.f(mats, mat, a, b, exact=False), bsdfs.f(mats, mat, b, a, exact=False), rtol=1e-3
+    )
     # Diffuse is reciprocal by construction.
     d = table(DIFFUSE)
     np.testing.assert_array_equal(bsdfs.f(d, mat, a, b), bsdfs.f(d, mat, b, a))

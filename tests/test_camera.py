@@ -6,20 +6,22 @@ import math
 
 import numpy as np
 import pytest
+from conftest import SCENES, shared_path
 
 import gi_pathtracer as gp
 from gi_pathtracer.camera import Camera, cs184_fov
 
-from conftest import SCENES, shared_path
 
-
-@pytest.mark.parametrize("name, target, r, pos, right", [
-    ("CBspheres_lambertian.dae", (0, 0.75, 0), 4.8023, (0, 0.75, 4.8023), (1, 0, 0)),
-    ("CBempty.dae", (0, 0.75, 0), 4.8023, (0, 0.75, 4.8023), (1, 0, 0)),
-    ("CBbunny.dae", (0, 0.75, 0), 4.8023, (0, 0.75, -4.8023), (-1, 0, 0)),
-    ("cube.dae", (-0.1298, 0.0216, -2.5714), 1.1148, (-0.1298, 0.0216, -1.4566), (1, 0, 0)),
-    ("plane.dae", (0, 0.25, -0.9957), 3.75, (0, 0.25, 2.7543), (1, 0, 0)),
-])
+@pytest.mark.parametrize(
+    "name, target, r, pos, right",
+    [
+        ("CBspheres_lambertian.dae", (0, 0.75, 0), 4.8023, (0, 0.75, 4.8023), (1, 0, 0)),
+        ("CBempty.dae", (0, 0.75, 0), 4.8023, (0, 0.75, 4.8023), (1, 0, 0)),
+        ("CBbunny.dae", (0, 0.75, 0), 4.8023, (0, 0.75, -4.8023), (-1, 0, 0)),
+        ("cube.dae", (-0.1298, 0.0216, -2.5714), 1.1148, (-0.1298, 0.0216, -1.4566), (1, 0, 0)),
+        ("plane.dae", (0, 0.25, -0.9957), 3.75, (0, 0.25, 2.7543), (1, 0, 0)),
+    ],
+)
 def test_cs184_framing_worked_values(name, target, r, pos, right):
     scene = gp.load_scene(shared_path(name))
     cam = Camera.cs184(scene, 800, 600)
@@ -34,8 +36,12 @@ def test_cs184_framing_worked_values(name, target, r, pos, right):
 def test_fov_after_800x600_configuration():
     # Blender's 49.13434 deg lens: screenDist 875 px, so -r changes the view (a centred crop).
     vfov = math.degrees(2 * math.atan(math.tan(math.radians(49.13434) / 2) / 1.333333))
-    for (w, h), (hf, vf) in {(800, 600): (49.134, 37.849), (480, 360): (30.676, 23.249),
-                             (480, 480): (30.676, 30.676), (640, 480): (40.176, 30.676)}.items():
+    for (w, h), (hf, vf) in {
+        (800, 600): (49.134, 37.849),
+        (480, 360): (30.676, 23.249),
+        (480, 480): (30.676, 30.676),
+        (640, 480): (40.176, 30.676),
+    }.items():
         got = cs184_fov(49.13434, vfov, w, h)
         assert got == pytest.approx((hf, vf), abs=1e-3)
     # A 16:9 file camera (CBempty) gets the same 875 px focal length.
@@ -79,7 +85,9 @@ def test_literal_camera_and_settings_file(tmp_path):
     np.testing.assert_allclose(cam.position, (0, 0, 4.8), atol=1e-6)
     np.testing.assert_allclose(-cam.c2w[:, 2], (0, 0, -1), atol=1e-6)
     settings = tmp_path / "cam.txt"
-    settings.write_text("40 30 1.333 0.1 100\n1 2 3 0 0 0\n0 0 5 1 10\n1 0 0 0 1 0 0 0 1\n800 600 875\n4.7 0\n")
+    settings.write_text(
+        "40 30 1.333 0.1 100\n1 2 3 0 0 0\n0 0 5 1 10\n1 0 0 0 1 0 0 0 1\n800 600 875\n4.7 0\n"
+    )
     cam = Camera.from_settings_file(settings, 320, 240)
     assert (cam.hfov, cam.vfov) == (40, 30)
     np.testing.assert_allclose(cam.position, (1, 2, 3))

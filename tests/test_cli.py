@@ -9,17 +9,18 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import SCENES, shared_path
 
+import gi_pathtracer as gp
 from gi_pathtracer.camera import Camera
 from gi_pathtracer.cli import main
 from gi_pathtracer.output import read_image
-import gi_pathtracer as gp
-
-from conftest import SCENES, shared_path
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gi_pathtracer", *args], capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "gi_pathtracer", *args], capture_output=True, text=True, timeout=600
+    )
 
 
 def test_zero_bounce_exr_is_exactly_the_visible_light_quad(tmp_path):
@@ -38,7 +39,7 @@ def test_zero_bounce_exr_is_exactly_the_visible_light_quad(tmp_path):
     scene = gp.load_scene(scene_path)
     cam = Camera.cs184(scene, 480, 360)
     name, first, count = next(r for r in scene.mesh_ranges if r[0] == "light")
-    corners = scene.vertices[np.unique(scene.faces[first:first + count])].astype(np.float64)
+    corners = scene.vertices[np.unique(scene.faces[first : first + count])].astype(np.float64)
     local = (corners - cam.position) @ cam.c2w
     px = 240 + 875.0 * local[:, 0] / -local[:, 2]
     py_top = 180 - 875.0 * local[:, 1] / -local[:, 2]  # image rows from the top
@@ -53,7 +54,21 @@ def test_zero_bounce_exr_is_exactly_the_visible_light_quad(tmp_path):
 
 def test_png_and_rate_image_and_python_dash_m(tmp_path):
     out = tmp_path / "spheres.png"
-    r = run("-s", "2", "-m", "1", "-r", "64", "48", "-a", "1", "0.5", "-f", str(out), str(SCENES / "cbox_spheres.dae"))
+    r = run(
+        "-s",
+        "2",
+        "-m",
+        "1",
+        "-r",
+        "64",
+        "48",
+        "-a",
+        "1",
+        "0.5",
+        "-f",
+        str(out),
+        str(SCENES / "cbox_spheres.dae"),
+    )
     assert r.returncode == 0, r.stderr
     assert out.exists() and (tmp_path / "spheres_rate.png").exists()
     assert "Mrays/s" in r.stdout
@@ -68,21 +83,40 @@ def test_console_script_version_and_help():
     r = subprocess.run([script, "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and "gi_pathtracer" in r.stdout
     r = subprocess.run([script, "--help"], capture_output=True, text=True)
-    for flag in ("-s", "-l", "-t", "-m", "-o", "-e", "-b", "-d", "-f", "-r", "-p", "-c", "-a", "-H", "--physical"):
+    for flag in (
+        "-s",
+        "-l",
+        "-t",
+        "-m",
+        "-o",
+        "-e",
+        "-b",
+        "-d",
+        "-f",
+        "-r",
+        "-p",
+        "-c",
+        "-a",
+        "-H",
+        "--physical",
+    ):
         assert f" {flag}" in r.stdout
 
 
-@pytest.mark.parametrize("args, message", [
-    (["-s", "-1"], "-s must be >= 1"),
-    (["-s", "two"], "-s must be an integer"),
-    (["-r", "0", "0"], "-r must be >= 1"),
-    (["--bogus"], "unrecognized arguments"),
-    (["-a", "x", "0.1"], "-a needs an integer"),
-    (["-p", "0", "0", "900", "10"], "does not fit"),
-    (["--rr", "1.5"], "--rr must be a probability"),
-    (["-f", "out.gif"], "unknown image extension"),
-    (["-f", "missing_folder/out.png"], "does not exist"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["-s", "-1"], "-s must be >= 1"),
+        (["-s", "two"], "-s must be an integer"),
+        (["-r", "0", "0"], "-r must be >= 1"),
+        (["--bogus"], "unrecognized arguments"),
+        (["-a", "x", "0.1"], "-a needs an integer"),
+        (["-p", "0", "0", "900", "10"], "does not fit"),
+        (["--rr", "1.5"], "--rr must be a probability"),
+        (["-f", "out.gif"], "unknown image extension"),
+        (["-f", "missing_folder/out.png"], "does not exist"),
+    ],
+)
 def test_bad_flags_one_line_exit_2_no_output(tmp_path, capsys, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)
     scene = str(SCENES / "cbox_spheres.dae")
@@ -94,10 +128,13 @@ def test_bad_flags_one_line_exit_2_no_output(tmp_path, capsys, monkeypatch, args
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("content, message", [
-    (None, "no such file"),
-    ("<COLLADA", "malformed XML"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (None, "no such file"),
+        ("<COLLADA", "malformed XML"),
+    ],
+)
 def test_bad_scene_files_exit_2(tmp_path, content, message):
     path = tmp_path / "bad.dae"
     if content is not None:
@@ -110,5 +147,23 @@ def test_bad_scene_files_exit_2(tmp_path, content, message):
 
 def test_region_render_writes_just_the_cell(tmp_path):
     out = tmp_path / "cell.exr"
-    assert main(["-q", "-p", "10", "20", "16", "8", "-r", "64", "48", "-f", str(out), str(SCENES / "cbox_spheres.dae")]) == 0
+    assert (
+        main(
+            [
+                "-q",
+                "-p",
+                "10",
+                "20",
+                "16",
+                "8",
+                "-r",
+                "64",
+                "48",
+                "-f",
+                str(out),
+                str(SCENES / "cbox_spheres.dae"),
+            ]
+        )
+        == 0
+    )
     assert read_image(out).shape == (8, 16, 3)

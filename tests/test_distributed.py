@@ -9,10 +9,9 @@ import time
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
 import gi_pathtracer as gp
-
-from conftest import SCENES
 
 distributed = pytest.importorskip("distributed")
 
@@ -38,14 +37,24 @@ def test_local_cluster_is_bit_identical_with_adaptive_sampling(scene, local):
 
 
 def test_a_killed_worker_loses_only_its_tiles(scene, local):
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    )
     client = distributed.Client(cluster)
     try:
         pids = list(gp.driver.distributed.worker_pids(client).values())
         done = []
         result = {}
-        thread = threading.Thread(target=lambda: result.update(r=gp.render(
-            scene, scheduler=cluster.scheduler_address, progress=lambda d, t: done.append(d), **SETTINGS)))
+        thread = threading.Thread(
+            target=lambda: result.update(
+                r=gp.render(
+                    scene,
+                    scheduler=cluster.scheduler_address,
+                    progress=lambda d, t: done.append(d),
+                    **SETTINGS,
+                )
+            )
+        )
         thread.start()
         deadline = time.monotonic() + 120
         while len(done) < 2 and time.monotonic() < deadline:

@@ -6,15 +6,14 @@ import math
 
 import numpy as np
 import pytest
-
-import gi_pathtracer as gp
-from gi_pathtracer.lights.environment import EnvironmentMap
-from gi_pathtracer.driver.tiles import with_environment
-from gi_pathtracer.output import write_image
-
 from conftest import SCENES
 from stats import assert_z, z_scores, z_vs_value
 from test_gi import plane_scene, samples_along
+
+import gi_pathtracer as gp
+from gi_pathtracer.driver.tiles import with_environment
+from gi_pathtracer.lights.environment import EnvironmentMap
+from gi_pathtracer.output import write_image
 
 
 def sky(h: int = 32, w: int = 64, seed: int = 0) -> np.ndarray:
@@ -84,8 +83,17 @@ def test_constant_environment_lights_a_plane_like_a_furnace():
     origin = np.array([0.0, 1.0, 1.0])
     d = -origin / np.linalg.norm(origin)
     for mode, H in [("cs184", False), ("physical", False), ("physical", True)]:
-        L = samples_along(scene, origin, d, 20000, seed=5, mode=mode, max_ray_depth=1, ns_area_light=2,
-                          direct_hemisphere_sample=H)
+        L = samples_along(
+            scene,
+            origin,
+            d,
+            20000,
+            seed=5,
+            mode=mode,
+            max_ray_depth=1,
+            ns_area_light=2,
+            direct_hemisphere_sample=H,
+        )
         assert_z(z_vs_value(L, albedo * E), f"constant sky {mode} H={H}")
 
 
@@ -96,8 +104,9 @@ def test_physical_hemisphere_and_importance_agree_under_a_sky():
     from stats import path_samples
 
     imp = path_samples(scene, 20000, seed=7, mode="physical", max_ray_depth=2, ns_area_light=2)
-    hem = path_samples(scene, 60000, seed=8, mode="physical", max_ray_depth=2, ns_area_light=2,
-                       direct_hemisphere_sample=True)
+    hem = path_samples(
+        scene, 60000, seed=8, mode="physical", max_ray_depth=2, ns_area_light=2, direct_hemisphere_sample=True
+    )
     assert_z(z_scores(hem, imp), "sky + area light, hemisphere vs importance")
 
 
@@ -107,7 +116,26 @@ def test_cli_environment_map(tmp_path):
     exr = tmp_path / "sky.exr"
     write_image(exr, sky())
     out = tmp_path / "o.exr"
-    assert main(["-q", "-e", str(exr), "-m", "1", "-r", "32", "24", "-f", str(out), str(SCENES / "cbox_point.dae")]) == 0
+    assert (
+        main(
+            [
+                "-q",
+                "-e",
+                str(exr),
+                "-m",
+                "1",
+                "-r",
+                "32",
+                "24",
+                "-f",
+                str(out),
+                str(SCENES / "cbox_point.dae"),
+            ]
+        )
+        == 0
+    )
     (tmp_path / "bad.exr").write_text("not an image")
     assert main(["-q", "-e", str(tmp_path / "bad.exr"), "-f", str(out), str(SCENES / "cbox_point.dae")]) == 2
-    assert main(["-q", "-e", str(tmp_path / "missing.exr"), "-f", str(out), str(SCENES / "cbox_point.dae")]) == 2
+    assert (
+        main(["-q", "-e", str(tmp_path / "missing.exr"), "-f", str(out), str(SCENES / "cbox_point.dae")]) == 2
+    )

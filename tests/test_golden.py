@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from golden import CONFIGS, GOLDEN, render_config
 
 

@@ -17,7 +17,13 @@ def test_cs184_tonemap_reference_points():
 
 
 def test_srgb_tonemap_known_values():
-    assert srgb_tonemap(np.array([0.0, 0.0031308, 0.5, 1.0, 2.0])).tolist() == [0, 10, 188, 255, 255]  # 12.92 x 0.0031308 x 255 = 10.3
+    assert srgb_tonemap(np.array([0.0, 0.0031308, 0.5, 1.0, 2.0])).tolist() == [
+        0,
+        10,
+        188,
+        255,
+        255,
+    ]  # 12.92 x 0.0031308 x 255 = 10.3
 
 
 def test_png_is_rgba_top_row_first_and_exr_is_linear(tmp_path):
@@ -46,7 +52,9 @@ def test_failed_write_leaves_no_file(tmp_path, monkeypatch):
     assert os.listdir(tmp_path) == []
 
 
-@pytest.mark.parametrize("name, message", [("x.gif", "unknown image extension"), ("nodir/x.png", "does not exist")])
+@pytest.mark.parametrize(
+    "name, message", [("x.gif", "unknown image extension"), ("nodir/x.png", "does not exist")]
+)
 def test_bad_output_paths(tmp_path, name, message):
     with pytest.raises(gp.SceneError, match=message):
         write_image(tmp_path / name, np.zeros((2, 2, 3), np.float32))

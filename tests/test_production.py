@@ -11,12 +11,11 @@ import tracemalloc
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
 import gi_pathtracer as gp
 from gi_pathtracer.film import Film, merge
 from gi_pathtracer.output import read_image
-
-from conftest import SCENES
 
 SMALL = dict(resolution=(64, 48), max_depth=3, light_samples=2)
 
@@ -69,7 +68,7 @@ def pixel_se(result) -> tuple[float, float]:
     f = result.film
     n = f.count.astype(np.float64)
     mean_p = f.sum_illum / n
-    var_p = np.maximum(f.sum_illum_sq / n - mean_p ** 2, 0) * n / np.maximum(n - 1, 1)
+    var_p = np.maximum(f.sum_illum_sq / n - mean_p**2, 0) * n / np.maximum(n - 1, 1)
     return float(mean_p.mean()), float(np.sqrt((var_p / n).sum()) / n.size)
 
 
@@ -130,8 +129,11 @@ def test_merging_independent_runs_is_exact(cbox, tmp_path):
         paths.append(str(tmp_path / f"r{i}.npz"))
         r.film.save(paths[-1])
     out = tmp_path / "merged.exr"
-    proc = subprocess.run([sys.executable, "-m", "gi_pathtracer", "--merge", *paths, "-f", str(out)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "gi_pathtracer", "--merge", *paths, "-f", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     np.testing.assert_array_equal(read_image(out), merged.image())
 
@@ -139,8 +141,30 @@ def test_merging_independent_runs_is_exact(cbox, tmp_path):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_saves_the_samples_so_far(tmp_path, sig):
     out, ck = tmp_path / "out.exr", tmp_path / "ck.npz"
-    cmd = [sys.executable, "-m", "gi_pathtracer", "-s", "4096", "-a", "32", "0", "-m", "3", "-r", "96", "72", "-t", "2",
-           "--checkpoint", str(ck), "--checkpoint-every", "0.5", "-f", str(out), str(SCENES / "cbox_spheres.dae")]
+    cmd = [
+        sys.executable,
+        "-m",
+        "gi_pathtracer",
+        "-s",
+        "4096",
+        "-a",
+        "32",
+        "0",
+        "-m",
+        "3",
+        "-r",
+        "96",
+        "72",
+        "-t",
+        "2",
+        "--checkpoint",
+        str(ck),
+        "--checkpoint-every",
+        "0.5",
+        "-f",
+        str(out),
+        str(SCENES / "cbox_spheres.dae"),
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while not ck.exists() and proc.poll() is None and time.monotonic() < deadline:
@@ -156,12 +180,22 @@ def test_signal_saves_the_samples_so_far(tmp_path, sig):
     assert img.shape == (72, 96, 3) and np.all(np.isfinite(img)) and img.max() > 0
     film = Film.load(ck)  # the checkpoint holds exactly the samples reported
     assert int(film.count.sum()) == saved
-    assert sorted(os.listdir(tmp_path)) == ["ck.npz", "out.exr"]  # no temporary files (no rate image: -a 32 0)
+    assert sorted(os.listdir(tmp_path)) == [
+        "ck.npz",
+        "out.exr",
+    ]  # no temporary files (no rate image: -a 32 0)
 
 
 def test_aovs_in_exr(cbox, tmp_path):
-    r = gp.render(cbox, spp=4, seed=1, aovs=("albedo", "normal", "depth", "spp"), adaptive=(4, 0.0),
-                  camera=small_view(cbox), **SMALL)
+    r = gp.render(
+        cbox,
+        spp=4,
+        seed=1,
+        aovs=("albedo", "normal", "depth", "spp"),
+        adaptive=(4, 0.0),
+        camera=small_view(cbox),
+        **SMALL,
+    )
     assert set(r.aovs) == {"albedo", "normal", "depth", "spp"}
     h, w = r.image.shape[:2]
     centre = (h // 2, w // 2)  # the back wall: white 0.6, normal +z, ~5.8 away
@@ -177,11 +211,21 @@ def test_aovs_in_exr(cbox, tmp_path):
     names = list(inp.spec().channelnames)
     inp.close()
     assert names[:3] == ["R", "G", "B"]
-    assert {"albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "depth.Y", "spp.Y"} <= set(names)
+    assert {
+        "albedo.R",
+        "albedo.G",
+        "albedo.B",
+        "normal.X",
+        "normal.Y",
+        "normal.Z",
+        "depth.Y",
+        "spp.Y",
+    } <= set(names)
 
 
 def test_memory_is_bounded_by_the_batch_not_the_samples(cbox):
     """Peak NumPy memory of a render does not grow with spp (passes are sequential)."""
+
     def peak(spp: int) -> int:
         tracemalloc.start()
         gp.render(cbox, spp=spp, threads=1, batch=4096, adaptive=(16, 0.0), resolution=(64, 48), max_depth=2)
@@ -195,25 +239,39 @@ def test_memory_is_bounded_by_the_batch_not_the_samples(cbox):
 
 def test_progress_callback_and_region(cbox):
     calls = []
-    r = gp.render(cbox, spp=1, progress=lambda done, total: calls.append((done, total)), resolution=(100, 70),
-                  region=(10, 5, 40, 40), max_depth=1)
+    r = gp.render(
+        cbox,
+        spp=1,
+        progress=lambda done, total: calls.append((done, total)),
+        resolution=(100, 70),
+        region=(10, 5, 40, 40),
+        max_depth=1,
+    )
     assert calls[-1] == (4, 4)  # a 40 x 40 region: 2 x 2 tiles
-    assert 0 < r.stats.intersect_seconds < r.stats.seconds * (os.cpu_count() or 1)  # the time split is counted
+    assert (
+        0 < r.stats.intersect_seconds < r.stats.seconds * (os.cpu_count() or 1)
+    )  # the time split is counted
     assert r.region_image.shape == (40, 40, 3)
     outside = r.counts.copy()
-    outside[70 - 45:70 - 5, 10:50] = 0
-    assert outside.max() == 0 and r.counts[70 - 45:70 - 5, 10:50].min() == 1
+    outside[70 - 45 : 70 - 5, 10:50] = 0
+    assert outside.max() == 0 and r.counts[70 - 45 : 70 - 5, 10:50].min() == 1
 
 
 def test_camera_settings_file_on_the_command_line(tmp_path):
     cam = tmp_path / "cam.txt"
-    cam.write_text("30.676 23.249 1.333 0.1 100\n0 0.75 4.8023 0 0.75 0\n0 1.5708 4.8 1 10\n"
-                   "1 0 0 0 1 0 0 0 1\n480 360 875\n4.7 0\n")
+    cam.write_text(
+        "30.676 23.249 1.333 0.1 100\n0 0.75 4.8023 0 0.75 0\n0 1.5708 4.8 1 10\n"
+        "1 0 0 0 1 0 0 0 1\n480 360 875\n4.7 0\n"
+    )
     out_c = tmp_path / "c.exr"
     common = [sys.executable, "-m", "gi_pathtracer", "-q", "-m", "0", "-r", "48", "36", "-s", "1"]
     scene = str(SCENES / "cbox_spheres.dae")
     assert subprocess.run(common + ["-c", str(cam), "-f", str(out_c), scene]).returncode == 0
     # The file reproduces the CS184 view of a 480 x 360 frame, scaled to 48 x 36.
-    default = gp.render(gp.load_scene(scene), resolution=(48, 36), max_depth=0,
-                        camera=gp.camera.Camera.from_settings_file(cam, 48, 36))
+    default = gp.render(
+        gp.load_scene(scene),
+        resolution=(48, 36),
+        max_depth=0,
+        camera=gp.camera.Camera.from_settings_file(cam, 48, 36),
+    )
     np.testing.assert_array_equal(read_image(out_c), default.image)

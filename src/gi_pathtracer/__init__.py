@@ -18,12 +18,23 @@ import importlib
 __version__ = "0.1.0"
 
 _PUBLIC = {
-    "SceneError": "errors", "SceneWarning": "errors",
-    "BSDFKind": "scene", "CameraInfo": "scene", "Light": "scene", "LightKind": "scene", "Material": "scene",
-    "Scene": "scene", "load_collada": "scene", "load_mesh": "scene", "load_scene": "scene",
-    "RenderResult": "driver.result", "RenderSettings": "driver.settings", "render": "renderer",
+    "SceneError": "errors",
+    "SceneWarning": "errors",
+    "BSDFKind": "scene",
+    "CameraInfo": "scene",
+    "Light": "scene",
+    "LightKind": "scene",
+    "Material": "scene",
+    "Scene": "scene",
+    "load_collada": "scene",
+    "load_mesh": "scene",
+    "load_scene": "scene",
+    "RenderResult": "driver.result",
+    "RenderSettings": "driver.settings",
+    "render": "renderer",
     "save": "driver.result",
-    "Camera": "camera", "Film": "film",
+    "Camera": "camera",
+    "Film": "film",
 }
 
 __all__ = ["__version__", *_PUBLIC]

@@ -43,12 +43,14 @@ class Hits:
     def __len__(self) -> int:
         return int(self.hit.shape[0])
 
-    def take(self, idx: np.ndarray) -> "Hits":
+    def take(self, idx: np.ndarray) -> Hits:
         """The hits of a subset of rays (index or mask)."""
         if not isinstance(idx, slice):
             idx = np.asarray(idx)
             idx = np.flatnonzero(idx) if idx.dtype == bool else idx
-        return Hits(*(take(a, idx) for a in (self.hit, self.t, self.p, self.ng, self.ns, self.material, self.prim)))
+        return Hits(
+            *(take(a, idx) for a in (self.hit, self.t, self.p, self.ng, self.ns, self.material, self.prim))
+        )
 
 
 class Accel:
@@ -79,14 +81,16 @@ class Accel:
         self.face_curved = ~(np.all(vn[:, 0] == vn[:, 1], axis=1) & np.all(vn[:, 0] == vn[:, 2], axis=1))
         flat_n = vn[:, 0].astype(np.float64) if self.n_tri else np.zeros((0, 3))
         length = np.linalg.norm(flat_n, axis=1, keepdims=True)
-        self.face_flat_ns = np.where(length > 1e-12, flat_n / np.maximum(length, 1e-30), self.face_ng).astype(np.float32)
+        self.face_flat_ns = np.where(length > 1e-12, flat_n / np.maximum(length, 1e-30), self.face_ng).astype(
+            np.float32
+        )
         self.sphere_center = scene.sphere_center.astype(np.float64)
         self.sphere_radius = scene.sphere_radius.astype(np.float64)
         self.sphere_material = scene.sphere_material.astype(np.int32)
         # float32 copies for the candidate test of all rays against all spheres (`_sphere_candidates`)
         self._c32 = self.sphere_center.astype(np.float32)
-        self._cc = np.sum(self.sphere_center ** 2, axis=1).astype(np.float32)[:, None]
-        self._r2 = (self.sphere_radius ** 2).astype(np.float32)[:, None]
+        self._cc = np.sum(self.sphere_center**2, axis=1).astype(np.float32)[:, None]
+        self._r2 = (self.sphere_radius**2).astype(np.float32)[:, None]
         lo, hi = scene.bounds()
         size = float(max(np.max(np.abs(lo)), np.max(np.abs(hi)), 1.0))
         #: Spawn/shadow offset, relative to the scene's coordinate magnitude (float32 safety).
@@ -146,8 +150,12 @@ class Accel:
             ns = np.take(self.face_flat_ns, f, axis=0)
             curved = np.nonzero(got & np.take(self.face_curved, f))[0]
             if curved.size:
-                ns[curved] = self._interpolated_normals(np.take(f, curved), np.take(r["u"], curved),
-                                                        np.take(r["v"], curved), np.take(ng, curved, axis=0))
+                ns[curved] = self._interpolated_normals(
+                    np.take(f, curved),
+                    np.take(r["u"], curved),
+                    np.take(r["v"], curved),
+                    np.take(ng, curved, axis=0),
+                )
             if not np.all(got):
                 ng[~got] = 0
                 ns[~got] = 0
@@ -166,13 +174,18 @@ class Accel:
         self._timed(start)
         return Hits(hit, t, p.astype(np.float32), ng, ns, material, prim)
 
-    def _interpolated_normals(self, f: np.ndarray, u: np.ndarray, w: np.ndarray, face_ng: np.ndarray) -> np.ndarray:
+    def _interpolated_normals(
+        self, f: np.ndarray, u: np.ndarray, w: np.ndarray, face_ng: np.ndarray
+    ) -> np.ndarray:
         """Unit shading normals at barycentrics (u, w) of faces f: the vertex normals
         interpolated, or the face normal where they cancel."""
         fv = np.take(self.faces, f, axis=0)
         vn = self.vnormals
-        interp = (scale(np.take(vn, fv[:, 0], axis=0), 1 - u - w) + scale(np.take(vn, fv[:, 1], axis=0), u)
-                  + scale(np.take(vn, fv[:, 2], axis=0), w))
+        interp = (
+            scale(np.take(vn, fv[:, 0], axis=0), 1 - u - w)
+            + scale(np.take(vn, fv[:, 1], axis=0), u)
+            + scale(np.take(vn, fv[:, 2], axis=0), w)
+        )
         nrm = np.sqrt(dot(interp, interp))
         good = nrm > 1e-12
         shading = scale(interp, 1 / np.where(good, nrm, 1))
@@ -194,7 +207,9 @@ class Accel:
         disc = b * b - dd * c
         return disc >= np.float32(-1e-5) * (b * b + dd * (oo + self._cc + self._r2))
 
-    def _sphere_roots(self, o: np.ndarray, d: np.ndarray, s: int, t_min: np.ndarray, t_max: np.ndarray) -> np.ndarray:
+    def _sphere_roots(
+        self, o: np.ndarray, d: np.ndarray, s: int, t_min: np.ndarray, t_max: np.ndarray
+    ) -> np.ndarray:
         """Nearest root in [t_min, t_max] of each ray with sphere s (inf if none), in float64.
 
         As in CS184: the nearer root if it is >= t_min, else the farther one. The rays given are
@@ -226,8 +241,13 @@ class Accel:
             cand = np.nonzero(candidates[s])[0]
             if cand.size == 0:
                 continue
-            root = self._sphere_roots(np.take(o, cand, axis=0), np.take(d, cand, axis=0), s,
-                                      np.take(t_min, cand), np.take(t_max, cand))
+            root = self._sphere_roots(
+                np.take(o, cand, axis=0),
+                np.take(d, cand, axis=0),
+                s,
+                np.take(t_min, cand),
+                np.take(t_max, cand),
+            )
             closer = root < np.take(t, cand)
             if not np.any(closer):
                 continue
@@ -235,7 +255,9 @@ class Accel:
             root = root[closer]
             t[idx] = root
             prim[idx] = self.n_tri + s
-            pt = np.take(o, idx, axis=0).astype(np.float64) + root[:, None] * np.take(d, idx, axis=0).astype(np.float64)
+            pt = np.take(o, idx, axis=0).astype(np.float64) + root[:, None] * np.take(d, idx, axis=0).astype(
+                np.float64
+            )
             nrm = ((pt - self.sphere_center[s]) / self.sphere_radius[s]).astype(np.float32)
             ng[idx] = nrm
             ns[idx] = nrm
@@ -262,8 +284,13 @@ class Accel:
                 idx = np.nonzero(candidates[s] & ~blocked)[0]
                 if idx.size == 0:
                     continue
-                root = self._sphere_roots(np.take(o, idx, axis=0), np.take(d, idx, axis=0), s,
-                                          np.take(t_min, idx), np.take(t_max, idx))
+                root = self._sphere_roots(
+                    np.take(o, idx, axis=0),
+                    np.take(d, idx, axis=0),
+                    s,
+                    np.take(t_min, idx),
+                    np.take(t_max, idx),
+                )
                 blocked[idx[np.isfinite(root)]] = True
         self._timed(start)
         return blocked
@@ -275,8 +302,12 @@ class Accel:
         n = o.shape[0]
         with self._count_lock:
             self.rays_traced += n
-        return (o, d, np.broadcast_to(np.asarray(t_min, np.float32), (n,)),
-                np.broadcast_to(np.asarray(t_max, np.float32), (n,)))
+        return (
+            o,
+            d,
+            np.broadcast_to(np.asarray(t_min, np.float32), (n,)),
+            np.broadcast_to(np.asarray(t_max, np.float32), (n,)),
+        )
 
     def _timed(self, start: float) -> None:
         with self._count_lock:

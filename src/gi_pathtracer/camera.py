@@ -48,7 +48,7 @@ class Camera:
 
     # --------------------------------------------------------------------------------------
     @classmethod
-    def cs184(cls, scene: Scene, width: int, height: int, **lens) -> "Camera":
+    def cs184(cls, scene: Scene, width: int, height: int, **lens) -> Camera:
         """Frame `scene` the way CS184's `pathtracer` does (sections 3.1 and 3.2)."""
         info = _require_camera(scene)
         c_dir = info.c_dir
@@ -61,7 +61,9 @@ class Camera:
         theta = math.atan2(float(c_dir[0]), float(c_dir[2]))
         if math.sin(phi) == 0:
             phi += 1e-5
-        offset = r * np.array([math.sin(phi) * math.sin(theta), math.cos(phi), math.sin(phi) * math.cos(theta)])
+        offset = r * np.array(
+            [math.sin(phi) * math.sin(theta), math.cos(phi), math.sin(phi) * math.cos(theta)]
+        )
         position = target + offset
         up0 = np.array([0.0, 1.0 if math.sin(phi) >= 0 else -1.0, 0.0])
         back = offset / np.linalg.norm(offset)
@@ -74,7 +76,7 @@ class Camera:
         return cls(position, c2w, hfov, vfov, width, height, info.znear, info.zfar, **lens)
 
     @classmethod
-    def literal(cls, scene: Scene, width: int, height: int, **lens) -> "Camera":
+    def literal(cls, scene: Scene, width: int, height: int, **lens) -> Camera:
         """The COLLADA camera as written: node position and orientation, `xfov` across the width."""
         info = _require_camera(scene)
         m3 = info.matrix[:3, :3]
@@ -86,11 +88,20 @@ class Camera:
         back = np.cross(right, up)
         screen_dist = width / (2 * math.tan(math.radians(info.hfov) / 2))
         vfov = math.degrees(2 * math.atan(height / (2 * screen_dist)))
-        return cls(info.position.copy(), np.stack([right, up, back], axis=1), info.hfov, vfov, width, height,
-                   info.znear, info.zfar, **lens)
+        return cls(
+            info.position.copy(),
+            np.stack([right, up, back], axis=1),
+            info.hfov,
+            vfov,
+            width,
+            height,
+            info.znear,
+            info.zfar,
+            **lens,
+        )
 
     @classmethod
-    def from_settings_file(cls, path: str | os.PathLike, width: int, height: int, **lens) -> "Camera":
+    def from_settings_file(cls, path: str | os.PathLike, width: int, height: int, **lens) -> Camera:
         """A CS184 camera settings file (``-c``, spec section 6.2): hFov, vFov, clips, pos, c2w."""
         source = os.fspath(path)
         try:

@@ -35,6 +35,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _int(name: str, lo: int):
     """An argparse type: an integer >= lo, with a message naming the flag."""
+
     def parse(text: str) -> int:
         try:
             v = int(text)
@@ -43,6 +44,7 @@ def _int(name: str, lo: int):
         if v < lo:
             raise argparse.ArgumentTypeError(f"{name} must be >= {lo}, got {v}")
         return v
+
     return parse
 
 
@@ -57,6 +59,7 @@ def _float(name: str, lo: float | None = None, strict: bool = False):
         if lo is not None and (v < lo or (strict and v == lo)):
             raise argparse.ArgumentTypeError(f"{name} must be {'>' if strict else '>='} {lo}, got {v}")
         return v
+
     return parse
 
 
@@ -67,45 +70,121 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scene", nargs="?", help="scene file (.dae in the CS184 format; .obj/.ply/.stl/.glb meshes)")
+    p.add_argument(
+        "scene", nargs="?", help="scene file (.dae in the CS184 format; .obj/.ply/.stl/.glb meshes)"
+    )
     a = p.add_argument
     a("-s", "--spp", type=_int("-s", 1), default=1, help="camera rays per pixel (max with adaptive) [1]")
-    a("-l", "--light-samples", type=_int("-l", 1), default=1, help="samples per area light; -H sample factor [1]")
+    a(
+        "-l",
+        "--light-samples",
+        type=_int("-l", 1),
+        default=1,
+        help="samples per area light; -H sample factor [1]",
+    )
     a("-t", "--threads", type=_int("-t", 0), default=0, help="worker threads, 0 = all cores [0]")
     a("-m", "--max-depth", type=_int("-m", 0), default=1, help="max ray depth = number of bounces [1]")
-    a("-o", "--accumulate", type=int, default=1, metavar="N",
-      help="N > 0: sum bounces 0..m; 0: only light of exactly m bounces [1]")
+    a(
+        "-o",
+        "--accumulate",
+        type=int,
+        default=1,
+        metavar="N",
+        help="N > 0: sum bounces 0..m; 0: only light of exactly m bounces [1]",
+    )
     a("-e", "--envmap", metavar="EXR", help="environment map (lat-long OpenEXR, +Y up)")
     a("-b", "--lens-radius", type=_float("-b", 0.0), default=0.0, help="thin-lens aperture radius [0]")
     a("-d", "--focal-distance", type=_float("-d", 0.0, strict=True), default=4.7, help="focal distance [4.7]")
     a("-f", "--output", metavar="FILE", help="output image (.png/.exr/.hdr/.tif) [<scene name>.png]")
-    a("-r", "--resolution", nargs=2, type=_int("-r", 1), metavar=("W", "H"), default=[800, 600],
-      help="frame size in pixels [800 600]")
-    a("-p", "--region", nargs=4, type=_int("-p", 0), metavar=("X", "Y", "DX", "DY"),
-      help="render only this cell (Y from the bottom); the image written is DX x DY")
+    a(
+        "-r",
+        "--resolution",
+        nargs=2,
+        type=_int("-r", 1),
+        metavar=("W", "H"),
+        default=[800, 600],
+        help="frame size in pixels [800 600]",
+    )
+    a(
+        "-p",
+        "--region",
+        nargs=4,
+        type=_int("-p", 0),
+        metavar=("X", "Y", "DX", "DY"),
+        help="render only this cell (Y from the bottom); the image written is DX x DY",
+    )
     a("-c", "--camera-settings", metavar="FILE", help="CS184 camera settings file")
-    a("-a", "--adaptive", nargs=2, metavar=("BATCH", "TOL"), default=["32", "0.05"],
-      help="adaptive sampling: samples per batch, tolerance [32 0.05]; TOL 0 turns it off")
+    a(
+        "-a",
+        "--adaptive",
+        nargs=2,
+        metavar=("BATCH", "TOL"),
+        default=["32", "0.05"],
+        help="adaptive sampling: samples per batch, tolerance [32 0.05]; TOL 0 turns it off",
+    )
     a("-H", "--hemisphere", action="store_true", help="uniform hemisphere sampling for direct light")
     a("--physical", action="store_true", help="physically consistent mode (fixes CS184's quirks)")
-    a("--mode", choices=("cs184", "physical"), help="rendering mode (default cs184; --physical = --mode physical)")
+    a(
+        "--mode",
+        choices=("cs184", "physical"),
+        help="rendering mode (default cs184; --physical = --mode physical)",
+    )
     a("--rr", default="0.7", help="Russian roulette: continuation probability, 'auto' or 'cs184' [0.7]")
-    a("--mis", action="store_true", help="multiple importance sampling of lights and BSDFs (needs --physical)")
-    a("--integrator", choices=("wavefront", "recursive"), default="wavefront",
-      help="wavefront (fast) or recursive (the readable reference; small images only) [wavefront]")
-    a("--camera", choices=("cs184", "file"), default="cs184",
-      help="cs184 framing rules, or the COLLADA camera as written [cs184]")
+    a(
+        "--mis",
+        action="store_true",
+        help="multiple importance sampling of lights and BSDFs (needs --physical)",
+    )
+    a(
+        "--integrator",
+        choices=("wavefront", "recursive"),
+        default="wavefront",
+        help="wavefront (fast) or recursive (the readable reference; small images only) [wavefront]",
+    )
+    a(
+        "--camera",
+        choices=("cs184", "file"),
+        default="cs184",
+        help="cs184 framing rules, or the COLLADA camera as written [cs184]",
+    )
     a("--seed", type=_int("--seed", 0), default=0, help="random seed [0]")
-    a("--batch", type=_int("--batch", 0), default=0,
-      help="camera paths per wavefront batch; 0 = auto, about 2^20 rays per bounce [0]")
+    a(
+        "--batch",
+        type=_int("--batch", 0),
+        default=0,
+        help="camera paths per wavefront batch; 0 = auto, about 2^20 rays per bounce [0]",
+    )
     a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
     a("--aov", default="", metavar="LIST", help="extra EXR channels: comma list of albedo,normal,depth,spp")
-    a("--checkpoint", metavar="NPZ", help="save per-pixel sums here periodically, on interrupt and at the end")
-    a("--checkpoint-every", type=_float("--checkpoint-every", 0.0, strict=True), default=60.0, metavar="SECONDS",
-      help="seconds between checkpoints [60]")
-    a("--resume", metavar="NPZ", help="continue a checkpointed render up to -s (same settings; keeps checkpointing there)")
-    a("--merge", nargs="+", metavar="NPZ", help="merge checkpoints of independent runs into -f (no scene, no render)")
-    a("--workers", type=_int("--workers", 1), metavar="N", help="render on a local Dask cluster of N worker processes")
+    a(
+        "--checkpoint",
+        metavar="NPZ",
+        help="save per-pixel sums here periodically, on interrupt and at the end",
+    )
+    a(
+        "--checkpoint-every",
+        type=_float("--checkpoint-every", 0.0, strict=True),
+        default=60.0,
+        metavar="SECONDS",
+        help="seconds between checkpoints [60]",
+    )
+    a(
+        "--resume",
+        metavar="NPZ",
+        help="continue a checkpointed render up to -s (same settings; keeps checkpointing there)",
+    )
+    a(
+        "--merge",
+        nargs="+",
+        metavar="NPZ",
+        help="merge checkpoints of independent runs into -f (no scene, no render)",
+    )
+    a(
+        "--workers",
+        type=_int("--workers", 1),
+        metavar="N",
+        help="render on a local Dask cluster of N worker processes",
+    )
     a("--scheduler", metavar="ADDRESS", help="render on an existing Dask cluster (e.g. tcp://host:8786)")
     a("-q", "--quiet", action="store_true", help="no summary line")
     a("--version", action="version", version=f"gi-render (gi_pathtracer) {__version__}")
@@ -121,11 +200,11 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of `gi-render` and `python -m gi_pathtracer`; returns the exit status."""
     stop, received = _install_signal_handlers()  # before the heavy imports: Ctrl-C never shows a traceback
     args = build_parser().parse_args(argv)
+    from .driver.result import save
+    from .driver.settings import RenderSettings
     from .errors import SceneError, SceneWarning
     from .film import Film
     from .output import check_output_path
-    from .driver.result import save
-    from .driver.settings import RenderSettings
     from .renderer import render
     from .scene import load_scene
 
@@ -151,20 +230,36 @@ def main(argv: list[str] | None = None) -> int:
             envmap = EnvironmentMap.load(args.envmap)  # a bad map fails before the scene loads
         resume = Film.load(args.resume) if args.resume else None
         settings = RenderSettings(
-            spp=args.spp, light_samples=args.light_samples, max_depth=args.max_depth,
-            accumulate=args.accumulate > 0, hemisphere=args.hemisphere, mode=mode, rr=args.rr, mis=args.mis,
-            resolution=tuple(args.resolution), seed=args.seed, threads=args.threads,
-            integrator=args.integrator, camera=args.camera, camera_settings=args.camera_settings,
-            lens_radius=args.lens_radius, focal_distance=args.focal_distance,
-            region=tuple(args.region) if args.region else None, adaptive=adaptive, batch=args.batch,
-            aovs=tuple(a for a in args.aov.split(",") if a), checkpoint=args.checkpoint or args.resume,
+            spp=args.spp,
+            light_samples=args.light_samples,
+            max_depth=args.max_depth,
+            accumulate=args.accumulate > 0,
+            hemisphere=args.hemisphere,
+            mode=mode,
+            rr=args.rr,
+            mis=args.mis,
+            resolution=tuple(args.resolution),
+            seed=args.seed,
+            threads=args.threads,
+            integrator=args.integrator,
+            camera=args.camera,
+            camera_settings=args.camera_settings,
+            lens_radius=args.lens_radius,
+            focal_distance=args.focal_distance,
+            region=tuple(args.region) if args.region else None,
+            adaptive=adaptive,
+            batch=args.batch,
+            aovs=tuple(a for a in args.aov.split(",") if a),
+            checkpoint=args.checkpoint or args.resume,
             envmap=envmap,
             checkpoint_every=args.checkpoint_every,
         ).validate()
         if settings.aovs and not output.lower().endswith(".exr"):
             return _fail("--aov needs an .exr output")
         if args.workers and args.scheduler:
-            return _fail("--workers starts a local cluster; --scheduler uses an existing one: give one of them")
+            return _fail(
+                "--workers starts a local cluster; --scheduler uses an existing one: give one of them"
+            )
 
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", SceneWarning)
@@ -177,8 +272,15 @@ def main(argv: list[str] | None = None) -> int:
             return _interrupted_early(received)
         bar = _progress_bar(args.quiet)
         try:
-            result = render(scene, settings, progress=bar.update if bar else None, stop=stop, resume=resume,
-                            workers=args.workers, scheduler=args.scheduler)
+            result = render(
+                scene,
+                settings,
+                progress=bar.update if bar else None,
+                stop=stop,
+                resume=resume,
+                workers=args.workers,
+                scheduler=args.scheduler,
+            )
         finally:
             if bar:
                 bar.close()
@@ -190,20 +292,31 @@ def main(argv: list[str] | None = None) -> int:
     w, h = settings.resolution
     if result.interrupted:
         signum = received[0] if received else signal.SIGINT
-        total = int(result.counts.size if settings.region is None else settings.region[2] * settings.region[3]) * settings.spp
-        sys.stderr.write(f"gi-render: interrupted by {signal.Signals(signum).name}: saved {int(result.counts.sum())} of "
-                         f"{total} samples to {', '.join(written)}"
-                         + (f" (resume with --resume {settings.checkpoint})" if settings.checkpoint else "") + "\n")
+        total = (
+            int(result.counts.size if settings.region is None else settings.region[2] * settings.region[3])
+            * settings.spp
+        )
+        sys.stderr.write(
+            f"gi-render: interrupted by {signal.Signals(signum).name}: saved {int(result.counts.sum())} of "
+            f"{total} samples to {', '.join(written)}"
+            + (f" (resume with --resume {settings.checkpoint})" if settings.checkpoint else "")
+            + "\n"
+        )
         return 128 + int(signum)
     if not args.quiet:
-        print(f"gi-render: {os.path.basename(args.scene)} {w}x{h} -s {settings.spp} -m {settings.max_depth} "
-              f"[{mode}]: {result.stats.line()} -> {', '.join(written)}")
+        print(
+            f"gi-render: {os.path.basename(args.scene)} {w}x{h} -s {settings.spp} -m {settings.max_depth} "
+            f"[{mode}]: {result.stats.line()} -> {', '.join(written)}"
+        )
     return 0
 
 
 def _interrupted_early(received: list[int]) -> int:
     signum = received[0] if received else signal.SIGINT
-    sys.stderr.write(f"gi-render: interrupted by {signal.Signals(signum).name} before any sample was taken; nothing written\n")
+    sys.stderr.write(
+        f"gi-render: interrupted by {signal.Signals(signum).name} before any sample was taken; "
+        "nothing written\n"
+    )
     return 128 + int(signum)
 
 
@@ -227,11 +340,11 @@ def _install_signal_handlers():
 
 def _merge(args) -> int:
     """Merge checkpoints of independent runs (e.g. different --seed) into one image."""
+    from .driver.result import RenderResult, save
+    from .driver.settings import RenderSettings
     from .errors import SceneError
     from .film import Film, merge
     from .output import check_output_path
-    from .driver.result import RenderResult, save
-    from .driver.settings import RenderSettings
 
     try:
         output = args.output or "merged.png"
@@ -240,14 +353,22 @@ def _merge(args) -> int:
         film = merge(films)
         meta = film.meta.get("settings", {})
         region = tuple(meta["region"]) if meta.get("region") else None
-        settings = RenderSettings(resolution=(film.width, film.height), region=region, spp=max(1, int(film.count.max())),
-                                  aovs=tuple(meta.get("aovs", ())), adaptive=(1, 0.0))
+        settings = RenderSettings(
+            resolution=(film.width, film.height),
+            region=region,
+            spp=max(1, int(film.count.max())),
+            aovs=tuple(meta.get("aovs", ())),
+            adaptive=(1, 0.0),
+        )
         result = RenderResult(film.image(), film.counts(), settings, film=film, aovs=film.aovs())
         written = save(result, output, tonemap=args.tonemap)
     except (SceneError, ValueError) as e:
         return _fail(str(e))
     if not args.quiet:
-        print(f"gi-render: merged {len(args.merge)} checkpoints ({int(film.count.sum())} samples) -> {', '.join(written)}")
+        print(
+            f"gi-render: merged {len(args.merge)} checkpoints ({int(film.count.sum())} samples) "
+            f"-> {', '.join(written)}"
+        )
     return 0
 
 

@@ -73,11 +73,13 @@ class Film:
         return out
 
     # -- combining ---------------------------------------------------------------------------
-    def merge(self, other: "Film") -> "Film":
+    def merge(self, other: Film) -> Film:
         """Add another film's samples (independent runs, e.g. different seeds): exact, weighted by
         sample counts. Both must have the same size and AOVs."""
         if (other.width, other.height) != (self.width, self.height):
-            raise ValueError(f"cannot merge a {other.width}x{other.height} film into a {self.width}x{self.height} one")
+            raise ValueError(
+                f"cannot merge a {other.width}x{other.height} film into a {self.width}x{self.height} one"
+            )
         if set(other.aov_sums) != set(self.aov_sums):
             raise ValueError("cannot merge films with different AOVs")
         self.sum += other.sum
@@ -97,16 +99,21 @@ class Film:
         if not os.path.isdir(folder):
             raise SceneError(f"{p}: folder '{folder}' does not exist")
         with self.lock:
-            arrays = dict(sum=self.sum.copy(), sum_illum=self.sum_illum.copy(), sum_illum_sq=self.sum_illum_sq.copy(),
-                          count=self.count.copy(), converged=self.converged.copy(),
-                          **{f"aov_{k}": v.copy() for k, v in self.aov_sums.items()})
+            arrays = dict(
+                sum=self.sum.copy(),
+                sum_illum=self.sum_illum.copy(),
+                sum_illum_sq=self.sum_illum_sq.copy(),
+                count=self.count.copy(),
+                converged=self.converged.copy(),
+                **{f"aov_{k}": v.copy() for k, v in self.aov_sums.items()},
+            )
         meta = json.dumps({"version": CHECKPOINT_VERSION, **self.meta})
         with atomic_path(p) as tmp, open(tmp, "wb") as fh:
             np.savez(fh, meta=np.array(meta), **arrays)
         return p
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "Film":
+    def load(cls, path: str | os.PathLike) -> Film:
         """Read a checkpoint written by `save`; raises `SceneError` for a missing or bad file."""
         p = os.fspath(path)
         try:

@@ -5,25 +5,26 @@
 the one Mitsuba 3 renders from the same arrays. Each quirk is one method or one rule below, named
 after the spec section that describes it; the integrators ask the mode and never test its name.
 
-=============================  ========================================  ==========================================
-quirk (scene-format.md)        cs184                                     physical
-=============================  ========================================  ==========================================
-area-light pdf (4.1)           ``dist / (area |cos|)`` (a factor dist     ``dist^2 / (area |cos|)``
-                               too small: lit surfaces ~1.5x brighter)
-point-light falloff (4.2)      none: ``L = color``                        ``L = color / dist^2``
-one lamp described twice       area light sampled, invisible; emissive    the area light becomes one-sided emitting
-(4.3)                          quad visible, never sampled                geometry, sampled and hit; an emissive mesh
-                                                                          lying in its rectangle is dropped as its
-                                                                          duplicate
-emissive meshes (4.3)          hit only (seen by camera, -H, delta)       hit and sampled by next-event estimation
-directional direction (4.2)    ``normalize(M [0,0,-1,1])`` (w = 1)        the node's -Z axis (w = 0)
-ambient light (4.2)            sampled only; misses see black             also seen by rays that escape (camera,
-                                                                          after delta bounces, -H samples)
-spot light (2.4)               emits nothing                              ``I cos^e / dist^2`` inside the cone
-shading side (1.5)             normals never flipped: back faces shade    frame flipped toward wo (two-sided
-                               as if lit from the front side             diffuse surfaces)
--H sample count (4.4)          lights x l (0 lights: no direct light)     max(1, lights) x l
-=============================  ========================================  ==========================================
+===========================  ======================================  =====================================
+quirk (scene-format.md)      cs184                                   physical
+===========================  ======================================  =====================================
+area-light pdf (4.1)         ``dist / (area |cos|)`` (a factor dist  ``dist^2 / (area |cos|)``
+                             too small: lit surfaces ~1.5x brighter)
+point-light falloff (4.2)    none: ``L = color``                     ``L = color / dist^2``
+one lamp described twice     area light sampled, invisible;          the area light becomes one-sided
+(4.3)                        emissive quad visible, never sampled    emitting geometry, sampled and hit;
+                                                                     an emissive mesh lying in its
+                                                                     rectangle is dropped as its duplicate
+emissive meshes (4.3)        hit only (seen by camera, -H, delta)    hit and sampled by next-event
+                                                                     estimation
+directional direction (4.2)  ``normalize(M [0,0,-1,1])`` (w = 1)     the node's -Z axis (w = 0)
+ambient light (4.2)          sampled only; misses see black          also seen by rays that escape
+                                                                     (camera, after delta bounces, -H)
+spot light (2.4)             emits nothing                           ``I cos^e / dist^2`` inside the cone
+shading side (1.5)           normals never flipped: back faces       frame flipped toward wo (two-sided
+                             shade as if lit from the front side     diffuse surfaces)
+-H sample count (4.4)        lights x l (0 lights: no direct light)  max(1, lights) x l
+===========================  ======================================  =====================================
 """
 
 from __future__ import annotations
@@ -155,12 +156,12 @@ def _physical_scene(scene: Scene) -> Scene:
     keep_face = np.ones(scene.n_triangles, bool)
     mesh_ranges = []
     for name, first, count in scene.mesh_ranges:
-        faces = scene.faces[first:first + count]
-        mats = scene.face_material[first:first + count]
+        faces = scene.faces[first : first + count]
+        mats = scene.face_material[first : first + count]
         if count and emissive[mats].all():
             verts = scene.vertices[np.unique(faces)]
             if any(duplicates_area_light(verts, lt) for lt in area_lights):
-                keep_face[first:first + count] = False
+                keep_face[first : first + count] = False
                 continue
         mesh_ranges.append((name, int(keep_face[:first].sum()), count))
     faces = scene.faces[keep_face]
@@ -175,8 +176,15 @@ def _physical_scene(scene: Scene) -> Scene:
         area_geometry[id(lt)] = np.arange(2, dtype=np.int32) + sum(len(x) for x in new_f)
         corners = area_light_corners(lt).astype(np.float32)
         mat_id = len(materials)
-        materials.append(Material(f"area-light:{lt.name}", BSDFKind.EMISSION, reflectance=(0, 0, 0),
-                                  emission=tuple(map(float, lt.color)), two_sided_emission=False))
+        materials.append(
+            Material(
+                f"area-light:{lt.name}",
+                BSDFKind.EMISSION,
+                reflectance=(0, 0, 0),
+                emission=tuple(map(float, lt.color)),
+                two_sided_emission=False,
+            )
+        )
         new_v.append(corners)
         new_n.append(np.repeat(np.asarray(lt.direction, np.float32)[None], 4, axis=0))
         new_f.append(np.array([[0, 1, 2], [0, 2, 3]], np.int32) + nv)
@@ -191,12 +199,26 @@ def _physical_scene(scene: Scene) -> Scene:
 
     # 3. Other emissive surfaces (meshes, spheres) are sampled too, as one MESH light. Area
     #    lights stay parallelogram-sampled lights; their new geometry only makes them visible.
-    lights = [lt.copy_with(triangles=area_geometry[id(lt)]) if lt.kind == LightKind.AREA else lt for lt in scene.lights]
+    lights = [
+        lt.copy_with(triangles=area_geometry[id(lt)]) if lt.kind == LightKind.AREA else lt
+        for lt in scene.lights
+    ]
     emissive = table.is_emissive()
-    emissive[len(scene.materials):] = False  # the area-light materials appended above
+    emissive[len(scene.materials) :] = False  # the area-light materials appended above
     tri = np.nonzero(emissive[face_material])[0].astype(np.int32)
-    sph = np.nonzero(emissive[scene.sphere_material])[0].astype(np.int32) if scene.n_spheres else np.zeros(0, np.int32)
+    sph = (
+        np.nonzero(emissive[scene.sphere_material])[0].astype(np.int32)
+        if scene.n_spheres
+        else np.zeros(0, np.int32)
+    )
     if tri.size or sph.size:
         lights.append(Light(LightKind.MESH, np.zeros(3, np.float32), "emitters", triangles=tri, spheres=sph))
-    return scene.replace(vertices=vertices, normals=normals, faces=faces, face_material=face_material,
-                         materials=table, lights=lights, mesh_ranges=mesh_ranges)
+    return scene.replace(
+        vertices=vertices,
+        normals=normals,
+        faces=faces,
+        face_material=face_material,
+        materials=table,
+        lights=lights,
+        mesh_ranges=mesh_ranges,
+    )

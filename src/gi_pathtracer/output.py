@@ -100,7 +100,9 @@ def _write_atomic(path: str, fmt: str, pixels: np.ndarray, oiio_type, channel_na
         spec.channelnames = channel_names
         out = oiio.ImageOutput.create(fmt)
         if out is None or not out.open(tmp, spec):
-            raise OutputError(f"{path}: cannot write ({(out.geterror() if out else oiio.geterror()) or 'unknown error'})")
+            raise OutputError(
+                f"{path}: cannot write ({(out.geterror() if out else oiio.geterror()) or 'unknown error'})"
+            )
         ok = out.write_image(np.ascontiguousarray(pixels))
         err = out.geterror()
         out.close()

@@ -151,9 +151,13 @@ def uniform_sphere(u: np.ndarray) -> np.ndarray:
     return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1).astype(np.float32)
 
 
-def uniform_parallelogram(center: np.ndarray, dim_x: np.ndarray, dim_y: np.ndarray, u: np.ndarray) -> np.ndarray:
+def uniform_parallelogram(
+    center: np.ndarray, dim_x: np.ndarray, dim_y: np.ndarray, u: np.ndarray
+) -> np.ndarray:
     """Uniform points ``center + (u0 - 1/2) dim_x + (u1 - 1/2) dim_y``; pdf 1/area."""
-    corner = np.asarray(center, np.float64) - 0.5 * (np.asarray(dim_x, np.float64) + np.asarray(dim_y, np.float64))
+    corner = np.asarray(center, np.float64) - 0.5 * (
+        np.asarray(dim_x, np.float64) + np.asarray(dim_y, np.float64)
+    )
     return affine(u[:, :2], np.stack([dim_x, dim_y]), corner)
 
 
@@ -204,13 +208,13 @@ class Frame:
         """cos(theta) = w . n of world directions (the local z coordinate)."""
         return dot(w_world, self.z)
 
-    def take(self, idx: np.ndarray) -> "Frame":
+    def take(self, idx: np.ndarray) -> Frame:
         """The frames of a subset of points (index or mask)."""
         f = Frame.__new__(Frame)
         f.x, f.y, f.z = take(self.x, idx), take(self.y, idx), take(self.z, idx)
         return f
 
-    def repeat(self, n: int) -> "Frame":
+    def repeat(self, n: int) -> Frame:
         """Each frame repeated n times consecutively (for n samples per shading point)."""
         f = Frame.__new__(Frame)
         f.x, f.y, f.z = (np.repeat(a, n, axis=0) for a in (self.x, self.y, self.z))

@@ -81,8 +81,13 @@ def _part(a: np.ndarray | None, idx) -> np.ndarray | None:
     return None if a is None else a[idx]
 
 
-def f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None,
-      exact: bool = False) -> np.ndarray:
+def f(
+    materials: MaterialTable,
+    mat: np.ndarray,
+    wo: np.ndarray | None,
+    wi: np.ndarray | None,
+    exact: bool = False,
+) -> np.ndarray:
     """(N, 3) BSDF values f(wo, wi); wo, wi may be None if `direction_independent`."""
     kind = _single_kind(materials, mat)
     if kind is not None:

@@ -9,7 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def f(materials, m: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None, exact: bool = False) -> np.ndarray:
+def f(
+    materials, m: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None, exact: bool = False
+) -> np.ndarray:
     return np.zeros((m.shape[0], 3), np.float32)
 
 

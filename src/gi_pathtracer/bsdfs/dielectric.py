@@ -25,7 +25,9 @@ def refract(wo: np.ndarray, ior: np.ndarray):
     cos2_t = 1 - eta * eta * (1 - wo[:, 2] * wo[:, 2])
     tir = cos2_t < 0
     cos_t = np.sqrt(np.maximum(cos2_t, 0))
-    wi = np.stack([-eta * wo[:, 0], -eta * wo[:, 1], np.where(entering, -cos_t, cos_t)], axis=1).astype(np.float32)
+    wi = np.stack([-eta * wo[:, 0], -eta * wo[:, 1], np.where(entering, -cos_t, cos_t)], axis=1).astype(
+        np.float32
+    )
     return wi, eta, tir
 
 

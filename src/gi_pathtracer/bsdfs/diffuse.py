@@ -14,7 +14,9 @@ REFRACTIVE = False
 INV_PI = np.float32(1.0 / np.pi)
 
 
-def f(materials, m: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None, exact: bool = False) -> np.ndarray:
+def f(
+    materials, m: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None, exact: bool = False
+) -> np.ndarray:
     """CS184's diffuse value for any pair of directions (callers skip wi below the surface)."""
     return np.asarray(take(materials.reflectance, m) * INV_PI, np.float32)
 

@@ -17,7 +17,9 @@ DIRECTION_INDEPENDENT = True
 REFRACTIVE = False
 
 
-def f(materials, m: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None, exact: bool = False) -> np.ndarray:
+def f(
+    materials, m: np.ndarray, wo: np.ndarray | None, wi: np.ndarray | None, exact: bool = False
+) -> np.ndarray:
     return np.zeros((m.shape[0], 3), np.float32)
 
 

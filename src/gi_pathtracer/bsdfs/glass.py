@@ -28,7 +28,7 @@ def sample_f(materials, m: np.ndarray, wo: np.ndarray, u: np.ndarray, exact: boo
     do_reflect = u < F
     wi = np.where(do_reflect[:, None], r_wi, t_wi).astype(np.float32)
     cos = np.maximum(np.abs(wi[:, 2]), np.float32(1e-8))
-    pdf = np.where(do_reflect, F, 1 - F).astype(np.float32)
+    p = np.where(do_reflect, F, 1 - F).astype(np.float32)
     val_r = reflectance * (F / cos)[:, None]
     val_t = transmittance * ((1 - F) * radiance_scale(eta, exact) / cos)[:, None]
-    return wi, pdf, np.where(do_reflect[:, None], val_r, val_t).astype(np.float32)
+    return wi, p, np.where(do_reflect[:, None], val_r, val_t).astype(np.float32)

@@ -84,15 +84,18 @@ def sample_f(materials, m: np.ndarray, wo: np.ndarray, u: np.ndarray, exact: boo
     return beckmann_sample_f(materials.alpha[m], materials.eta[m], materials.k[m], wo, u[:, :2], exact)
 
 
-def beckmann_f(alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, wi: np.ndarray,
-               exact: bool) -> np.ndarray:
+def beckmann_f(
+    alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, wi: np.ndarray, exact: bool
+) -> np.ndarray:
     """(N, 3) ``F G D / (4 cos(wo) cos(wi))``; zero unless both directions are above the surface."""
     ok = (wo[:, 2] > 0) & (wi[:, 2] > 0)
     h = wo + wi
     h = h / np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-12)
     D = beckmann_D(h[:, 2], alpha)
     # Lambda only matters above the surface; clamping keeps the masked rows finite.
-    lam = smith_lambda(np.maximum(wi[:, 2], 1e-6), alpha, exact) + smith_lambda(np.maximum(wo[:, 2], 1e-6), alpha, exact)
+    lam = smith_lambda(np.maximum(wi[:, 2], 1e-6), alpha, exact) + smith_lambda(
+        np.maximum(wo[:, 2], 1e-6), alpha, exact
+    )
     G = 1 / np.maximum(1 + lam, 1e-6)
     if exact:
         F = fresnel_conductor_exact(np.einsum("ij,ij->i", wi, h), eta, k)
@@ -112,8 +115,9 @@ def beckmann_pdf(alpha: np.ndarray, wo: np.ndarray, wi: np.ndarray) -> np.ndarra
     return np.where(ok & (wh > 0), p, 0).astype(np.float32)
 
 
-def beckmann_sample_f(alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, u: np.ndarray,
-                      exact: bool):
+def beckmann_sample_f(
+    alpha: np.ndarray, eta: np.ndarray, k: np.ndarray, wo: np.ndarray, u: np.ndarray, exact: bool
+):
     """Half vector from the Beckmann NDF: ``theta_h = atan(sqrt(-alpha^2 ln(1 - u0)))``, ``phi = 2 pi u1``."""
     tan2 = -alpha * alpha * np.log(np.maximum(1 - u[:, 0], 1e-12))
     cos_h = 1 / np.sqrt(1 + tan2)

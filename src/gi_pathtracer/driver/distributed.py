@@ -2,9 +2,10 @@
 
 A work item is one tile (sized by `tiles.tile_shape`, 32 x 32 to 256 x 256 pixels) with all its
 sample passes (and CS184's adaptive stopping, which only looks at the tile's own pixels): it starts
-from the film's values for those pixels (zeros, or a checkpoint's) and returns the new totals. Because every random number is keyed by (seed, pixel,
-sample index, ...) and the pass sums are added in the same order as in a local render, the merged
-image is **bit-identical** to a single-process render with the same seed and settings.
+from the film's values for those pixels (zeros, or a checkpoint's) and returns the new totals.
+Because every random number is keyed by (seed, pixel, sample index, ...) and the pass sums are
+added in the same order as in a local render, the merged image is **bit-identical** to a
+single-process render with the same seed and settings.
 
 The scene is scattered to every worker once; each worker process builds its Embree scene once per
 render (cached by a render key) and reuses it for all its tiles. A killed worker loses only the
@@ -50,8 +51,10 @@ def worker_environ() -> dict:
     slower than a local thread); keep blocks up to 32 MiB on the heap.
     """
     key = "distributed.nanny.pre-spawn-environ"
-    return {f"{key}.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM),
-            f"{key}.MALLOC_MMAP_THRESHOLD_": str(WORKER_MALLOC_MMAP)}
+    return {
+        f"{key}.MALLOC_TRIM_THRESHOLD_": str(WORKER_MALLOC_TRIM),
+        f"{key}.MALLOC_MMAP_THRESHOLD_": str(WORKER_MALLOC_MMAP),
+    }
 
 
 def _render_tile_task(key: str, scene, settings, tile, state):
@@ -97,8 +100,13 @@ def render_distributed(
         import dask
 
         with dask.config.set(worker_environ()):
-            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=50)
+            cluster = LocalCluster(
+                n_workers=int(workers),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=50,
+            )
         client = Client(cluster)
     else:
         try:
@@ -113,8 +121,18 @@ def render_distributed(
         futures = []
         for tile in tiles:
             py, px = local.pixels(tile)
-            futures.append(client.submit(_render_tile_task, key, scene_f, settings, tile,
-                                         TileState.from_film(film, py, px), pure=False, retries=2))
+            futures.append(
+                client.submit(
+                    _render_tile_task,
+                    key,
+                    scene_f,
+                    settings,
+                    tile,
+                    TileState.from_film(film, py, px),
+                    pure=False,
+                    retries=2,
+                )
+            )
         pending = as_completed(futures)
         for fut in pending:
             tile, state, n_rays = fut.result()

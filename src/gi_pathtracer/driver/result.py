@@ -93,7 +93,8 @@ def start_film(s: RenderSettings, resume: Film | None) -> Film:
         for k, v in key.items():
             if k in old and old[k] != v:
                 raise SceneError(
-                    f"checkpoint was rendered with {k} = {old[k]!r}, not {v!r}; resume needs the same settings"
+                    f"checkpoint was rendered with {k} = {old[k]!r}, not {v!r}; "
+                    "resume needs the same settings"
                 )
         if (film.width, film.height) != (w, h):
             raise SceneError(f"checkpoint is {film.width}x{film.height}, not {w}x{h}")
@@ -114,7 +115,9 @@ def finish(
     return RenderResult(film.image(), film.counts(), s, stats, film, film.aovs(), interrupted=interrupted)
 
 
-def save(result: RenderResult, path: str | os.PathLike, tonemap: str = "cs184", rate: bool | None = None) -> list[str]:
+def save(
+    result: RenderResult, path: str | os.PathLike, tonemap: str = "cs184", rate: bool | None = None
+) -> list[str]:
     """Write a render to `path` (format by extension; AOVs go into EXR files as extra channels)
     and, for adaptive renders, CS184's sample-rate image ``<name>_rate.png``. Returns the paths."""
     from ..output import rate_path, write_image, write_rate_image

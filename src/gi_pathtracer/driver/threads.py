@@ -40,7 +40,9 @@ def render_threads(
         with film.lock:
             state = TileState.from_film(film, py, px)
 
-        def write_back(st: TileState) -> None:  # pass by pass: checkpoints and interrupts keep finished passes
+        def write_back(
+            st: TileState,
+        ) -> None:  # pass by pass: checkpoints and interrupts keep finished passes
             with film.lock:
                 st.to_film(film, py, px)
 

@@ -59,7 +59,9 @@ def auto_batch(ctx: Context) -> int:
     if ctx.direct_hemisphere_sample:
         per_vertex = ctx.mode.hemisphere_sample_count(len(lights), ctx.ns_area_light)
     else:
-        per_vertex = sum(lights.n_samples(i, ctx.ns_area_light) for i in range(len(lights)) if lights.emits(i))
+        per_vertex = sum(
+            lights.n_samples(i, ctx.ns_area_light) for i in range(len(lights)) if lights.emits(i)
+        )
     paths = RAYS_PER_BATCH // (1 + per_vertex)
     return int(min(1 << 18, max(1 << 14, 1 << (paths.bit_length() - 1))))  # a power of two
 
@@ -133,7 +135,9 @@ class TileState:
             film.aov_sums[k][py, px] = v
 
 
-def adaptive_converged(n: np.ndarray, sum_illum: np.ndarray, sum_illum_sq: np.ndarray, tol: float) -> np.ndarray:
+def adaptive_converged(
+    n: np.ndarray, sum_illum: np.ndarray, sum_illum_sq: np.ndarray, tol: float
+) -> np.ndarray:
     """CS184's adaptive test (spec 5.1) for pixels with `n` samples: the 95 % confidence
     half-width of the mean illuminance is at most `tol` times the mean."""
     nn = n.astype(np.float64)
@@ -211,7 +215,9 @@ class TileRenderer:
         extra = first_hit_aovs(ctx, o, d, self.aov_names) if self.aov_names else {}
         return L, extra
 
-    def render_tile(self, tile, state: TileState, stop: threading.Event | None = None, on_pass=None) -> TileState:
+    def render_tile(
+        self, tile, state: TileState, stop: threading.Event | None = None, on_pass=None
+    ) -> TileState:
         """Take samples for the tile's pixels, pass by pass, until each pixel has spp samples or
         converged (CS184's adaptive rule); `state` is updated in place and returned."""
         s = self.settings

@@ -83,12 +83,19 @@ class ShadingPoint:
 
     def take(self, idx: np.ndarray) -> ShadingPoint:
         """The shading points `idx` (an index array or mask)."""
-        return ShadingPoint(self.isect.take(idx), self.frame.take(idx), take(self.wo, idx), take(self.ng, idx),
-                            self.path_id[idx], self.bounce)
+        return ShadingPoint(
+            self.isect.take(idx),
+            self.frame.take(idx),
+            take(self.wo, idx),
+            take(self.ng, idx),
+            self.path_id[idx],
+            self.bounce,
+        )
 
 
-def shading_point(hits: Hits, d: np.ndarray, mode: Mode, materials, path_id: np.ndarray,
-                  bounce: int) -> ShadingPoint:
+def shading_point(
+    hits: Hits, d: np.ndarray, mode: Mode, materials, path_id: np.ndarray, bounce: int
+) -> ShadingPoint:
     """The `ShadingPoint` of hits of rays with directions `d` (see `shading_frame`)."""
     frame, wo, ng = shading_frame(hits, d, mode, materials)
     return ShadingPoint(hits, frame, wo, ng, path_id, bounce)
@@ -99,7 +106,9 @@ def zero_bounce_radiance(ctx: Context, hits: Hits, d: np.ndarray) -> np.ndarray:
     return bsdfs.Le(ctx.scene.materials, hits.material, hits.ng, -d)
 
 
-def continuation_probability(rule: float | str, f: np.ndarray, weight: np.ndarray, throughput: np.ndarray) -> np.ndarray:
+def continuation_probability(
+    rule: float | str, f: np.ndarray, weight: np.ndarray, throughput: np.ndarray
+) -> np.ndarray:
     """Russian-roulette continuation probability of each path (any rule is unbiased, since the
     surviving paths are divided by it).
 

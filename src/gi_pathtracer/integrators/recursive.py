@@ -14,7 +14,14 @@ import numpy as np
 
 from .. import bsdfs
 from ..sampling import UNIFORM_HEMISPHERE_PDF, Purpose, light_sample_index, stream_key, uniform_hemisphere
-from .common import Context, continuation_probability, power_heuristic, shading_frame, shadow_ray, zero_bounce_radiance
+from .common import (
+    Context,
+    continuation_probability,
+    power_heuristic,
+    shading_frame,
+    shadow_ray,
+    zero_bounce_radiance,
+)
 
 
 @dataclass
@@ -38,7 +45,9 @@ class RecursiveIntegrator:
     # -- helpers: one ray / one sample through the batch code --------------------------------
     def _uniform(self, r: Ray, purpose: Purpose, index: int = 0, dims: int = 2) -> np.ndarray:
         bounce = self.max_ray_depth - r.depth
-        return self.ctx.sampler.uniform(np.array([r.path_id], np.uint64), stream_key(bounce, purpose, index), dims)
+        return self.ctx.sampler.uniform(
+            np.array([r.path_id], np.uint64), stream_key(bounce, purpose, index), dims
+        )
 
     def _intersect(self, r: Ray):
         h = self.ctx.accel.intersect(r.o[None], r.d[None], r.min_t, r.max_t)
@@ -49,8 +58,15 @@ class RecursiveIntegrator:
         """Radiance of each camera ray (loops over rays: this is the readable version)."""
         out = np.zeros((origins.shape[0], 3), np.float32)
         for k in range(origins.shape[0]):
-            r = Ray(origins[k], dirs[k], self.max_ray_depth, int(path_ids[k]), self.ctx.znear, self.ctx.zfar,
-                    np.ones(3, np.float32))
+            r = Ray(
+                origins[k],
+                dirs[k],
+                self.max_ray_depth,
+                int(path_ids[k]),
+                self.ctx.znear,
+                self.ctx.zfar,
+                np.ones(3, np.float32),
+            )
             out[k] = self.est_radiance_global_illumination(r)
         return out
 
@@ -137,8 +153,13 @@ class RecursiveIntegrator:
             L_out += self.one_bounce_radiance(r, isect)
 
         # -- BSDF sampling
-        w_in, pdf, f = bsdfs.sample_f(ctx.scene.materials, isect.material, wo,
-                                       self._uniform(r, Purpose.BSDF, dims=bsdfs.SAMPLE_DIMS), exact=ctx.mode.physical)
+        w_in, pdf, f = bsdfs.sample_f(
+            ctx.scene.materials,
+            isect.material,
+            wo,
+            self._uniform(r, Purpose.BSDF, dims=bsdfs.SAMPLE_DIMS),
+            exact=ctx.mode.physical,
+        )
         pdf, f = pdf[0], f[0]
         cos_theta = abs(w_in[0, 2])
         if not pdf > 0 or not np.any(f):
@@ -158,8 +179,13 @@ class RecursiveIntegrator:
 
         # -- next intersection
         wi = frame.to_world(w_in)
-        next_ray = Ray(ctx.accel.spawn(isect.p, ng, wi)[0], wi[0], r.depth - 1, r.path_id,
-                       throughput=r.throughput * weight / p_continue)
+        next_ray = Ray(
+            ctx.accel.spawn(isect.p, ng, wi)[0],
+            wi[0],
+            r.depth - 1,
+            r.path_id,
+            throughput=r.throughput * weight / p_continue,
+        )
         next_isect = self._intersect(next_ray)
         if next_isect is None:
             L_next = ctx.lights.escaped(wi)[0] if (is_delta and count_here) else np.zeros(3, np.float32)
@@ -179,7 +205,9 @@ class RecursiveIntegrator:
         if next_isect is None:  # escaped to the sky
             for i, radiance in ctx.lights.escaped_by_light(wi):
                 p_light = ctx.lights.pdf_escaped(i, wi)
-                w = power_heuristic(1, np.float32([bsdf_pdf]), ctx.lights.n_samples(i, ctx.ns_area_light), p_light)
+                w = power_heuristic(
+                    1, np.float32([bsdf_pdf]), ctx.lights.n_samples(i, ctx.ns_area_light), p_light
+                )
                 Le += radiance[0] * w[0]
             return Le
         i = int(ctx.lights.prim_light[next_isect.prim[0]])
@@ -188,4 +216,3 @@ class RecursiveIntegrator:
         p_light = ctx.lights.pdf_hit(i, p, next_isect.p, next_isect.ng, wi)
         w = power_heuristic(1, np.float32([bsdf_pdf]), ctx.lights.n_samples(i, ctx.ns_area_light), p_light)
         return zero_bounce_radiance(ctx, next_isect, wi)[0] * w[0]
-

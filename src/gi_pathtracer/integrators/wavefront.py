@@ -46,8 +46,14 @@ class PathState:
 
     def take(self, idx: np.ndarray) -> PathState:
         """The paths `idx` (compaction: paths that ended leave the wavefront)."""
-        return PathState(self.index[idx], self.path_id[idx], self.isect.take(idx), take(self.d, idx),
-                         take(self.throughput, idx), self.depth)
+        return PathState(
+            self.index[idx],
+            self.path_id[idx],
+            self.isect.take(idx),
+            take(self.d, idx),
+            take(self.throughput, idx),
+            self.depth,
+        )
 
 
 class WavefrontIntegrator:
@@ -69,8 +75,14 @@ class WavefrontIntegrator:
             add_rows(L, np.nonzero(miss)[0], ctx.lights.camera_background(take(dirs, miss)))
 
         live = np.nonzero(isect.hit)[0]
-        state = PathState(live, path_ids[live], isect.take(live), take(dirs, live),
-                          np.ones((live.size, 3), np.float32), depth=m)
+        state = PathState(
+            live,
+            path_ids[live],
+            isect.take(live),
+            take(dirs, live),
+            np.ones((live.size, 3), np.float32),
+            depth=m,
+        )
         if ctx.accumulate_bounces or m == 0:
             add_rows(L, state.index, self.zero_bounce_radiance(state.isect, state.d))
         while state.depth > 0 and len(state):
@@ -87,7 +99,9 @@ class WavefrontIntegrator:
         """
         ctx = self.ctx
         mats = ctx.scene.materials
-        sp = shading_point(state.isect, state.d, ctx.mode, mats, state.path_id, self.max_ray_depth - state.depth)
+        sp = shading_point(
+            state.isect, state.d, ctx.mode, mats, state.path_id, self.max_ray_depth - state.depth
+        )
         is_delta = bsdfs.is_delta(mats, sp.isect.material)
         last_bounce = state.depth == 1  # -o 0 keeps only light that made exactly max_ray_depth bounces
         count_here = ctx.accumulate_bounces or last_bounce
@@ -96,7 +110,9 @@ class WavefrontIntegrator:
         if count_here:
             lit = np.nonzero(~is_delta)[0]
             if lit.size:
-                add_rows(L, state.index[lit], take(state.throughput, lit) * self.one_bounce_radiance(sp.take(lit)))
+                add_rows(
+                    L, state.index[lit], take(state.throughput, lit) * self.one_bounce_radiance(sp.take(lit))
+                )
 
         # -- BSDF sampling
         u = ctx.sampler.uniform(sp.path_id, stream_key(sp.bounce, Purpose.BSDF), bsdfs.SAMPLE_DIMS)
@@ -168,7 +184,9 @@ class WavefrontIntegrator:
             for i in np.unique(light):
                 sel = np.nonzero(light == i)[0]
                 hs = h[sel]
-                p_light = ctx.lights.pdf_hit(int(i), take(p_prev, hs), take(hit.p, hs), take(hit.ng, hs), take(wi, hs))
+                p_light = ctx.lights.pdf_hit(
+                    int(i), take(p_prev, hs), take(hit.p, hs), take(hit.ng, hs), take(wi, hs)
+                )
                 w = power_heuristic(1, bsdf_pdf[hs], ctx.lights.n_samples(int(i), ctx.ns_area_light), p_light)
                 Le[hs] = scale(take(emitted, sel), w)
         miss = np.nonzero(~hit.hit)[0]
@@ -195,10 +213,14 @@ class WavefrontIntegrator:
         if num_samples == 0:
             return np.zeros((k, 3), np.float32)
         sample = np.tile(np.arange(num_samples), k)
-        u = ctx.sampler.uniform(np.repeat(sp.path_id, num_samples), stream_key(sp.bounce, Purpose.HEMISPHERE, sample), 2)
+        u = ctx.sampler.uniform(
+            np.repeat(sp.path_id, num_samples), stream_key(sp.bounce, Purpose.HEMISPHERE, sample), 2
+        )
         w_in = uniform_hemisphere(u)
         wi = sp.frame.repeat(num_samples).to_world(w_in)
-        origin = ctx.accel.spawn(np.repeat(sp.isect.p, num_samples, axis=0), np.repeat(sp.ng, num_samples, axis=0), wi)
+        origin = ctx.accel.spawn(
+            np.repeat(sp.isect.p, num_samples, axis=0), np.repeat(sp.ng, num_samples, axis=0), wi
+        )
         light_hit = ctx.accel.intersect(origin, wi)
         Le = np.zeros((k * num_samples, 3), np.float32)
         h = light_hit.hit
@@ -234,14 +256,23 @@ class WavefrontIntegrator:
             valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
             if not np.any(valid):
                 continue
-            weighted = scale(Li, np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0).astype(np.float32))
+            weighted = scale(
+                Li, np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0).astype(np.float32)
+            )
             if ctx.mis and not ctx.lights.lights[i].is_delta:  # BSDF sampling could find it too
                 bsdf_pdf = bsdfs.pdf(ctx.scene.materials, *per_sample(sp, wi, n))
-                weighted = scale(weighted, np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0))
+                weighted = scale(
+                    weighted, np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0)
+                )
             idx = np.nonzero(valid)[0]
             point = idx // n  # sample idx belongs to point idx // n
-            o, dd, t_max = shadow_ray(ctx, np.take(p, idx, axis=0), np.take(sp.ng, point, axis=0),
-                                      np.take(wi, idx, axis=0), np.take(dist, idx))
+            o, dd, t_max = shadow_ray(
+                ctx,
+                np.take(p, idx, axis=0),
+                np.take(sp.ng, point, axis=0),
+                np.take(wi, idx, axis=0),
+                np.take(dist, idx),
+            )
             origins.append(o)
             dirs.append(dd)
             t_maxs.append(t_max)
@@ -252,9 +283,11 @@ class WavefrontIntegrator:
         if len(pending) == 1:  # the common case: one sampled light, nothing to concatenate
             blocked = ctx.accel.occluded(origins[0], dirs[0], t_maxs[0])
         else:
-            blocked = ctx.accel.occluded(np.concatenate(origins), np.concatenate(dirs), np.concatenate(t_maxs))
+            blocked = ctx.accel.occluded(
+                np.concatenate(origins), np.concatenate(dirs), np.concatenate(t_maxs)
+            )
         for n, weighted, wi, idx, start in pending:
-            weighted[idx[blocked[start:start + idx.size]]] = 0
+            weighted[idx[blocked[start : start + idx.size]]] = 0
             L_out += self._apply_f(sp, wi, weighted, n)
         return L_out
 
@@ -290,7 +323,8 @@ def add_rows(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:
 def per_point_sum(x: np.ndarray, k: int, n: int) -> np.ndarray:
     """(k, 3) sums of the n contiguous rows of each of k points in `x` (k n, 3).
 
-    einsum, not ``reshape(k, n, 3).sum(axis=1)``, which NumPy runs several times slower (benchmarks/numpy_idioms.py).
+    einsum, not ``reshape(k, n, 3).sum(axis=1)``, which NumPy runs several times slower
+    (benchmarks/numpy_idioms.py).
     """
     if n == 1:
         return x

@@ -34,11 +34,21 @@ def _bsdf(mats, m: int) -> dict:
     if kind == BSDFKind.MIRROR:
         return {"type": "conductor", "material": "none", "specular_reflectance": _rgb(mats.reflectance[m])}
     if kind == BSDFKind.GLASS:
-        return {"type": "dielectric", "int_ior": float(mats.ior[m]), "ext_ior": 1.0,
-                "specular_reflectance": _rgb(mats.reflectance[m]), "specular_transmittance": _rgb(mats.transmittance[m])}
+        return {
+            "type": "dielectric",
+            "int_ior": float(mats.ior[m]),
+            "ext_ior": 1.0,
+            "specular_reflectance": _rgb(mats.reflectance[m]),
+            "specular_transmittance": _rgb(mats.transmittance[m]),
+        }
     if kind == BSDFKind.MICROFACET:
-        return {"type": "roughconductor", "distribution": "beckmann", "alpha": float(mats.alpha[m]),
-                "eta": _rgb(mats.eta[m]), "k": _rgb(mats.k[m])}
+        return {
+            "type": "roughconductor",
+            "distribution": "beckmann",
+            "alpha": float(mats.alpha[m]),
+            "eta": _rgb(mats.eta[m]),
+            "k": _rgb(mats.k[m]),
+        }
     raise NotImplementedError(f"no Mitsuba equivalent of the {kind.name.lower()} BSDF")
 
 
@@ -74,8 +84,13 @@ def scene_dict(scene: Scene, camera: Camera, max_depth: int, spp: int, folder: s
             "far_clip": float(camera.zfar),
             "to_world": _look_at(camera.position, target, camera.c2w[:, 1]),
             "sampler": {"type": "independent", "sample_count": int(spp), "seed": int(seed)},
-            "film": {"type": "hdrfilm", "width": camera.width, "height": camera.height,
-                     "rfilter": {"type": "box"}, "pixel_format": "rgb"},
+            "film": {
+                "type": "hdrfilm",
+                "width": camera.width,
+                "height": camera.height,
+                "rfilter": {"type": "box"},
+                "pixel_format": "rgb",
+            },
         },
     }
     for m in np.unique(s.face_material):
@@ -102,7 +117,11 @@ def scene_dict(scene: Scene, camera: Camera, max_depth: int, spp: int, folder: s
     for i in range(s.n_spheres):
         m = s.sphere_material[i]
         kind = BSDFKind(int(mats.kind[m]))
-        shape = {"type": "sphere", "center": [float(x) for x in s.sphere_center[i]], "radius": float(s.sphere_radius[i])}
+        shape = {
+            "type": "sphere",
+            "center": [float(x) for x in s.sphere_center[i]],
+            "radius": float(s.sphere_radius[i]),
+        }
         if kind == BSDFKind.EMISSION:
             shape["bsdf"] = {"type": "diffuse", "reflectance": _rgb((0, 0, 0))}
             shape["emitter"] = {"type": "area", "radiance": _rgb(mats.emission[m])}
@@ -111,26 +130,37 @@ def scene_dict(scene: Scene, camera: Camera, max_depth: int, spp: int, folder: s
         d[f"sphere_{i}"] = shape
     for i, light in enumerate(s.lights):
         if light.kind == LightKind.POINT:
-            d[f"light_{i}"] = {"type": "point", "position": [float(x) for x in light.position],
-                               "intensity": _rgb(light.color)}
+            d[f"light_{i}"] = {
+                "type": "point",
+                "position": [float(x) for x in light.position],
+                "intensity": _rgb(light.color),
+            }
         elif light.kind == LightKind.DIRECTIONAL:
-            d[f"light_{i}"] = {"type": "directional", "direction": [float(-x) for x in light.direction],
-                               "irradiance": _rgb(light.color)}
+            d[f"light_{i}"] = {
+                "type": "directional",
+                "direction": [float(-x) for x in light.direction],
+                "irradiance": _rgb(light.color),
+            }
         elif light.kind in (LightKind.AREA, LightKind.MESH):
             pass  # already geometry with an area emitter
         else:
-            raise NotImplementedError(f"no Mitsuba conversion for {LightKind(light.kind).name.lower()} lights yet")
+            raise NotImplementedError(
+                f"no Mitsuba conversion for {LightKind(light.kind).name.lower()} lights yet"
+            )
     return d
 
 
 def _look_at(origin, target, up):
     import mitsuba as mi
 
-    return mi.ScalarTransform4f().look_at(origin=[float(x) for x in origin], target=[float(x) for x in target],
-                                          up=[float(x) for x in up])
+    return mi.ScalarTransform4f().look_at(
+        origin=[float(x) for x in origin], target=[float(x) for x in target], up=[float(x) for x in up]
+    )
 
 
-def render(scene: Scene, camera: Camera, max_depth: int, spp: int, seed: int = 0, variant: str = "scalar_rgb") -> np.ndarray:
+def render(
+    scene: Scene, camera: Camera, max_depth: int, spp: int, seed: int = 0, variant: str = "scalar_rgb"
+) -> np.ndarray:
     """Render with Mitsuba 3; returns (H, W, 3) float32 linear radiance, top row first."""
     import mitsuba as mi
 

@@ -47,8 +47,12 @@ class EnvironmentMap:
         lum = illum(img).astype(np.float64)
         padded = np.pad(lum, 1, mode="edge")
         padded[:, 0], padded[:, -1] = padded[:, -2], padded[:, 1]  # wrap horizontally
-        neigh = np.max(np.stack([padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
-                                 for dy in (-1, 0, 1) for dx in (-1, 0, 1)]), axis=0)
+        neigh = np.max(
+            np.stack(
+                [padded[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w] for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
+            ),
+            axis=0,
+        )
         sin_t = np.sin(np.pi * (np.arange(h) + 0.5) / h)
         weight = neigh * sin_t[:, None]
         total = weight.sum()
@@ -65,7 +69,7 @@ class EnvironmentMap:
         self.col_cdf = np.cumsum(self.p, axis=1) / np.maximum(row[:, None], 1e-300)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "EnvironmentMap":
+    def load(cls, path: str | os.PathLike) -> EnvironmentMap:
         """Read an image OpenImageIO understands (OpenEXR for CS184); channels by name R, G, B."""
         import OpenImageIO as oiio
 
@@ -99,7 +103,9 @@ class EnvironmentMap:
         theta = y / self.h * np.pi
         phi = x / self.w * 2 * np.pi
         st = np.sin(theta)
-        return np.stack([np.cos(phi - np.pi) * st, np.cos(theta), -np.sin(phi - np.pi) * st], axis=1).astype(np.float32)
+        return np.stack([np.cos(phi - np.pi) * st, np.cos(theta), -np.sin(phi - np.pi) * st], axis=1).astype(
+            np.float32
+        )
 
     def radiance(self, d: np.ndarray) -> np.ndarray:
         """(N, 3) bilinear radiance arriving from directions d (toward the environment)."""
@@ -132,7 +138,7 @@ class EnvironmentMap:
         # The density of the texel actually drawn (a round trip through `pdf(d)` could land in a
         # neighbouring texel at a boundary).
         sin_t = np.sin(np.pi * y / self.h)
-        pdf = self.p[j, i] * self.w * self.h / (2 * np.pi ** 2 * np.maximum(sin_t, 1e-12))
+        pdf = self.p[j, i] * self.w * self.h / (2 * np.pi**2 * np.maximum(sin_t, 1e-12))
         return d, pdf.astype(np.float32)
 
     def pdf(self, d: np.ndarray) -> np.ndarray:
@@ -142,7 +148,7 @@ class EnvironmentMap:
         j = np.clip(np.floor(y).astype(np.int64), 0, self.h - 1)
         sin_t = np.sqrt(np.maximum(0, 1 - d[:, 1].astype(np.float64) ** 2))
         with np.errstate(divide="ignore", invalid="ignore"):
-            p = self.p[j, i] * self.w * self.h / (2 * np.pi ** 2 * sin_t)
+            p = self.p[j, i] * self.w * self.h / (2 * np.pi**2 * sin_t)
         return np.where(sin_t > 0, p, 0).astype(np.float32)
 
 

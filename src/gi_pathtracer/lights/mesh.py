@@ -71,4 +71,6 @@ class MeshEmitter(Emitter):
 
     def pdf_hit(self, p: np.ndarray, x: np.ndarray, n_x: np.ndarray, wi: np.ndarray) -> np.ndarray:
         cos_l = np.abs(np.sum(wi * n_x, axis=1))
-        return np.where(cos_l > 0, self.solid_angle_pdf(np.sum((x - p) ** 2, axis=1), cos_l), 0).astype(np.float32)
+        return np.where(cos_l > 0, self.solid_angle_pdf(np.sum((x - p) ** 2, axis=1), cos_l), 0).astype(
+            np.float32
+        )

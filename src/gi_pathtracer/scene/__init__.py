@@ -25,11 +25,22 @@ def load_scene(path: str | os.PathLike) -> Scene:
     if ext in MESH_EXTENSIONS:
         return load_mesh(source)
     if ext not in (".dae", ".xml", ""):
-        raise SceneError(f"{source}: unknown scene format '{ext}' (expected .dae or one of {', '.join(MESH_EXTENSIONS)})")
+        raise SceneError(
+            f"{source}: unknown scene format '{ext}' (expected .dae or one of {', '.join(MESH_EXTENSIONS)})"
+        )
     return load_collada(source)
 
 
 __all__ = [
-    "BSDFKind", "CameraInfo", "Light", "LightKind", "Material", "MaterialTable", "Scene",
-    "SceneError", "load_collada", "load_mesh", "load_scene",
+    "BSDFKind",
+    "CameraInfo",
+    "Light",
+    "LightKind",
+    "Material",
+    "MaterialTable",
+    "Scene",
+    "SceneError",
+    "load_collada",
+    "load_mesh",
+    "load_scene",
 ]

@@ -235,10 +235,10 @@ def _effect_material(ctx: _Context, effect: ET.Element, name: str) -> Material:
             what = f"CGL <{t}> of effect '{effect.get('id', name)}'"
 
             def rgb(child: str) -> tuple[float, float, float]:
-                return _rgb(ctx, _child(c, child), f"<{child}> in {what}")
+                return _rgb(ctx, _child(c, child), f"<{child}> in {what}")  # noqa: B023 (called in this loop)
 
             def num(child: str) -> float:
-                return _float(ctx, _child(c, child), f"<{child}> in {what}")
+                return _float(ctx, _child(c, child), f"<{child}> in {what}")  # noqa: B023
 
             if t == "emission":
                 chosen = Material(name, BSDFKind.EMISSION, reflectance=(0, 0, 0), emission=rgb("radiance"))
@@ -246,21 +246,35 @@ def _effect_material(ctx: _Context, effect: ET.Element, name: str) -> Material:
                 chosen = Material(name, BSDFKind.MIRROR, reflectance=rgb("reflectance"))
             elif t == "refraction":
                 chosen = Material(
-                    name, BSDFKind.REFRACTION, reflectance=(0, 0, 0), transmittance=rgb("transmittance"),
-                    roughness=num("roughness"), ior=num("ior"),
+                    name,
+                    BSDFKind.REFRACTION,
+                    reflectance=(0, 0, 0),
+                    transmittance=rgb("transmittance"),
+                    roughness=num("roughness"),
+                    ior=num("ior"),
                 )
             elif t == "glass":
                 chosen = Material(
-                    name, BSDFKind.GLASS, reflectance=rgb("reflectance"), transmittance=rgb("transmittance"),
-                    roughness=num("roughness"), ior=num("ior"),
+                    name,
+                    BSDFKind.GLASS,
+                    reflectance=rgb("reflectance"),
+                    transmittance=rgb("transmittance"),
+                    roughness=num("roughness"),
+                    ior=num("ior"),
                 )
             elif t == "microfacet":
                 chosen = Material(
-                    name, BSDFKind.MICROFACET, reflectance=(0, 0, 0), alpha=num("alpha"),
-                    eta=rgb("eta"), k=rgb("k"),
+                    name,
+                    BSDFKind.MICROFACET,
+                    reflectance=(0, 0, 0),
+                    alpha=num("alpha"),
+                    eta=rgb("eta"),
+                    k=rgb("k"),
                 )
             else:
-                ctx.warn(f"unknown element <{t}> in the CGL technique of effect '{effect.get('id', name)}' ignored")
+                ctx.warn(
+                    f"unknown element <{t}> in the CGL technique of effect '{effect.get('id', name)}' ignored"
+                )
         if chosen is not None:
             if chosen.kind in (BSDFKind.REFRACTION, BSDFKind.GLASS) and chosen.ior <= 0:
                 raise ctx.error(f"material '{name}': ior must be > 0, got {chosen.ior}")
@@ -327,7 +341,9 @@ def _source_array(ctx: _Context, src: ET.Element, what: str) -> np.ndarray:
         try:
             count = int(count_attr)
         except ValueError:
-            raise ctx.error(f"<float_array id='{fa.get('id')}'> has a non-integer count '{count_attr}'") from None
+            raise ctx.error(
+                f"<float_array id='{fa.get('id')}'> has a non-integer count '{count_attr}'"
+            ) from None
         if count < 0 or count > values.size:
             raise ctx.error(
                 f"<float_array id='{fa.get('id')}'> declares count={count} but holds {values.size} numbers"
@@ -336,14 +352,20 @@ def _source_array(ctx: _Context, src: ET.Element, what: str) -> np.ndarray:
     return values
 
 
-def _mesh(ctx: _Context, mesh: ET.Element, geom_id: str, world: np.ndarray, mat_id: int, node_name: str) -> None:
+def _mesh(
+    ctx: _Context, mesh: ET.Element, geom_id: str, world: np.ndarray, mat_id: int, node_name: str
+) -> None:
     prim = _child(mesh, "polylist")
     kind = "polylist"
     if prim is None:
         prim = _child(mesh, "triangles")
         kind = "triangles"
     if prim is None:
-        others = [t for t in ("polygons", "trifans", "tristrips", "lines", "linestrips") if _child(mesh, t) is not None]
+        others = [
+            t
+            for t in ("polygons", "trifans", "tristrips", "lines", "linestrips")
+            if _child(mesh, t) is not None
+        ]
         ctx.warn(
             f"mesh '{geom_id}' has no <polylist> or <triangles>"
             + (f" (unsupported <{others[0]}>)" if others else "")
@@ -384,7 +406,10 @@ def _mesh(ctx: _Context, mesh: ET.Element, geom_id: str, world: np.ndarray, mat_
     if kind == "polylist":
         vcount = _ints(ctx, _child(prim, "vcount"), f"<vcount> of mesh '{geom_id}'")
         if count >= 0 and vcount.size != count:
-            raise ctx.error(f"<polylist> of mesh '{geom_id}' declares count={count} but <vcount> has {vcount.size} entries")
+            raise ctx.error(
+                f"<polylist> of mesh '{geom_id}' declares count={count} "
+                f"but <vcount> has {vcount.size} entries"
+            )
     else:
         if count < 0:
             count = p.size // (3 * stride)
@@ -394,19 +419,24 @@ def _mesh(ctx: _Context, mesh: ET.Element, geom_id: str, world: np.ndarray, mat_
     corners = int(vcount.sum())
     if p.size < corners * stride:
         raise ctx.error(
-            f"mesh '{geom_id}': <p> has {p.size} indices, {corners} corners x {stride} inputs need {corners * stride}"
+            f"mesh '{geom_id}': <p> has {p.size} indices, "
+            f"{corners} corners x {stride} inputs need {corners * stride}"
         )
     idx = p[: corners * stride].reshape(corners, stride)[:, v_offset]
     if idx.size and (idx.min() < 0 or idx.max() >= positions.shape[0]):
         raise ctx.error(
-            f"mesh '{geom_id}': vertex index {int(idx.max() if idx.max() >= positions.shape[0] else idx.min())} "
+            f"mesh '{geom_id}': vertex index "
+            f"{int(idx.max() if idx.max() >= positions.shape[0] else idx.min())} "
             f"out of range (0..{positions.shape[0] - 1})"
         )
 
     # Fan-triangulate polygons (CS184 keeps only the first three corners of a larger polygon).
     starts = np.concatenate([[0], np.cumsum(vcount)[:-1]]).astype(np.int64)
     if np.any(vcount > 3):
-        ctx.warn(f"mesh '{geom_id}' has polygons with more than 3 corners; fan-triangulated (CS184 renders only the first triangle)")
+        ctx.warn(
+            f"mesh '{geom_id}' has polygons with more than 3 corners; "
+            "fan-triangulated (CS184 renders only the first triangle)"
+        )
     if np.any((vcount > 0) & (vcount < 3)):
         ctx.warn(f"mesh '{geom_id}' has polygons with fewer than 3 corners; skipped")
     tris = []
@@ -418,14 +448,21 @@ def _mesh(ctx: _Context, mesh: ET.Element, geom_id: str, world: np.ndarray, mat_
     repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     if np.any(repeated):  # CS184's half-edge builder rejects these too
         k = int(np.argmax(repeated))
-        raise ctx.error(f"mesh '{geom_id}': degenerate polygon {k} repeats vertex {int(np.bincount(faces[k]).argmax())}")
+        raise ctx.error(
+            f"mesh '{geom_id}': degenerate polygon {k} repeats vertex {int(np.bincount(faces[k]).argmax())}"
+        )
 
     world_pos = _transform_points(world, positions)
     if not np.all(np.isfinite(world_pos)):
         raise ctx.error(f"mesh '{geom_id}': vertex positions are not finite after the node transform")
     if faces.size:
-        area2 = np.linalg.norm(np.cross(world_pos[faces[:, 1]] - world_pos[faces[:, 0]],
-                                        world_pos[faces[:, 2]] - world_pos[faces[:, 0]]), axis=1)
+        area2 = np.linalg.norm(
+            np.cross(
+                world_pos[faces[:, 1]] - world_pos[faces[:, 0]],
+                world_pos[faces[:, 2]] - world_pos[faces[:, 0]],
+            ),
+            axis=1,
+        )
         if np.any(area2 == 0):
             ctx.warn(f"mesh '{geom_id}' has {int((area2 == 0).sum())} zero-area triangles (never hit)")
     normals = cs184_vertex_normals(world_pos, faces)
@@ -440,7 +477,9 @@ def _mesh(ctx: _Context, mesh: ET.Element, geom_id: str, world: np.ndarray, mat_
     ctx.n_faces += faces.shape[0]
 
 
-def _sphere(ctx: _Context, geom: ET.Element, geom_id: str, world: np.ndarray, mat_id: int, node_name: str) -> None:
+def _sphere(
+    ctx: _Context, geom: ET.Element, geom_id: str, world: np.ndarray, mat_id: int, node_name: str
+) -> None:
     cgl = _cgl_technique(geom)
     radius_el = _path(cgl, "sphere", "radius") if cgl is not None else None
     if radius_el is None:
@@ -489,7 +528,15 @@ def _light(ctx: _Context, light_el: ET.Element, world: np.ndarray, node_name: st
     if typ == "area":
         dim_x = (m3 @ np.array([-1.0, 0.0, 0.0])).astype(np.float32)  # local up x dir = (0,1,0)x(0,0,-1)
         dim_y = (m3 @ np.array([0.0, 1.0, 0.0])).astype(np.float32)
-        light = Light(LightKind.AREA, color, lid, position=position, direction=axis.astype(np.float32), dim_x=dim_x, dim_y=dim_y)
+        light = Light(
+            LightKind.AREA,
+            color,
+            lid,
+            position=position,
+            direction=axis.astype(np.float32),
+            dim_x=dim_x,
+            dim_y=dim_y,
+        )
         if not light.area > 0:
             raise ctx.error(f"area light '{lid}' has zero area (degenerate node transform)")
     elif typ == "point":
@@ -501,17 +548,26 @@ def _light(ctx: _Context, light_el: ET.Element, world: np.ndarray, node_name: st
         cs_n = np.linalg.norm(cs)
         cs = cs / cs_n if cs_n > 0 else -axis
         light = Light(
-            LightKind.DIRECTIONAL, color, lid, direction=(-axis).astype(np.float32),
+            LightKind.DIRECTIONAL,
+            color,
+            lid,
+            direction=(-axis).astype(np.float32),
             direction_cs184=cs.astype(np.float32),
         )
     elif typ == "ambient":
         light = Light(LightKind.AMBIENT, color, lid)
     else:  # spot
         light = Light(
-            LightKind.SPOT, color, lid, position=position, direction=axis.astype(np.float32),
+            LightKind.SPOT,
+            color,
+            lid,
+            position=position,
+            direction=axis.astype(np.float32),
             attenuation=attenuation(),
             falloff_angle=_float(ctx, _child(typ_el, "falloff_angle"), f"<falloff_angle> of light '{lid}'"),
-            falloff_exponent=_float(ctx, _child(typ_el, "falloff_exponent"), f"<falloff_exponent> of light '{lid}'"),
+            falloff_exponent=_float(
+                ctx, _child(typ_el, "falloff_exponent"), f"<falloff_exponent> of light '{lid}'"
+            ),
         )
     ctx.lights.append(light)
 
@@ -520,7 +576,10 @@ def _camera(ctx: _Context, cam_el: ET.Element, world: np.ndarray, node_name: str
     cid = cam_el.get("id", node_name)
     persp = _path(cam_el, "optics", "technique_common", "perspective")
     if persp is None:
-        raise ctx.error(f"camera '{cid}' has no optics/technique_common/perspective (only perspective cameras are supported)")
+        raise ctx.error(
+            f"camera '{cid}' has no optics/technique_common/perspective "
+            "(only perspective cameras are supported)"
+        )
 
     def opt(name: str) -> float | None:
         el = _child(persp, name)
@@ -554,8 +613,18 @@ def _camera(ctx: _Context, cam_el: ET.Element, world: np.ndarray, node_name: str
 
 
 KNOWN_NODE_CHILDREN = {
-    "matrix", "translate", "rotate", "scale", "lookat", "skew", "node", "extra", "asset",
-    "instance_camera", "instance_light", "instance_geometry",
+    "matrix",
+    "translate",
+    "rotate",
+    "scale",
+    "lookat",
+    "skew",
+    "node",
+    "extra",
+    "asset",
+    "instance_camera",
+    "instance_light",
+    "instance_geometry",
 }
 
 
@@ -572,7 +641,11 @@ def _visit(ctx: _Context, node: ET.Element, parent: np.ndarray, depth: int = 0) 
             ctx.warn(f"unsupported element <{_tag(c)}> in node '{name}' ignored")
 
     # At most one instance per node, checked in CS184's order (section 1.3).
-    for inst_name, tag in (("instance_camera", "camera"), ("instance_light", "light"), ("instance_geometry", "geometry")):
+    for inst_name, tag in (
+        ("instance_camera", "camera"),
+        ("instance_light", "light"),
+        ("instance_geometry", "geometry"),
+    ):
         inst = _child(node, inst_name)
         if inst is None:
             continue
@@ -590,6 +663,7 @@ def _visit(ctx: _Context, node: ET.Element, parent: np.ndarray, depth: int = 0) 
             else:
                 _sphere(ctx, target, gid, world, mat_id, name)
         return
+
 
 def load_collada(path: str | os.PathLike) -> Scene:
     """Load a CS184 COLLADA scene.
@@ -676,8 +750,17 @@ def _assemble(ctx: _Context) -> Scene:
         sphere_radius = np.zeros(0, np.float32)
         sphere_material = np.zeros(0, np.int32)
     return Scene(
-        vertices=vertices, faces=faces, normals=normals, face_material=face_material,
-        sphere_center=sphere_center, sphere_radius=sphere_radius, sphere_material=sphere_material,
-        materials=MaterialTable.from_materials(ctx.materials), lights=ctx.lights, camera=ctx.camera,
-        source=ctx.source, mesh_ranges=ctx.mesh_ranges, sphere_names=[s[3] for s in ctx.spheres],
+        vertices=vertices,
+        faces=faces,
+        normals=normals,
+        face_material=face_material,
+        sphere_center=sphere_center,
+        sphere_radius=sphere_radius,
+        sphere_material=sphere_material,
+        materials=MaterialTable.from_materials(ctx.materials),
+        lights=ctx.lights,
+        camera=ctx.camera,
+        source=ctx.source,
+        mesh_ranges=ctx.mesh_ranges,
+        sphere_names=[s[3] for s in ctx.spheres],
     )

@@ -60,7 +60,7 @@ class MaterialTable:
     k: np.ndarray  # (M, 3) float32, conductor absorption
 
     @classmethod
-    def from_materials(cls, materials: list[Material]) -> "MaterialTable":
+    def from_materials(cls, materials: list[Material]) -> MaterialTable:
         def col(attr: str, dtype: type, width: int | None = None) -> np.ndarray:
             values = [getattr(m, attr) for m in materials]
             shape = (len(materials),) if width is None else (len(materials), width)
@@ -102,7 +102,6 @@ class MaterialTable:
     def is_emissive(self) -> np.ndarray:
         """(M,) bool: materials that emit light."""
         return np.any(self.emission > 0, axis=1)
-
 
 
 class LightKind(enum.IntEnum):
@@ -147,7 +146,7 @@ class Light:
     #: Directional lights: the CS184 direction (w = 1 quirk) and the node's true -Z axis.
     direction_cs184: np.ndarray | None = None
 
-    def copy_with(self, **changes) -> "Light":
+    def copy_with(self, **changes) -> Light:
         return dataclasses.replace(self, **changes)
 
     @property
@@ -239,7 +238,7 @@ class Scene:
         allp = np.concatenate(pts)
         return allp.min(axis=0), allp.max(axis=0)
 
-    def replace(self, **changes) -> "Scene":
+    def replace(self, **changes) -> Scene:
         """A shallow copy with some fields replaced (scenes are treated as immutable)."""
         return dataclasses.replace(self, **changes)
 
