@@ -33,7 +33,9 @@ def embree_limit(scene, n: int = 1_000_000, threads=(1, 2)) -> dict:
     for query in ("INTERSECT", "OCCLUDED"):
         for t in threads:
             edges = np.linspace(0, len(origins), t + 1).astype(int)
-            chunks = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]  # contiguous views: no gather timed
+            chunks = [
+                slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)
+            ]  # contiguous views: no gather timed
             best = np.inf
             for _ in range(3):  # best of 3: the machine's other load only ever slows a run down
 

@@ -73,9 +73,7 @@ class Doc:
         tc = ET.SubElement(ET.SubElement(inst, "bind_material"), "technique_common")
         ET.SubElement(tc, "instance_material", symbol=material, target=f"#{material}")
 
-    def mesh(
-        self, name: str, vertices: np.ndarray, faces: np.ndarray, material: str, matrix=None
-    ) -> None:
+    def mesh(self, name: str, vertices: np.ndarray, faces: np.ndarray, material: str, matrix=None) -> None:
         matrix = np.eye(4) if matrix is None else matrix
         geom = ET.SubElement(self.geometries, "geometry", id=f"{name}-mesh", name=name)
         mesh = ET.SubElement(geom, "mesh")

@@ -1,36 +1,43 @@
-"""Shared fixtures: paths to the project's scenes and to the CS184 course scenes in ../shared."""
+"""Shared fixtures. Helpers the tests import (paths, statistics, scene builders) are in `support/`."""
 
 from __future__ import annotations
 
 import os
-import pathlib
 
 import pytest
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-SCENES = ROOT / "scenes"
-SHARED = ROOT.parent / "shared" / "scenes" / "cs184"
-SHARED_REASON = f"CS184 course scenes not available (expected them in {SHARED}; CI provides ../shared)"
-
-
-def shared_path(name: str) -> pathlib.Path:
-    """Path of a course scene; skips the test with a visible reason when ../shared is absent."""
-    p = SHARED / name
-    if not p.exists():
-        pytest.skip(SHARED_REASON)
-    return p
-
-
-def shared_scenes() -> list[str]:
-    return sorted(p.name for p in SHARED.glob("*.dae")) if SHARED.is_dir() else []
+from support.paths import SCENES, SHARED, SHARED_REASON
 
 
 @pytest.fixture(scope="session")
 def cbox_spheres():
+    """The project's Cornell box with two diffuse spheres (`scenes/cbox_spheres.dae`)."""
     import gi_pathtracer as gp
 
     return gp.load_scene(SCENES / "cbox_spheres.dae")
 
 
+@pytest.fixture(scope="session")
+def cbox(cbox_spheres):
+    """Short name for `cbox_spheres`, the scene most tests render."""
+    return cbox_spheres
+
+
+@pytest.fixture(scope="session")
+def load():
+    """Load a project scene by file name, once per session."""
+    import gi_pathtracer as gp
+
+    cache = {}
+
+    def get(name: str):
+        if name not in cache:
+            cache[name] = gp.load_scene(SCENES / name)
+        return cache[name]
+
+    return get
+
+
 def pytest_report_header(config):
-    return f"CS184 course scenes: {SHARED if SHARED.is_dir() else 'absent (' + SHARED_REASON + ')'}; cores: {os.cpu_count()}"
+    shared = SHARED if SHARED.is_dir() else "absent (" + SHARED_REASON + ")"
+    return f"CS184 course scenes: {shared}; cores: {os.cpu_count()}"

@@ -7,13 +7,13 @@ import math
 
 import numpy as np
 import pytest
-from stats import assert_z, z_vs_value
 
 from gi_pathtracer import bsdfs
 from gi_pathtracer.bsdfs import dielectric
 from gi_pathtracer.scene.model import BSDFKind, Material, MaterialTable
 
-SIGNIFICANCE_Z = 4.265  # one-sided normal quantile of 1e-5: each chi-square test's significance
+from support.chisquare import ChiSquareTest, SphericalDomain, assert_passes
+from support.stats import assert_z, z_vs_value
 
 
 def table(*materials: Material) -> MaterialTable:
@@ -25,56 +25,22 @@ def direction(theta_deg: float, phi_deg: float = 30.0) -> np.ndarray:
     return np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), math.cos(t)], np.float32)
 
 
-def chi_square(
-    mats: MaterialTable,
-    wo: np.ndarray,
-    n: int = 400_000,
-    n_theta: int = 40,
-    n_phi: int = 80,
-    seed: int = 0,
-    exact: bool = True,
-) -> float:
-    """Wilson-Hilferty z of the chi-square statistic of sampled directions against the pdf.
+def bsdf_chi_square(
+    mats: MaterialTable, wo: np.ndarray, n: int = 400_000, seed: int = 0, exact: bool = True, axis=(0, 0, 1)
+):
+    """The chi-square test of `sample_f` against `pdf` for the first material of `mats` seen from
+    wo, on cells about `axis` (the lobe's centre gives the finest cells where the samples are)."""
 
-    The sphere is cut into bins equal in theta and phi (fine at the poles, where lobes peak);
-    expected counts integrate the pdf over each bin with a 16 x 16 midpoint rule (solid angle
-    sin(theta) dtheta dphi); cells expecting fewer than 5 samples are pooled; samples the BSDF
-    rejects (pdf 0) form one more cell expecting N (1 - integral of the pdf).
-    """
-    rng = np.random.default_rng(seed)
-    mat = np.zeros(n, np.int32)
-    u = rng.uniform(size=(n, 3)).astype(np.float32)
-    wi, pdf, _ = bsdfs.sample_f(mats, mat, np.broadcast_to(wo, (n, 3)).copy(), u, exact)
-    ok = pdf > 0
-    th = np.arccos(np.clip(wi[ok, 2], -1, 1))
-    ph = np.mod(np.arctan2(wi[ok, 1], wi[ok, 0]), 2 * math.pi)
-    i = np.minimum((th / math.pi * n_theta).astype(int), n_theta - 1)
-    j = np.minimum((ph / (2 * math.pi) * n_phi).astype(int), n_phi - 1)
-    observed = np.bincount(i * n_phi + j, minlength=n_theta * n_phi).astype(float)
-    sub = 16  # 8 is too coarse for alpha = 0.05 at grazing angles (z 5.0 vs 0.5 at 16)
-    ths = (np.arange(n_theta * sub) + 0.5) * math.pi / (n_theta * sub)
-    phs = (np.arange(n_phi * sub) + 0.5) * 2 * math.pi / (n_phi * sub)
-    TH, PH = np.meshgrid(ths, phs, indexing="ij")
-    dirs = np.stack([np.sin(TH) * np.cos(PH), np.sin(TH) * np.sin(PH), np.cos(TH)], axis=-1).reshape(-1, 3)
-    p = bsdfs.pdf(
-        mats, np.zeros(len(dirs), np.int32), np.broadcast_to(wo, dirs.shape).copy(), dirs.astype(np.float32)
-    )
-    cell = (np.sin(TH) * (math.pi / (n_theta * sub)) * (2 * math.pi / (n_phi * sub))).ravel()
-    expected = ((p * cell).reshape(n_theta, sub, n_phi, sub).sum(axis=(1, 3)) * n).ravel()
-    observed = np.append(observed, (~ok).sum())
-    expected = np.append(expected, max(n - expected.sum(), 0))
-    small = expected < 5  # pool every cell expecting fewer than 5 samples into one
-    o = np.append(observed[~small], observed[small].sum())
-    e = np.append(expected[~small], expected[small].sum())
-    if e[-1] < 5:  # still too small: fold it into the smallest regular cell
-        k = int(np.argmin(e[:-1]))
-        o[k] += o[-1]
-        e[k] += e[-1]
-        o, e = o[:-1], e[:-1]
-    assert len(e) > 20, "too few usable cells"
-    chi2 = float(((o - e) ** 2 / e).sum())
-    dof = len(e) - 1
-    return ((chi2 / dof) ** (1 / 3) - (1 - 2 / (9 * dof))) / math.sqrt(2 / (9 * dof))
+    def sample(k):
+        u = np.random.default_rng(seed).uniform(size=(k, 3)).astype(np.float32)
+        wi, pdf, _ = bsdfs.sample_f(mats, np.zeros(k, np.int32), np.broadcast_to(wo, (k, 3)).copy(), u, exact)
+        return wi, pdf > 0
+
+    def pdf(dirs):
+        m = np.zeros(len(dirs), np.int32)
+        return bsdfs.pdf(mats, m, np.broadcast_to(wo, dirs.shape).copy(), dirs)
+
+    return ChiSquareTest(SphericalDomain(40, 80, axis=axis), sample, pdf, n_samples=n)
 
 
 DIFFUSE = Material("d", BSDFKind.DIFFUSE, reflectance=(0.8, 0.8, 0.8))
@@ -86,15 +52,16 @@ def microfacet(alpha: float, eta=(0.2, 0.9, 1.1), k=(3.9, 2.4, 2.2)) -> Material
 
 @pytest.mark.parametrize("theta", [0.0, 30.0, 60.0, 85.0])
 def test_chi_square_diffuse(theta):
-    z = chi_square(table(DIFFUSE), direction(theta))
-    assert z < SIGNIFICANCE_Z, f"chi-square z = {z:.2f}"
+    assert_passes(bsdf_chi_square(table(DIFFUSE), direction(theta)), f"diffuse, theta {theta}")
 
 
 @pytest.mark.parametrize("alpha", [0.05, 0.25, 0.6])
 @pytest.mark.parametrize("theta", [10.0, 45.0, 75.0])
 def test_chi_square_microfacet(alpha, theta):
-    z = chi_square(table(microfacet(alpha)), direction(theta), seed=int(alpha * 100 + theta))
-    assert z < SIGNIFICANCE_Z, f"chi-square z = {z:.2f} (alpha {alpha}, theta {theta})"
+    wo = direction(theta)
+    mirror = wo * np.float32([-1, -1, 1])  # the lobe's centre
+    test = bsdf_chi_square(table(microfacet(alpha)), wo, seed=int(alpha * 100 + theta), axis=mirror)
+    assert_passes(test, f"microfacet alpha {alpha}, theta {theta}")
 
 
 def test_chi_square_detects_a_wrong_pdf(monkeypatch):
@@ -107,7 +74,7 @@ def test_chi_square_detects_a_wrong_pdf(monkeypatch):
         "pdf",
         lambda mats, m, wo, wi: good(mats, m, wo, wi) * np.where(wi[:, 0] > 0, 1.1, 0.9).astype(np.float32),
     )
-    assert chi_square(table(DIFFUSE), direction(20.0)) > SIGNIFICANCE_Z
+    assert not bsdf_chi_square(table(DIFFUSE), direction(20.0)).run().passed()
 
 
 def sample_weights(mat: Material, wo: np.ndarray, n: int, exact: bool, seed: int = 1):

@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from conftest import SCENES, shared_path
 
 import gi_pathtracer as gp
 from gi_pathtracer.camera import Camera, cs184_fov
+
+from support.paths import SCENES, shared_path
 
 
 @pytest.mark.parametrize(

@@ -9,12 +9,13 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import SCENES, shared_path
 
 import gi_pathtracer as gp
 from gi_pathtracer.camera import Camera
 from gi_pathtracer.cli import main
 from gi_pathtracer.output import read_image
+
+from support.paths import SCENES, shared_path
 
 
 def run(*args: str) -> subprocess.CompletedProcess:

@@ -9,9 +9,10 @@ import time
 
 import numpy as np
 import pytest
-from conftest import SCENES
 
 import gi_pathtracer as gp
+
+from support.paths import SCENES
 
 distributed = pytest.importorskip("distributed")
 

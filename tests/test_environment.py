@@ -6,26 +6,18 @@ import math
 
 import numpy as np
 import pytest
-from conftest import SCENES
-from stats import assert_z, z_scores, z_vs_value
-from test_gi import plane_scene, samples_along
 
 import gi_pathtracer as gp
 from gi_pathtracer.driver.tiles import with_environment
-from gi_pathtracer.lights.environment import EnvironmentMap
+from gi_pathtracer.lights.environment import EnvironmentEmitter, EnvironmentMap
+from gi_pathtracer.modes import get_mode
 from gi_pathtracer.output import write_image
+from gi_pathtracer.scene.model import Light, LightKind
 
-
-def sky(h: int = 32, w: int = 64, seed: int = 0) -> np.ndarray:
-    """A bright 'sun' blob plus a gradient sky, with a fully black band: a hard map to sample."""
-    rng = np.random.default_rng(seed)
-    y, x = np.mgrid[0:h, 0:w]
-    img = np.zeros((h, w, 3), np.float32)
-    img[...] = (0.2 + 0.8 * (1 - y / h))[..., None] * np.array([0.4, 0.6, 1.0])
-    img[(y - 6) ** 2 + (x - 40) ** 2 < 6] = (50, 45, 40)
-    img[20:24] = 0  # black texels next to lit ones: bilinear look-ups still glow there
-    img *= rng.uniform(0.8, 1.2, (h, w, 1))
-    return img.astype(np.float32)
+from support.chisquare import ChiSquareTest, SphericalDomain, assert_passes
+from support.paths import SCENES
+from support.scenes import plane_scene, samples_along, sky
+from support.stats import assert_z, path_samples, z_scores, z_vs_value
 
 
 def sphere_grid(n: int):
@@ -75,6 +67,27 @@ def test_sampled_directions_follow_the_pdf():
     assert_z(z_vs_value(est, exact), "importance-sampled integral of the environment")
 
 
+def test_environment_sampler_passes_chi_square():
+    """The map's importance sampler against its pdf, on cells about +Y (the map's pole)."""
+    emitter = EnvironmentEmitter(
+        Light(LightKind.ENVIRONMENT, np.zeros(3, np.float32), envmap=EnvironmentMap(sky())),
+        None,
+        get_mode("physical"),
+    )
+
+    def sample(n):
+        u = np.random.default_rng(6).uniform(size=(n, 2)).astype(np.float32)
+        _, wi, _, pdf = emitter.sample_L(np.zeros((n, 3), np.float32), u)
+        return wi, pdf > 0
+
+    # 64 x 128 cells: 2 x 2 per texel, so the piecewise-constant density jumps only at cell edges
+    # in theta; in phi the domain's origin differs from the map's and sub = 16 resolves the jumps.
+    test = ChiSquareTest(
+        SphericalDomain(64, 128, axis=(0, 1, 0)), sample, emitter.pdf_escaped, n_samples=1_000_000
+    )
+    assert_passes(test, "environment map")
+
+
 def test_constant_environment_lights_a_plane_like_a_furnace():
     """Under a uniform sky of radiance E, an unoccluded diffuse plane reflects albedo x E."""
     E, albedo = 0.7, 0.5
@@ -101,8 +114,6 @@ def test_physical_hemisphere_and_importance_agree_under_a_sky():
     scene = gp.load_scene(SCENES / "cbox_spheres.dae")
     env = EnvironmentMap(sky())
     scene = with_environment(scene, env)
-    from stats import path_samples
-
     imp = path_samples(scene, 20000, seed=7, mode="physical", max_ray_depth=2, ns_area_light=2)
     hem = path_samples(
         scene, 60000, seed=8, mode="physical", max_ray_depth=2, ns_area_light=2, direct_hemisphere_sample=True

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from golden import CONFIGS, GOLDEN, render_config
+
+from support.golden import CONFIGS, GOLDEN, render_config
 
 
 @pytest.fixture(scope="module")

@@ -6,12 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from conftest import SCENES, shared_path, shared_scenes
-from daegen import cgl_effect, document, geometry_node, material, mesh_geometry, phong_effect, write
 
 import gi_pathtracer as gp
 from gi_pathtracer.scene.model import BSDFKind, LightKind
 from gi_pathtracer.scene.normals import cs184_vertex_normals, face_normals
+
+from support.daegen import cgl_effect, document, geometry_node, material, mesh_geometry, phong_effect, write
+from support.paths import SCENES, shared_path, shared_scenes
 
 
 def load(tmp_path, text):

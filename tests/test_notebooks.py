@@ -28,5 +28,7 @@ def test_ipynb_is_generated_from_its_source(src):
     assert cells(committed) == cells(jupytext.read(src)), (
         f"{src.name} and its .ipynb differ: run python notebooks/build.py"
     )
-    stale = [i for i, c in enumerate(committed.cells) if c.cell_type == "code" and (c.outputs or c.execution_count)]
+    stale = [
+        i for i, c in enumerate(committed.cells) if c.cell_type == "code" and (c.outputs or c.execution_count)
+    ]
     assert not stale, f"{src.with_suffix('.ipynb').name}: cells {stale} carry outputs"

@@ -11,18 +11,14 @@ import tracemalloc
 
 import numpy as np
 import pytest
-from conftest import SCENES
 
 import gi_pathtracer as gp
 from gi_pathtracer.film import Film, merge
 from gi_pathtracer.output import read_image
 
+from support.paths import SCENES
+
 SMALL = dict(resolution=(64, 48), max_depth=3, light_samples=2)
-
-
-@pytest.fixture(scope="module")
-def cbox():
-    return gp.load_scene(SCENES / "cbox_spheres.dae")
 
 
 def test_same_seed_is_bit_identical_for_any_threads_and_batch(cbox):
@@ -58,9 +54,9 @@ def test_tile_shape_and_auto_batch_rules(cbox):
     assert tile_shape((4000, 3000), 1, 1 << 18) == (256, 256)
     assert tile_shape((64, 48), 1, 1 << 18) == (32, 32)
     # about 2^20 rays per bounce: a bounce ray plus -l shadow rays per path (one area light here)
-    for l, paths in ((1, 1 << 18), (16, 1 << 15), (64, 1 << 14), (1000, 1 << 14)):
-        tr = TileRenderer(cbox, RenderSettings(light_samples=l, resolution=(480, 360)).validate())
-        assert tr.batch == paths, l
+    for n_light, paths in ((1, 1 << 18), (16, 1 << 15), (64, 1 << 14), (1000, 1 << 14)):
+        tr = TileRenderer(cbox, RenderSettings(light_samples=n_light, resolution=(480, 360)).validate())
+        assert tr.batch == paths, n_light
 
 
 def pixel_se(result) -> tuple[float, float]:

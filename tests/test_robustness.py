@@ -12,8 +12,6 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-from conftest import SCENES, SHARED
-from daegen import cgl_effect, document, geometry_node, material, mesh_geometry
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -21,6 +19,9 @@ import gi_pathtracer as gp
 from gi_pathtracer.cli import main
 from gi_pathtracer.output import read_image
 from gi_pathtracer.scene.collada import loads_collada
+
+from support.daegen import cgl_effect, document, geometry_node, material, mesh_geometry
+from support.paths import SCENES, SHARED
 
 GOOD = document(mesh_geometry(), geometry_node())
 ATT = "<constant_attenuation>1</constant_attenuation><linear_attenuation>0</linear_attenuation><quadratic_attenuation>0</quadratic_attenuation>"

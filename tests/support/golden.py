@@ -3,21 +3,21 @@
 `CONFIGS` covers every estimator path (both modes, light and hemisphere sampling, -o 0, MIS,
 every RR rule, delta and microfacet BSDFs, point and environment lights, thin lens, adaptive
 stopping, AOVs, a -p region, the recursive integrator). `tests/data/golden.npz` holds their
-images as rendered at commit bf91d55, before the architecture step. Regenerate it only for a deliberate change of the images::
+images as rendered at commit bf91d55, before the architecture step. Regenerate it only for a
+deliberate change of the images::
 
-    python tests/golden.py --write
+    python -m support.golden --write   (from tests/)
 """
 
 from __future__ import annotations
 
-import pathlib
 import sys
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-SCENES = ROOT / "scenes"
-GOLDEN = pathlib.Path(__file__).resolve().parent / "data" / "golden.npz"
+from .paths import SCENES, TESTS
+
+GOLDEN = TESTS / "data" / "golden.npz"
 
 SMALL = dict(resolution=(48, 36), seed=3, threads=2)
 CONFIGS: dict[str, tuple[str, dict]] = {
@@ -117,7 +117,7 @@ def render_config(name: str) -> dict[str, np.ndarray]:
 def main() -> None:
     if "--write" not in sys.argv:
         sys.exit(
-            "usage: python tests/golden.py --write [NAME ...]  (regenerates tests/data/golden.npz, or its NAMEs)"
+            "usage (from tests/): python -m support.golden --write [NAME ...]  (regenerates data/golden.npz)"
         )
     names = [a for a in sys.argv[1:] if a != "--write"] or list(CONFIGS)
     arrays = {}

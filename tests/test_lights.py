@@ -1,0 +1,275 @@
+"""Lights against closed forms: a plane under an area light (form factor; CS184's pdf quirk by
+quadrature) and under a point light, hemisphere vs light sampling, and each non-delta light's
+sampler against its pdf (chi-square, `support/chisquare.py`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gi_pathtracer.integrators import make_context
+from gi_pathtracer.modes import get_mode
+from gi_pathtracer.scene.model import BSDFKind, CameraInfo, Light, LightKind, Material, MaterialTable, Scene
+from gi_pathtracer.scene.normals import cs184_vertex_normals
+
+from support.chisquare import ChiSquareTest, SphericalDomain, assert_passes
+from support.scenes import plane_scene, rectangle_form_factor, samples_along
+from support.stats import assert_z, path_samples, z_scores, z_vs_value
+
+N_WAVEFRONT = 24000
+
+
+def test_lit_plane_matches_analytic_irradiance():
+    """A diffuse plane under a 0.6 x 0.8 area light at height 1.5 (as over the CB floor):
+    L = albedo x Le x F (physical); CS184's pdf quirk weights each light point by an extra
+    `dist`: quadrature of that integral."""
+    Le, albedo, h, wx, wz = 10.0, 0.5, 1.5, 0.6, 0.8
+    light = Light(
+        LightKind.AREA,
+        np.full(3, Le, np.float32),
+        "lamp",
+        position=np.array([0, h, 0], np.float32),
+        direction=np.array([0, -1, 0], np.float32),
+        dim_x=np.array([wx, 0, 0], np.float32),
+        dim_y=np.array([0, 0, wz], np.float32),
+    )
+    scene = plane_scene(light, albedo)
+    F = 4 * rectangle_form_factor(wx / 2, wz / 2, h)
+    # CS184: E = Le int cos cos' / r dA  (its pdf is dist / (A cos'), not dist^2 / (A cos')).
+    k = 2000
+    x = (np.arange(k) + 0.5) / k * wx - wx / 2
+    z = (np.arange(k) + 0.5) / k * wz - wz / 2
+    X, Z = np.meshgrid(x, z)
+    r = np.sqrt(X**2 + Z**2 + h * h)
+    E_cs184 = Le * np.sum((h / r) * (h / r) / r) * (wx / k) * (wz / k)
+    origin, target = np.array([0.3, 0.6, 1.0]), np.zeros(3)
+    d = (target - origin) / np.linalg.norm(target - origin)
+    n = 40000
+    for mode, hemisphere, expected in [
+        ("physical", False, albedo * Le * F),
+        ("physical", True, albedo * Le * F),
+        ("cs184", False, albedo / math.pi * E_cs184),
+    ]:
+        L = samples_along(
+            scene,
+            origin,
+            d,
+            n,
+            seed=7,
+            mode=mode,
+            max_ray_depth=1,
+            ns_area_light=4,
+            direct_hemisphere_sample=hemisphere,
+        )
+        assert_z(z_vs_value(L, expected), f"lit plane {mode} H={hemisphere}")
+    assert albedo / math.pi * E_cs184 > 1.4 * albedo * Le * F  # the quirk: ~dist = 1.5 times brighter
+
+
+def test_point_light_closed_form_and_falloff_quirk():
+    intensity, albedo = 2.0, 0.5
+    light = Light(
+        LightKind.POINT,
+        np.full(3, intensity, np.float32),
+        "pt",
+        position=np.array([0.2, 1.5, -0.1], np.float32),
+    )
+    scene = plane_scene(light, albedo)
+    origin = np.array([0.0, 0.5, 1.0])
+    d = -origin / np.linalg.norm(origin)
+    to_light = light.position.astype(np.float64)
+    dist = np.linalg.norm(to_light)
+    cos = to_light[1] / dist
+    for mode, expected in [
+        ("physical", albedo / math.pi * intensity * cos / dist**2),
+        ("cs184", albedo / math.pi * intensity * cos),
+    ]:
+        L = samples_along(scene, origin, d, 8, seed=1, mode=mode, max_ray_depth=1)
+        np.testing.assert_allclose(L, expected, rtol=2e-5)  # a delta light: no noise at all
+
+
+@pytest.mark.parametrize("m", [1, 5])
+def test_hemisphere_and_importance_agree_in_physical_mode(cbox, m):
+    imp = path_samples(cbox, N_WAVEFRONT, seed=50, mode="physical", max_ray_depth=m, ns_area_light=2)
+    hem = path_samples(
+        cbox,
+        3 * N_WAVEFRONT,
+        seed=51,
+        mode="physical",
+        max_ray_depth=m,
+        ns_area_light=2,
+        direct_hemisphere_sample=True,
+    )
+    assert_z(z_scores(hem, imp), f"hemisphere vs importance, physical, m={m}")
+
+
+# --------------------------------------------------------------------------------------------
+# each non-delta light's sampler against its own pdf (chi-square; delta lights have no density)
+
+
+def light_emitter(scene, mode: str, kind: LightKind):
+    """The emitter of the first light of `kind` in `scene` as `mode` prepares it."""
+    ctx = make_context(scene, get_mode(mode))
+    i = next(i for i, lt in enumerate(ctx.lights.lights) if lt.kind == kind)
+    return ctx, ctx.lights.emitters[i]
+
+
+def emitter_sampler(emitter, p: np.ndarray, seed: int):
+    """`ChiSquareTest` sampler: directions from p, accepted where the sample carries light."""
+
+    def sample(n):
+        u = np.random.default_rng(seed).uniform(size=(n, emitter.dims)).astype(np.float32)
+        L, wi, _, pdf = emitter.sample_L(np.broadcast_to(p, (n, 3)).astype(np.float32), u)
+        return wi, (L.sum(axis=1) > 0) & (pdf > 0)
+
+    return sample
+
+
+LAMP = dict(
+    position=np.array([0, 1.5, 0], np.float32),
+    direction=np.array([0, -1, 0], np.float32),
+    dim_x=np.array([0.6, 0, 0], np.float32),
+    dim_y=np.array([0, 0, 0.8], np.float32),
+)
+
+
+@pytest.mark.parametrize("mode", ["physical", "cs184"])
+def test_area_light_sampler_follows_its_pdf(mode):
+    """Physical mode's area-light pdf is the density of its samples. CS184's is not a density
+    (spec 4.1: too small by the distance), and the same test rejects it."""
+    lamp = Light(LightKind.AREA, np.full(3, 10, np.float32), "lamp", **LAMP)
+    _, emitter = light_emitter(plane_scene(lamp), mode, LightKind.AREA)
+    p = np.array([0.5, 0.2, 0.3], np.float32)
+
+    def pdf(dirs):  # intersect each direction with the lamp's rectangle, then ask the emitter
+        t = (LAMP["position"][1] - p[1]) / np.where(dirs[:, 1] > 0, dirs[:, 1], np.inf)
+        x = p + t[:, None] * dirs
+        inside = (np.abs(x[:, 0]) <= 0.3) & (np.abs(x[:, 2]) <= 0.4) & (dirs[:, 1] > 0)
+        n = np.broadcast_to(LAMP["direction"], x.shape)
+        return np.where(inside, emitter.pdf_hit(np.broadcast_to(p, x.shape), x, n, dirs), 0)
+
+    corners = np.array([[sx * 0.3, 1.5, sz * 0.4] for sx in (-1, 1) for sz in (-1, 1)]) - p
+    axis = LAMP["position"] - p
+    cap = max(math.acos(np.dot(c, axis) / np.linalg.norm(c) / np.linalg.norm(axis)) for c in corners) * 1.05
+    test = ChiSquareTest(
+        SphericalDomain(30, 60, axis=axis, theta_max=cap), emitter_sampler(emitter, p, 1), pdf
+    )
+    if mode == "physical":
+        assert_passes(test, "area light, physical")
+    else:
+        assert not test.run().passed(), "CS184's area-light pdf should not be the samples' density"
+
+
+def emissive_shapes_scene(sphere: bool = True) -> Scene:
+    """A floor, an emissive tilted quad (two triangles of unequal area) and an emissive sphere
+    (diffuse, if not `sphere`)."""
+    floor = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], np.float32)
+    quad = np.array([[-0.8, 1.0, -0.5], [0.2, 1.3, -0.6], [0.3, 1.2, 0.1], [-0.9, 1.1, 0.4]], np.float32)
+    v = np.concatenate([floor, quad])
+    f = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]], np.int32)
+    n = cs184_vertex_normals(v.astype(np.float64), f)
+    mats = MaterialTable.from_materials(
+        [Material("floor", BSDFKind.DIFFUSE), Material("glow", BSDFKind.DIFFUSE, emission=(3, 2, 1))]
+    )
+    return Scene(
+        v,
+        f,
+        n,
+        np.array([0, 0, 1, 1], np.int32),
+        np.array([[0.9, 0.9, 0.2]], np.float32),
+        np.array([0.35], np.float32),
+        np.array([1 if sphere else 0], np.int32),
+        mats,
+        [],
+        CameraInfo(matrix=np.eye(4)),
+        source="emissive",
+        mesh_ranges=[("floor", 0, 2), ("quad", 2, 2)],
+    )
+
+
+def ray_triangle(p: np.ndarray, d: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Moller-Trumbore distance (inf on a miss) of rays (p, d) to triangle tri (3, 3), and its normal."""
+    e1, e2 = tri[1] - tri[0], tri[2] - tri[0]
+    h = np.cross(d, e2)
+    a = h @ e1
+    s = p - tri[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = (h @ s) / a
+        q = np.cross(s, e1)
+        v = (d @ q) / a
+        t = (e2 @ q) / a
+    ok = (np.abs(a) > 1e-12) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+    n = np.cross(e1, e2)
+    return np.where(ok, t, np.inf), n / np.linalg.norm(n)
+
+
+def test_emissive_triangles_sampler_follows_its_pdf():
+    """Physical mode samples emissive triangles by area: the density of a direction is the area
+    pdf ``dist^2 / (A_total |cos|)`` at the point it reaches, computed here from exact ray-triangle
+    intersections, independently of the renderer's own pdf code."""
+    scene = emissive_shapes_scene(sphere=False)
+    _, emitter = light_emitter(scene, "physical", LightKind.MESH)
+    p = np.array([0.1, 0.3, 0.2], np.float64)
+
+    def pdf(dirs):
+        d = dirs.astype(np.float64)
+        density = np.zeros(len(d))
+        for face in scene.faces[2:]:
+            t, n = ray_triangle(p, d, scene.vertices[face].astype(np.float64))
+            hit = np.isfinite(t)
+            density[hit] += t[hit] ** 2 / (emitter.total_area * np.abs(d[hit] @ n))
+        return density
+
+    corners = scene.vertices[4:].astype(np.float64) - p
+    axis = corners.mean(axis=0)
+    cap = 1.05 * max(math.acos(c @ axis / np.linalg.norm(c) / np.linalg.norm(axis)) for c in corners)
+    # The density jumps at the triangles' edges: 40 x 40 quadrature points a cell resolve them.
+    test = ChiSquareTest(
+        SphericalDomain(30, 60, axis=axis, theta_max=cap), emitter_sampler(emitter, p, 2), pdf, sub=40
+    )
+    assert_passes(test, "emissive triangles")
+
+
+def test_emissive_sphere_is_sampled_uniformly_by_area():
+    """The sphere's share of the samples is its share of the emitting area, and its points are
+    uniform on it. (Directions toward a sphere have a density with an integrable 1/cos spike at
+    the silhouette that a quadrature cannot resolve, so the points are tested on the sphere.)"""
+    scene = emissive_shapes_scene(sphere=True)
+    _, emitter = light_emitter(scene, "physical", LightKind.MESH)
+    c, r = scene.sphere_center[0].astype(np.float64), float(scene.sphere_radius[0])
+    p = np.array([0.1, 0.3, 0.2], np.float32)
+    share = 4 * math.pi * r * r / emitter.total_area
+
+    def sample(n):
+        u = np.random.default_rng(4).uniform(size=(n, emitter.dims)).astype(np.float32)
+        _, wi, dist, _ = emitter.sample_L(np.broadcast_to(p, (n, 3)), u)
+        q = p + wi.astype(np.float64) * dist[:, None]
+        normal = (q - c) / r
+        return normal, np.abs(np.linalg.norm(q - c, axis=1) - r) < 1e-4  # points on the sphere
+
+    test = ChiSquareTest(
+        SphericalDomain(30, 60), sample, lambda dirs: np.full(len(dirs), share / (4 * math.pi))
+    )
+    assert_passes(test, "emissive sphere points")
+
+
+def test_emissive_mesh_pdf_hit_is_the_area_pdf_at_the_point():
+    """`pdf_hit` (what MIS uses) at the front point equals the closed form there."""
+    scene = emissive_shapes_scene()
+    _, emitter = light_emitter(scene, "physical", LightKind.MESH)
+    p = np.array([[0.1, 0.3, 0.2]], np.float32)
+    x = scene.sphere_center[:1] - np.array([[0, 0.35, 0]], np.float32)  # the sphere's lowest point
+    wi = (x - p) / np.linalg.norm(x - p)
+    n = np.array([[0, -1, 0]], np.float32)
+    expected = np.sum((x - p) ** 2) / (emitter.total_area * abs(float((wi @ n[0])[0])))
+    np.testing.assert_allclose(emitter.pdf_hit(p, x, n, wi), expected, rtol=1e-5)
+
+
+def test_ambient_sky_sampler_follows_its_pdf():
+    sky_light = Light(LightKind.AMBIENT, np.full(3, 0.5, np.float32), "sky")
+    _, emitter = light_emitter(plane_scene(sky_light), "physical", LightKind.AMBIENT)
+    sample = emitter_sampler(emitter, np.zeros(3, np.float32), 3)
+    assert_passes(
+        ChiSquareTest(SphericalDomain(30, 60, axis=(0, 1, 0)), sample, emitter.pdf_escaped), "ambient"
+    )
