@@ -4,7 +4,7 @@ in ``--physical`` mode on the same scene, view and depth.
 gi_pathtracer renders with ``--physical --mis -l 1`` (one light sample and one BSDF sample per
 vertex, combined by the power heuristic, as Mitsuba's ``path`` integrator does). The reference
 is Mitsuba's own high-spp image (``llvm_ad_rgb`` if it runs, else ``scalar_rgb``) with a seed of
-its own; our agreement with Mitsuba in expectation is a test (tests/test_gi.py).
+its own; our agreement with Mitsuba in expectation is a test (tests/test_modes.py).
 
 For Monte Carlo, ``MSE x time`` tends to a constant c (the inverse efficiency) as spp grows, so
 the time to reach any RMSE r is ``c / r^2``: the ratio of two renderers' constants is the ratio

@@ -73,7 +73,7 @@ total = np.sum(parts, axis=0)
 print("image mean of the sum of bounces:", total.mean(), " accumulated m = 5:", full.mean())
 
 # %%
-# The same check as a z-test on independent path samples (what tests/test_gi.py does):
+# The same check as a z-test on independent path samples (what tests/test_integrators.py does):
 acc = path_samples(scene, 20000, seed=1, max_ray_depth=5)
 ks = [path_samples(scene, 20000, seed=2 + k, max_ray_depth=k, accumulate_bounces=False) for k in range(6)]
 m_acc, se_acc = mean_se(acc)
