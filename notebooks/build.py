@@ -24,6 +24,8 @@ def sources() -> list[pathlib.Path]:
 def main() -> None:
     for src in sources():
         nb = jupytext.read(src)
+        for i, cell in enumerate(nb.cells):
+            cell.id = f"cell-{i:02d}"  # stable ids (nbformat's are random): rebuilding changes nothing
         jupytext.write(nb, src.with_suffix(".ipynb"))
         print(f"wrote {src.with_suffix('.ipynb').name}")
 
