@@ -48,9 +48,14 @@ from gi_pathtracer.integrators.wavefront import WavefrontIntegrator
 
 print(inspect.getsource(RecursiveIntegrator.at_least_one_bounce_radiance))
 
+# %% [markdown]
+# The wavefront's method of the same name is the recursion's body for all live paths at once: the same
+# sections (`# -- emitter sampling`, `# -- BSDF sampling`, `# -- Russian roulette`, `# -- next
+# intersection`) in the same order. Where the recursion returns `L_out + weight * L_next / p_continue`,
+# the wavefront keeps each path's `throughput` and adds the light found at each vertex times it.
+
 # %%
-src = inspect.getsource(WavefrontIntegrator.Li)
-print(src[src.index("# at_least_one_bounce_radiance") :])
+print(inspect.getsource(WavefrontIntegrator.at_least_one_bounce_radiance))
 
 # %% [markdown]
 # **Same paths, same numbers; very different speed.**
