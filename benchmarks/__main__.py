@@ -131,6 +131,11 @@ def targets(res: dict) -> list[dict]:
             if get("scaling", "speedup_1_to_2_threads")
             else None,
         },
+        {
+            "target": "-t 8 takes at most 1.05x the time of -t cores",
+            "value": get("scaling", "t8_over_tcores"),
+            "met": get("scaling", "t8_over_tcores") <= 1.05 if get("scaling", "t8_over_tcores") else None,
+        },
     ]
     for variant, bound in (("llvm_ad_rgb", 2.0), ("scalar_rgb", 1.0)):
         ratio = get("quality", variant, "time_ratio_ours_over_mitsuba")

@@ -36,6 +36,7 @@ def main() -> None:
         json.dumps(
             {
                 "seconds": r.stats.seconds,
+                "threads_used": r.stats.threads,
                 "rays": r.stats.rays,
                 "samples": r.stats.camera_samples,
                 "triangles": scene.n_triangles,

@@ -13,6 +13,8 @@ import math
 import os
 import tempfile
 
+from gi_pathtracer.driver.cores import usable_cores
+
 from .common import ROOT, SCENE, run_json
 
 
@@ -28,7 +30,8 @@ def _generate():
 def _point(scene: str, spp: int, w: int, h: int, threads: int) -> dict:
     r = run_json("one", [scene, str(spp), str(w), str(h), str(threads)])
     if "error" not in r:
-        r["ns_per_path"] = r["seconds"] / (spp * w * h) * 1e9 * threads  # thread-ns per camera path
+        used = r.get("threads_used") or threads  # -t above the cores runs the cores' number
+        r["ns_per_path"] = r["seconds"] / (spp * w * h) * 1e9 * used  # thread-ns per camera path
     return {"spp": spp, "resolution": [w, h], "threads": threads, **r}
 
 
@@ -43,7 +46,10 @@ def scaling(
     # threads on the seed settings at 480 x 360 (at 8 spp: big enough that start-up and the last
     # tile's tail do not hide the scaling)
     tw, th, ts = (w, h, base_spp) if quick else (480, 360, 8)
-    out["threads"] = [_point(SCENE, ts, tw, th, t) for t in (1, 2)]
+    # ... and -t 8, the course handout's, against -t cores: extra threads must cost nothing
+    cores = usable_cores()
+    out["cores"] = cores
+    out["threads"] = [_point(SCENE, ts, tw, th, t) for t in sorted({1, 2, cores, 8})]
     gen = _generate()
     with tempfile.TemporaryDirectory() as tmp:
         pts = []
@@ -65,9 +71,11 @@ def scaling(
             * 1e6
             for a, b in zip(pts[:-1], pts[1:], strict=True)
         ]
-    t = out["threads"]
-    if all("error" not in p for p in t):
-        out["speedup_1_to_2_threads"] = t[0]["seconds"] / t[1]["seconds"]
+    t = {p["threads"]: p for p in out["threads"] if "error" not in p}
+    if 1 in t and 2 in t:
+        out["speedup_1_to_2_threads"] = t[1]["seconds"] / t[2]["seconds"]
+    if cores in t and 8 in t:
+        out["t8_over_tcores"] = t[8]["seconds"] / t[cores]["seconds"]
     tri = [p for p in out["triangles"] if "error" not in p]
     if len(tri) >= 2:
         # growth of the time over growth of log(triangles): <= 1 means at most logarithmic

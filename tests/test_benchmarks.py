@@ -73,4 +73,7 @@ def test_quality_and_scaling_figures(report):
     for part in ("resolution", "spp", "threads", "triangles"):
         assert sc[part] and all(p["seconds"] > 0 and p["peak_MiB"] > 0 for p in sc[part]), part
     assert sc["triangles"][-1]["triangles"] > sc["triangles"][0]["triangles"]
-    assert {t["target"].split(" ")[0] for t in report[0]["targets"]} >= {"seed", "time", "1"}
+    assert {t["target"].split(" ")[0] for t in report[0]["targets"]} >= {"seed", "time", "1", "-t"}
+    # the -t 8 point ran, but on no more threads than the cores
+    t8 = next(p for p in sc["threads"] if p["threads"] == 8)
+    assert t8["threads_used"] == sc["cores"] and sc["t8_over_tcores"] > 0

@@ -205,6 +205,7 @@ def main(argv: list[str] | None = None) -> int:
     from .errors import SceneError, SceneWarning
     from .film import Film
     from .output import check_output_path
+    from .progress import terminal_progress_bar
     from .renderer import render
     from .scene import load_scene
 
@@ -270,7 +271,8 @@ def main(argv: list[str] | None = None) -> int:
 
         if stop.is_set():
             return _interrupted_early(received)
-        bar = _progress_bar(args.quiet)
+        _note_thread_cap(args)
+        bar = terminal_progress_bar(args.quiet)
         try:
             result = render(
                 scene,
@@ -309,6 +311,15 @@ def main(argv: list[str] | None = None) -> int:
             f"[{mode}]: {result.stats.line()} -> {', '.join(written)}"
         )
     return 0
+
+
+def _note_thread_cap(args) -> None:
+    """Say once that -t asks for more threads than there are cores (more would only be slower)."""
+    from .driver.cores import worker_threads
+
+    used = worker_threads(args.threads)
+    if args.threads > used and not (args.workers or args.scheduler):
+        sys.stderr.write(f"gi-render: -t {args.threads}: using {used} threads, the cores available\n")
 
 
 def _interrupted_early(received: list[int]) -> int:
@@ -370,29 +381,6 @@ def _merge(args) -> int:
             f"-> {', '.join(written)}"
         )
     return 0
-
-
-class _Bar:
-    def __init__(self) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(total=None, unit="tile", leave=False, file=sys.stderr)
-
-    def update(self, done: int, total: int) -> None:
-        if self._bar.total != total:
-            self._bar.total = total
-        self._bar.n = done
-        self._bar.refresh()
-
-    def close(self) -> None:
-        self._bar.close()
-
-
-def _progress_bar(quiet: bool):
-    """A tqdm bar with ETA (on stderr) when run on an interactive terminal, nothing otherwise."""
-    if quiet or not (sys.stdout.isatty() and sys.stderr.isatty()):
-        return None
-    return _Bar()
 
 
 if __name__ == "__main__":  # pragma: no cover

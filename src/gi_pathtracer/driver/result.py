@@ -22,6 +22,7 @@ class RenderStats:
     discarded: int = 0  # samples whose radiance was NaN, infinite or negative (counted as black)
     intersect_seconds: float = 0.0  # thread-seconds inside ray queries (Embree + spheres)
     embree_seconds: float = 0.0  # the part of intersect_seconds inside embreex calls
+    threads: int = 0  # worker threads the local backend ran (0: a Dask render)
 
     def line(self) -> str:
         s = max(self.seconds, 1e-9)

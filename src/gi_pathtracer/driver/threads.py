@@ -8,7 +8,6 @@ release the GIL, so threads overlap; BLAS runs on one thread meanwhile.
 
 from __future__ import annotations
 
-import os
 import threading
 import time
 import warnings
@@ -17,6 +16,7 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 
 from ..film import Film
 from ..scene.model import Scene
+from .cores import worker_threads
 from .result import RenderResult, RenderStats, finish, start_film
 from .settings import RenderSettings
 from .tiles import TileRenderer, TileState, TileTracker, blas_single_threaded
@@ -29,7 +29,8 @@ def render_threads(
     stop: threading.Event | None = None,
     resume: Film | None = None,
 ) -> RenderResult:
-    """Render `scene` with validated settings `s` on ``s.threads`` threads (0: all cores)."""
+    """Render `scene` with validated settings `s` on ``s.threads`` threads (0: all cores), at
+    most as many as the usable cores (`cores.worker_threads`)."""
     tiler = TileRenderer(scene, s)
     film = start_film(s, resume)
     stop = stop or threading.Event()
@@ -49,7 +50,7 @@ def render_threads(
         tiler.render_tile(tile, state, stop, on_pass=write_back)
 
     t0 = time.perf_counter()
-    threads = s.threads or os.cpu_count() or 1
+    threads = worker_threads(s.threads)  # never more than the usable cores (see cores.py)
     tracker = TileTracker(film, s, len(tiles), progress)
     with warnings.catch_warnings(), blas_single_threaded(), ThreadPoolExecutor(max_workers=threads) as pool:
         warnings.simplefilter("ignore", RuntimeWarning)  # 0/0 guarded by masks in the shaders
@@ -73,5 +74,6 @@ def render_threads(
         discarded=tiler.discarded,
         intersect_seconds=accel.seconds,
         embree_seconds=accel.embree_seconds,
+        threads=threads,
     )
     return finish(film, s, resume, stats, stop.is_set())

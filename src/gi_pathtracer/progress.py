@@ -1,0 +1,30 @@
+"""The terminal progress bar of `gi-render`: tiles done, with tqdm's rate and ETA, on stderr."""
+
+from __future__ import annotations
+
+import sys
+
+
+class TerminalBar:
+    """A tqdm bar updated with (done, total) tiles, as `render(progress=...)` reports them."""
+
+    def __init__(self) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=None, unit="tile", leave=False, file=sys.stderr)
+
+    def update(self, done: int, total: int) -> None:
+        if self._bar.total != total:
+            self._bar.total = total
+        self._bar.n = done
+        self._bar.refresh()
+
+    def close(self) -> None:
+        self._bar.close()
+
+
+def terminal_progress_bar(quiet: bool) -> TerminalBar | None:
+    """A bar when run on an interactive terminal (and not `quiet`), None otherwise."""
+    if quiet or not (sys.stdout.isatty() and sys.stderr.isatty()):
+        return None
+    return TerminalBar()
