@@ -1,8 +1,9 @@
 """How many cores this process may use: the CPU affinity mask, capped by a cgroup CPU quota.
 
 The wavefront is CPU-bound: a thread beyond the usable cores adds no throughput, only contention
-for the GIL, the caches and memory bandwidth (measured on 2 cores: ``-t 8`` took 1.4x the time of
-``-t 2``). The local backend therefore runs at most `usable_cores()` threads, whatever ``-t``
+for the GIL and for memory: each thread holds a batch in flight, so on 2 cores ``-t 8`` kept
+2.7x the memory of ``-t 2`` (785 vs 289 MiB peak) and took 1.13-1.41x its time (CBspheres,
+``-s 16 -l 16 -m 5 -r 480 360``). The local backend therefore runs at most `usable_cores()` threads, whatever ``-t``
 asks for; the image does not depend on the thread count.
 """
 
