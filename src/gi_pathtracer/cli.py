@@ -361,7 +361,7 @@ def _merge(args) -> int:
         output = args.output or "merged.png"
         check_output_path(output)
         films = [Film.load(p) for p in args.merge]
-        film = merge(films)
+        film = merge(films, check=True)
         meta = film.meta.get("settings", {})
         region = tuple(meta["region"]) if meta.get("region") else None
         settings = RenderSettings(

@@ -16,11 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checkpoint import AOV_CHANNELS, CHECKPOINT_VERSION, mismatches, read_checkpoint
 from .errors import SceneError
 from .output import atomic_path
-
-AOV_CHANNELS = {"albedo": 3, "normal": 3, "depth": 1, "spp": 1}
-CHECKPOINT_VERSION = 1
 
 
 @dataclass
@@ -114,36 +112,41 @@ class Film:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Film:
-        """Read a checkpoint written by `save`; raises `SceneError` for a missing or bad file."""
-        p = os.fspath(path)
-        try:
-            with np.load(p, allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
-                h, w = z["count"].shape
-                film = cls(int(w), int(h))
-                film.sum[...] = z["sum"]
-                film.sum_illum[...] = z["sum_illum"]
-                film.sum_illum_sq[...] = z["sum_illum_sq"]
-                film.count[...] = z["count"]
-                film.converged[...] = z["converged"]
-                for k in z.files:
-                    if k.startswith("aov_"):
-                        film.aov_sums[k[4:]] = np.array(z[k], np.float64)
-        except FileNotFoundError:
-            raise SceneError(f"{p}: no such checkpoint") from None
-        except (OSError, ValueError, KeyError, json.JSONDecodeError) as e:
-            raise SceneError(f"{p}: not a gi_pathtracer checkpoint ({type(e).__name__})") from None
-        if meta.get("version") != CHECKPOINT_VERSION:
-            raise SceneError(f"{p}: checkpoint version {meta.get('version')} is not {CHECKPOINT_VERSION}")
-        meta.pop("version")
+        """Read a checkpoint written by `save`; raises `SceneError` (one line naming the file)
+        for a missing, damaged or foreign file (`checkpoint.read_checkpoint`)."""
+        meta, arrays = read_checkpoint(path)
+        h, w = arrays["count"].shape
+        film = cls(int(w), int(h))
+        for name in ("sum", "sum_illum", "sum_illum_sq", "count", "converged"):
+            getattr(film, name)[...] = arrays[name]
+        film.aov_sums = {k[4:]: v for k, v in arrays.items() if k.startswith("aov_")}
         film.meta = meta
         return film
 
 
-def merge(films: list[Film]) -> Film:
-    """Merge independent runs into a new film (see `Film.merge`)."""
+def merge(films: list[Film], check: bool = False) -> Film:
+    """Merge independent runs into a new film (see `Film.merge`).
+
+    With `check`, checkpoints that do not belong together are refused with every reason: another
+    scene, another setting that changes the estimator (all but the seed), or the same seed twice
+    (those samples are not independent).
+    """
     if not films:
         raise ValueError("nothing to merge")
+    if check:
+        reasons = []
+        for i, f in enumerate(films[1:], start=2):
+            diff = mismatches(films[0].meta, f.meta, ignore=("seed",))
+            if diff:
+                reasons.append(f"checkpoint {i} differs from checkpoint 1 in " + ", ".join(diff))
+        seeds = [f.meta.get("settings", {}).get("seed") for f in films]
+        dup = sorted({s for s in seeds if s is not None and seeds.count(s) > 1})
+        if dup:
+            reasons.append(
+                f"seed {', '.join(map(str, dup))} appears twice (not independent samples: use other --seed)"
+            )
+        if reasons:
+            raise ValueError("cannot merge: " + "; ".join(reasons))
     out = Film(films[0].width, films[0].height)
     for k in films[0].aov_sums:
         out.add_aov(k)

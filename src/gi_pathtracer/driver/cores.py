@@ -2,9 +2,9 @@
 
 The wavefront is CPU-bound: a thread beyond the usable cores adds no throughput, only contention
 for the GIL and for memory: each thread holds a batch in flight, so on 2 cores ``-t 8`` kept
-2.7x the memory of ``-t 2`` (785 vs 289 MiB peak) and took 1.13-1.41x its time (CBspheres,
-``-s 16 -l 16 -m 5 -r 480 360``). The local backend therefore runs at most `usable_cores()` threads, whatever ``-t``
-asks for; the image does not depend on the thread count.
+2.7x the memory of ``-t 2`` (785 vs 289 MiB peak) and took 1.13-1.41x its time
+(CBspheres, ``-s 16 -l 16 -m 5 -r 480 360``). The local backend therefore runs at most
+`usable_cores()` threads, whatever ``-t`` asks for; the image does not depend on the thread count.
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checkpoint import mismatches
 from ..errors import SceneError
 from ..film import Film, merge
 from .settings import RenderSettings
@@ -81,28 +82,27 @@ def crop(img: np.ndarray, region: tuple[int, int, int, int] | None) -> np.ndarra
     return img[h - (y + dy) : h - y, x : x + dx]
 
 
-def start_film(s: RenderSettings, resume: Film | None) -> Film:
-    """The film a render adds its samples to: empty, or a copy of the checkpoint `resume`
-    (refused with `SceneError` if it was rendered with other settings)."""
+def start_film(s: RenderSettings, resume: Film | None, scene_hash: str | None = None) -> Film:
+    """The film a render adds its samples to: empty, or a copy of the checkpoint `resume`.
+
+    A checkpoint of another scene (`Scene.content_hash`) or rendered with other settings is
+    refused with `SceneError`, every mismatch listed at once.
+    """
     w, h = s.resolution
-    key = s.resume_key()
+    meta = {"settings": s.resume_key(), "spp": s.spp, "aovs": list(s.aovs), "scene": scene_hash}
     if resume is None:
         film = Film(w, h)
     else:
+        diff = mismatches(resume.meta, meta)
+        if (resume.width, resume.height) != (w, h):
+            diff.insert(0, f"size ({resume.width}x{resume.height} vs {w}x{h})")
+        if diff:
+            raise SceneError("cannot resume: the checkpoint differs in " + ", ".join(diff))
         film = merge([resume])  # a copy: the caller's checkpoint stays as it was
-        old = resume.meta.get("settings", {})
-        for k, v in key.items():
-            if k in old and old[k] != v:
-                raise SceneError(
-                    f"checkpoint was rendered with {k} = {old[k]!r}, not {v!r}; "
-                    "resume needs the same settings"
-                )
-        if (film.width, film.height) != (w, h):
-            raise SceneError(f"checkpoint is {film.width}x{film.height}, not {w}x{h}")
     for a in s.aovs:
         if a != "spp":
             film.add_aov(a)
-    film.meta = {"settings": key, "spp": s.spp, "aovs": list(s.aovs)}
+    film.meta = meta
     return film
 
 

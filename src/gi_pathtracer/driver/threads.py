@@ -32,7 +32,7 @@ def render_threads(
     """Render `scene` with validated settings `s` on ``s.threads`` threads (0: all cores), at
     most as many as the usable cores (`cores.worker_threads`)."""
     tiler = TileRenderer(scene, s)
-    film = start_film(s, resume)
+    film = start_film(s, resume, scene.content_hash())
     stop = stop or threading.Event()
     tiles = tiler.tiles()
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import hashlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -241,6 +242,41 @@ class Scene:
     def replace(self, **changes) -> Scene:
         """A shallow copy with some fields replaced (scenes are treated as immutable)."""
         return dataclasses.replace(self, **changes)
+
+    def content_hash(self) -> str:
+        """A short hex digest of everything that changes the rendered image: geometry, materials,
+        lights (environment maps by their pixels) and the file camera. Checkpoints record it so
+        that a resume or merge across different scenes is refused."""
+        h = hashlib.sha256()
+
+        def add(x) -> None:
+            a = np.ascontiguousarray(np.asarray(x))
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.tobytes())
+
+        for a in (self.vertices, self.faces, self.normals, self.face_material):
+            add(a)
+        for a in (self.sphere_center, self.sphere_radius, self.sphere_material):
+            add(a)
+        for f in dataclasses.fields(self.materials):
+            v = getattr(self.materials, f.name)
+            add(np.asarray(v, dtype=object).astype(str) if f.name == "names" else v)
+        for light in self.lights:
+            for f in dataclasses.fields(light):
+                v = getattr(light, f.name)
+                if f.name == "envmap" and v is not None:
+                    v = v.image
+                add(
+                    np.zeros(0) if v is None else np.asarray(v, dtype=np.float64 if f.name != "name" else str)
+                )
+        if self.camera is not None:
+            add(np.asarray(self.camera.matrix, np.float64))
+            add(
+                np.asarray(
+                    [self.camera.hfov, self.camera.vfov, self.camera.znear, self.camera.zfar], np.float64
+                )
+            )
+        return h.hexdigest()[:16]
 
     def summary(self) -> str:
         kinds = [LightKind(light.kind).name.lower() for light in self.lights]

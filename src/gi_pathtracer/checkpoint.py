@@ -1,0 +1,151 @@
+"""The checkpoint file (``.npz``): its validated reader and the rules for combining checkpoints.
+
+A checkpoint holds a film's per-pixel arrays and a JSON ``meta`` record (format version, the
+settings the samples were taken with, the scene's content hash). `read_checkpoint` checks
+everything a damaged or foreign file can get wrong -- not a zip, truncated, missing or extra
+arrays, wrong shapes or dtypes, NaN or negative sums and counts, another format version -- and
+turns each into one `SceneError` line naming the file. `mismatches` lists every difference that
+makes two checkpoints (or a checkpoint and a new render) impossible to combine.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+import zlib
+
+import numpy as np
+
+from .errors import SceneError
+
+#: Version 2 added the scene's content hash.
+CHECKPOINT_VERSION = 2
+AOV_CHANNELS = {"albedo": 3, "normal": 3, "depth": 1, "spp": 1}
+MAX_PIXELS = 65536 * 65536  # the largest -r allows
+
+# (name, dtype kind, trailing shape after (H, W)); kinds: f float, i/u integer, b bool
+_ARRAYS = {
+    "sum": ("f", (3,)),
+    "sum_illum": ("f", ()),
+    "sum_illum_sq": ("f", ()),
+    "count": ("iu", ()),
+    "converged": ("b", ()),
+}
+
+
+def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
+    """The validated ``(meta, arrays)`` of a checkpoint: arrays ``sum, sum_illum, sum_illum_sq``
+    (float64), ``count`` (int64), ``converged`` (bool) and ``aov_<name>`` (float64).
+
+    Raises
+    ------
+    SceneError
+        One line naming the file and what is wrong with it.
+    """
+    p = os.fspath(path)
+    if not os.path.exists(p):
+        raise SceneError(f"{p}: no such checkpoint")
+    if os.path.isdir(p):
+        raise SceneError(f"{p}: is a directory, not a checkpoint")
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            if not isinstance(z, np.lib.npyio.NpzFile):
+                raise SceneError(
+                    f"{p}: not a gi_pathtracer checkpoint (a bare .npy array, not an .npz archive)"
+                )
+            names = set(z.files)
+            if "meta" not in names:
+                raise SceneError(f"{p}: not a gi_pathtracer checkpoint (no 'meta' record)")
+            meta = _meta(p, z["meta"])
+            missing = sorted(set(_ARRAYS) - names)
+            if missing:
+                raise SceneError(f"{p}: checkpoint lacks the arrays {', '.join(missing)}")
+            extra = sorted(
+                n for n in names - set(_ARRAYS) - {"meta"} if n[4:] not in AOV_CHANNELS or n[:4] != "aov_"
+            )
+            if extra:
+                raise SceneError(f"{p}: checkpoint has unknown arrays {', '.join(extra)}")
+            arrays = {n: z[n] for n in sorted(names - {"meta"})}
+    except SceneError:
+        raise
+    except (
+        OSError,
+        EOFError,
+        ValueError,
+        KeyError,
+        zipfile.BadZipFile,
+        zlib.error,
+        NotImplementedError,
+    ) as e:
+        text = str(e)
+        if "pickle" in text:
+            why = "it holds pickled Python objects, which are never loaded"
+        else:
+            why = text.splitlines()[0].split(". ")[0][:100] if text.strip() else type(e).__name__
+        raise SceneError(f"{p}: not a gi_pathtracer checkpoint ({why})") from None
+    return meta, _check_arrays(p, arrays)
+
+
+def _meta(p: str, raw: np.ndarray) -> dict:
+    if raw.dtype.kind not in "US" or raw.shape != ():
+        raise SceneError(f"{p}: checkpoint 'meta' is not a JSON string")
+    try:
+        meta = json.loads(str(raw))
+    except (json.JSONDecodeError, RecursionError):
+        raise SceneError(f"{p}: checkpoint 'meta' is not valid JSON") from None
+    if not isinstance(meta, dict):
+        raise SceneError(f"{p}: checkpoint 'meta' is not a JSON object")
+    if meta.get("version") != CHECKPOINT_VERSION:
+        raise SceneError(
+            f"{p}: checkpoint format version {meta.get('version')!r} is not {CHECKPOINT_VERSION} "
+            "(written by another gi_pathtracer version)"
+        )
+    if not isinstance(meta.get("settings", {}), dict):
+        raise SceneError(f"{p}: checkpoint settings are not a JSON object")
+    meta.pop("version")
+    return meta
+
+
+def _check_arrays(p: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    count = arrays["count"]
+    if count.ndim != 2 or min(count.shape) < 1 or count.size > MAX_PIXELS:
+        raise SceneError(f"{p}: checkpoint 'count' has shape {count.shape}, not (height, width)")
+    hw = count.shape
+    out = {}
+    for name, a in arrays.items():
+        kind, tail = _ARRAYS.get(name, ("f", (AOV_CHANNELS.get(name[4:], 0),)))
+        if a.shape != hw + tail:
+            raise SceneError(f"{p}: checkpoint '{name}' has shape {a.shape}, expected {hw + tail}")
+        if a.dtype.kind not in kind:
+            raise SceneError(f"{p}: checkpoint '{name}' has dtype {a.dtype}, expected {_KIND_NAMES[kind]}")
+        if kind == "f" and not np.all(np.isfinite(a)):
+            raise SceneError(f"{p}: checkpoint '{name}' holds NaN or infinite values")
+        out[name] = a.astype({"f": np.float64, "iu": np.int64, "b": bool}[kind])
+    if np.any(out["count"] < 0):
+        raise SceneError(f"{p}: checkpoint 'count' holds negative sample counts")
+    for name in ("sum", "sum_illum", "sum_illum_sq"):
+        if np.any(out[name] < 0):
+            raise SceneError(f"{p}: checkpoint '{name}' holds negative sums (radiance is never negative)")
+    empty = out["count"] == 0
+    if np.any(out["sum"][empty] != 0) or np.any(out["sum_illum"][empty] != 0):
+        raise SceneError(f"{p}: checkpoint has radiance sums in pixels without samples")
+    return out
+
+
+_KIND_NAMES = {"f": "floating point", "iu": "integer", "b": "bool"}
+
+
+def mismatches(a: dict, b: dict, ignore: tuple[str, ...] = ()) -> list[str]:
+    """Every difference between two checkpoints' `meta` records (or a checkpoint's and a new
+    render's) that forbids combining their samples: the scene and each recorded setting except
+    those in `ignore`. Keys one side does not record are not compared."""
+    out = []
+    sa, sb = a.get("scene"), b.get("scene")
+    if sa is not None and sb is not None and sa != sb:
+        out.append(f"scene (content hash {sa} vs {sb})")
+    for k in sorted(set(a.get("settings", {})) & set(b.get("settings", {}))):
+        va, vb = a["settings"][k], b["settings"][k]
+        if k not in ignore and va != vb:
+            out.append(f"{k} ({va!r} vs {vb!r})")
+    return out
