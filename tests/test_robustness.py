@@ -216,7 +216,16 @@ def bad_flags(tmp_path):
     }
 
 
-FLAG_CASES = list(bad_flags(__import__("pathlib").Path("/tmp")))
+def _flag_case_names() -> list[str]:
+    """The case names, from a scratch folder removed at once (collection writes nothing that stays)."""
+    import pathlib
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        return list(bad_flags(pathlib.Path(d)))
+
+
+FLAG_CASES = _flag_case_names()
 
 
 @pytest.mark.parametrize("name", FLAG_CASES)

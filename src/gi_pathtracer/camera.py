@@ -104,22 +104,30 @@ class Camera:
     def from_settings_file(cls, path: str | os.PathLike, width: int, height: int, **lens) -> Camera:
         """A CS184 camera settings file (``-c``, spec section 6.2): hFov, vFov, clips, pos, c2w."""
         source = os.fspath(path)
+        if os.path.isdir(source):
+            raise SceneError(f"{source}: is a directory, not a camera settings file")
+        if os.path.isfile(source) and os.path.getsize(source) > 1 << 20:
+            raise SceneError(f"{source}: camera settings file is over 1 MiB (CS184 writes 25 numbers)")
         try:
-            with open(source) as fh:
+            with open(source, encoding="ascii") as fh:
                 nums = [float(x) for x in fh.read().split()]
         except FileNotFoundError:
             raise SceneError(f"{source}: no such camera settings file") from None
         except (OSError, UnicodeDecodeError) as e:
-            raise SceneError(f"{source}: cannot read camera settings ({e})") from None
+            raise SceneError(f"{source}: cannot read camera settings ({type(e).__name__})") from None
         except ValueError:
             raise SceneError(f"{source}: camera settings file holds a non-number") from None
         if len(nums) < 5 + 6 + 5 + 9:
             raise SceneError(f"{source}: camera settings file has {len(nums)} numbers, needs at least 25")
+        if not all(math.isfinite(x) for x in nums[:25]):
+            raise SceneError(f"{source}: camera settings file holds NaN or infinite numbers")
         hfov, vfov, _ar, znear, zfar = nums[0:5]
         pos = np.array(nums[5:8])
         c2w = np.array(nums[16:25]).reshape(3, 3)
         if not (0 < hfov < 180 and 0 < vfov < 180) or not 0 <= znear < zfar:
             raise SceneError(f"{source}: invalid field of view or clip planes in camera settings")
+        if not np.allclose(c2w.T @ c2w, np.eye(3), atol=1e-3):
+            raise SceneError(f"{source}: the camera-to-world matrix in camera settings is not a rotation")
         return cls(pos, c2w, hfov, vfov, width, height, znear, zfar, **lens)
 
     # --------------------------------------------------------------------------------------

@@ -49,11 +49,10 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
     if os.path.isdir(p):
         raise SceneError(f"{p}: is a directory, not a checkpoint")
     try:
-        with np.load(p, allow_pickle=False) as z:
-            if not isinstance(z, np.lib.npyio.NpzFile):
-                raise SceneError(
-                    f"{p}: not a gi_pathtracer checkpoint (a bare .npy array, not an .npz archive)"
-                )
+        z = np.load(p, allow_pickle=False)
+        if not isinstance(z, np.lib.npyio.NpzFile):
+            raise SceneError(f"{p}: not a gi_pathtracer checkpoint (a bare .npy array, not an .npz archive)")
+        with z:
             names = set(z.files)
             if "meta" not in names:
                 raise SceneError(f"{p}: not a gi_pathtracer checkpoint (no 'meta' record)")
@@ -61,9 +60,8 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
             missing = sorted(set(_ARRAYS) - names)
             if missing:
                 raise SceneError(f"{p}: checkpoint lacks the arrays {', '.join(missing)}")
-            extra = sorted(
-                n for n in names - set(_ARRAYS) - {"meta"} if n[4:] not in AOV_CHANNELS or n[:4] != "aov_"
-            )
+            known = set(_ARRAYS) | {"meta"} | {f"aov_{k}" for k in AOV_CHANNELS}
+            extra = sorted(names - known)
             if extra:
                 raise SceneError(f"{p}: checkpoint has unknown arrays {', '.join(extra)}")
             arrays = {n: z[n] for n in sorted(names - {"meta"})}

@@ -70,28 +70,12 @@ class EnvironmentMap:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> EnvironmentMap:
-        """Read an image OpenImageIO understands (OpenEXR for CS184); channels by name R, G, B."""
-        import OpenImageIO as oiio
+        """Read a lat-long map (OpenEXR, as CS184 uses, or Radiance HDR; channels R, G, B by
+        name); every problem with the file is one `SceneError` line (`images.read_environment_map`)."""
+        from ..images import read_environment_map
 
         p = os.fspath(path)
-        if not os.path.exists(p):
-            raise SceneError(f"{p}: no such environment map")
-        inp = oiio.ImageInput.open(p)
-        if inp is None:
-            why = (oiio.geterror() or "unknown format").strip().splitlines() or ["unknown format"]
-            raise SceneError(f"{p}: cannot read the environment map ({why[0]})")
-        try:
-            names = list(inp.spec().channelnames)
-            data = np.asarray(inp.read_image(format="float"), np.float32)
-        finally:
-            inp.close()
-        if data.ndim == 2:
-            data = data[..., None]
-        if all(c in names for c in "RGB"):
-            data = data[..., [names.index("R"), names.index("G"), names.index("B")]]
-        elif data.shape[2] == 1:
-            data = np.repeat(data, 3, axis=2)
-        return cls(data, p)
+        return cls(read_environment_map(p), p)
 
     # -- mapping -----------------------------------------------------------------------------
     def to_pixel(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

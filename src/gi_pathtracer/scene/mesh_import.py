@@ -7,6 +7,7 @@ defaults: one diffuse material, no lights, a camera framing the object from +Z).
 from __future__ import annotations
 
 import os
+import warnings
 
 import numpy as np
 
@@ -49,7 +50,9 @@ def load_mesh(
     if not os.path.exists(source):
         raise SceneError(f"{source}: no such file")
     try:
-        loaded = trimesh.load(source, force="mesh", process=True)  # merges duplicate vertices (STL soups)
+        with warnings.catch_warnings():  # a damaged file's numeric warnings are not the user's business
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(source, force="mesh", process=True)  # merges duplicate vertices (STL soups)
     except Exception as e:  # trimesh raises many types for bad files
         raise SceneError(f"{source}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]) from None
     vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64)
