@@ -1,0 +1,231 @@
+"""Statistics for Monte Carlo comparisons: z- and t-tests with measured standard errors,
+family-wise error control across many comparisons (Sidak), and each test's power.
+
+Every comparison of this module is a two-sided test of "the two sides have the same
+expectation". A *check* usually makes many comparisons at once (image blocks, RGB channels);
+its per-comparison threshold is Sidak-corrected so that the whole check raises a false alarm
+with probability `FAMILY_ALPHA` (1e-3) when the estimator is right. Standard errors are always
+measured: from per-sample variances (`mean_se`, a film's per-pixel sums) or from the scatter of
+independent replicates, whose statistics follow Student's / Welch's t (not the normal).
+Distributions and quantiles come from `scipy.stats`.
+
+A test is only as good as its power, so every result also carries the smallest bias it would
+detect with probability 90 % (``min_bias``, relative to the tested quantity).
+
+Used by the test suite, by ``python -m gi_pathtracer.selftest`` and by `gi-check`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: False-alarm probability of one check (all of its comparisons together).
+FAMILY_ALPHA = 1e-3
+#: Detection probability at which a check's power (its smallest detectable bias) is stated.
+POWER = 0.9
+
+
+def _stats():
+    from scipy import stats  # imported on use: rendering never needs SciPy
+
+    return stats
+
+
+def sidak(alpha: float, m: int) -> float:
+    """Per-comparison significance such that m independent comparisons have family-wise
+    false-alarm probability `alpha`: ``1 - (1 - alpha)^(1/m)``."""
+    return -math.expm1(math.log1p(-alpha) / max(int(m), 1))
+
+
+def z_threshold(alpha: float = FAMILY_ALPHA, m: int = 1) -> float:
+    """Two-sided normal threshold |z| for m comparisons at family-wise level `alpha`."""
+    return float(_stats().norm.isf(sidak(alpha, m) / 2))
+
+
+def t_threshold(dof: float, alpha: float = FAMILY_ALPHA, m: int = 1) -> float:
+    """Two-sided Student t threshold for m comparisons at family-wise level `alpha`."""
+    return float(_stats().t.isf(sidak(alpha, m) / 2, dof))
+
+
+def mean_se(samples: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and standard error of the mean along `axis` (sample variance, ddof = 1)."""
+    x = np.asarray(samples, np.float64)
+    n = x.shape[axis]
+    return x.mean(axis=axis), x.std(axis=axis, ddof=1) / math.sqrt(n)
+
+
+@dataclass
+class Result:
+    """The outcome of one check: many comparisons, one verdict.
+
+    `z` holds each comparison's statistic (z, or t for replicate tests), `threshold` the
+    Sidak-corrected bound on |z|, `p` the smallest per-comparison p-value adjusted to the family
+    (the probability of so large a deviation anywhere if the estimator is right), and
+    `min_bias` the relative bias the check detects with probability `POWER`.
+    """
+
+    name: str
+    z: np.ndarray
+    threshold: float
+    p: float
+    min_bias: float  # relative (0.01 = 1 %) smallest bias detected with probability POWER
+    n: int  # comparisons
+    details: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return bool(np.all(np.isfinite(self.z)) and np.all(np.abs(self.z) <= self.threshold))
+
+    @property
+    def z_max(self) -> float:
+        return float(np.max(np.abs(self.z))) if self.z.size else 0.0
+
+    def __str__(self) -> str:
+        verdict = "ok  " if self.passed else "FAIL"
+        return (
+            f"{verdict} {self.name}: |z|max {self.z_max:.2f} <= {self.threshold:.2f} ({self.n} comparisons), "
+            f"p {self.p:.3g}, detects a {100 * self.min_bias:.2g} % bias"
+        )
+
+
+def _family_p(z: np.ndarray, dof: np.ndarray | float | None = None) -> float:
+    st = _stats()
+    if z.size == 0:
+        return 1.0
+    if dof is None:
+        p = 2 * st.norm.sf(np.abs(z))
+    else:
+        p = 2 * st.t.sf(np.abs(z), dof)
+    p_min = float(np.min(p))
+    return float(-math.expm1(z.size * math.log1p(-min(p_min, 1 - 1e-16))))  # Sidak-adjusted
+
+
+def _min_bias(se: np.ndarray, expected: np.ndarray, threshold: float) -> float:
+    """The relative bias that every comparison of a check detects with probability POWER (the
+    least sensitive comparison's): ``(threshold + z_POWER) SE / |expected|``."""
+    z_power = float(_stats().norm.isf(1 - POWER))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = (threshold + z_power) * np.asarray(se, np.float64) / np.abs(np.asarray(expected, np.float64))
+    rel = rel[np.isfinite(rel)]
+    return float(np.max(rel)) if rel.size else math.inf
+
+
+def against_value(name: str, samples: np.ndarray, expected, alpha: float = FAMILY_ALPHA) -> Result:
+    """Do independent samples (n, ...) have mean `expected` (broadcast to the trailing shape)?
+    z = (mean - expected) / SE per trailing element (e.g. RGB channel)."""
+    m, se = mean_se(samples)
+    exp = np.broadcast_to(np.asarray(expected, np.float64), m.shape)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(se > 0, (m - exp) / se, np.where(m == exp, 0.0, np.inf))
+    z = np.atleast_1d(z)
+    thr = z_threshold(alpha, z.size)
+    return Result(
+        name,
+        z,
+        thr,
+        _family_p(z),
+        _min_bias(np.atleast_1d(se), np.atleast_1d(exp), thr),
+        z.size,
+        {"mean": np.atleast_1d(m), "se": np.atleast_1d(se), "expected": np.atleast_1d(exp)},
+    )
+
+
+def two_sample(name: str, a: np.ndarray, b: np.ndarray, alpha: float = FAMILY_ALPHA) -> Result:
+    """Do two independent sample sets (n_a, ...) and (n_b, ...) have the same mean? z per
+    trailing element with the SEs of both."""
+    ma, sa = mean_se(a)
+    mb, sb = mean_se(b)
+    se = np.sqrt(sa**2 + sb**2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.atleast_1d(np.where(se > 0, (ma - mb) / se, np.where(ma == mb, 0.0, np.inf)))
+    thr = z_threshold(alpha, z.size)
+    return Result(
+        name,
+        z,
+        thr,
+        _family_p(z),
+        _min_bias(np.atleast_1d(se), np.atleast_1d(mb), thr),
+        z.size,
+        {"mean_a": np.atleast_1d(ma), "mean_b": np.atleast_1d(mb), "se": np.atleast_1d(se)},
+    )
+
+
+def welch(name: str, reps_a: np.ndarray, reps_b: np.ndarray, alpha: float = FAMILY_ALPHA) -> Result:
+    """Replicate test: (R_a, ...) and (R_b, ...) independent replicates (e.g. block means of
+    independent renders); Welch's t per trailing element with Welch-Satterthwaite degrees of
+    freedom. Elements equal and constant on both sides (blocks that are black in every
+    replicate) count as agreeing."""
+    a, b = np.asarray(reps_a, np.float64), np.asarray(reps_b, np.float64)
+    na, nb = a.shape[0], b.shape[0]
+    va, vb = a.var(axis=0, ddof=1) / na, b.var(axis=0, ddof=1) / nb
+    se = np.sqrt(va + vb)
+    ma, mb = a.mean(axis=0), b.mean(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dof = (va + vb) ** 2 / (va**2 / (na - 1) + vb**2 / (nb - 1))
+        t = np.where(se > 0, (ma - mb) / se, np.where(ma == mb, 0.0, np.inf))
+    t, dof = np.atleast_1d(t).ravel(), np.atleast_1d(np.where(np.isfinite(dof), dof, na + nb - 2)).ravel()
+    m = t.size
+    # each comparison has its own dof, hence its own threshold; `scaled` puts them on the largest
+    # one, so that |scaled| <= max(per) exactly when |t| <= its own threshold
+    dofs = np.round(dof, 1)
+    table = {d: t_threshold(d, alpha, m) for d in np.unique(dofs)}
+    per = np.array([table[d] for d in dofs])
+    scaled = t / per * per.max()
+    p = _family_p(t, dof)
+    return Result(
+        name,
+        scaled,
+        float(per.max()),
+        p,
+        _min_bias(se.ravel(), mb.ravel(), float(per.max())),
+        m,
+        {"mean_a": ma, "mean_b": mb, "se": se, "dof": dof},
+    )
+
+
+def blocks(img: np.ndarray, size: int) -> np.ndarray:
+    """Means of `size` x `size` pixel blocks of images (..., H, W[, C]): (..., H/size, W/size[, C])
+    (the edges that do not fill a block are dropped)."""
+    a = np.asarray(img, np.float64)
+    color = a.ndim >= 3 and a.shape[-1] in (1, 3) and a.shape[-3] != 1
+    h, w = (a.shape[-3], a.shape[-2]) if color else (a.shape[-2], a.shape[-1])
+    bh, bw = h // size, w // size
+    if color:
+        a = a[..., : bh * size, : bw * size, :]
+        return a.reshape(*a.shape[:-3], bh, size, bw, size, a.shape[-1]).mean(axis=(-4, -2))
+    a = a[..., : bh * size, : bw * size]
+    return a.reshape(*a.shape[:-2], bh, size, bw, size).mean(axis=(-3, -1))
+
+
+def film_blocks(
+    sum_x: np.ndarray, sum_x2: np.ndarray, count: np.ndarray, size: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Block means of a per-pixel estimate and their standard errors, from a film's per-pixel
+    sums of a scalar (illuminance) and of its square and the sample counts (each pixel's mean is
+    an independent estimate; the block mean weights pixels equally)."""
+    n = count.astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mean = np.where(n > 0, sum_x / n, 0.0)
+        var = np.where(n > 1, np.maximum(sum_x2 - sum_x**2 / n, 0) / (n - 1), 0.0)
+        se2 = np.where(n > 0, var / n, 0.0)
+    k = size * size
+    return blocks(mean, size), np.sqrt(blocks(se2, size) / k)
+
+
+def compare_blocks(
+    name: str, mean_a, se_a, mean_b, se_b=None, mask=None, alpha: float = FAMILY_ALPHA
+) -> Result:
+    """z-test of two block images (or a block image against a reference with `se_b` None = exact)
+    with measured SEs, over the blocks where `mask` is true (default all)."""
+    ma, sa, mb = (np.asarray(x, np.float64) for x in (mean_a, se_a, mean_b))
+    sb = np.zeros_like(mb) if se_b is None else np.asarray(se_b, np.float64)
+    sel = np.ones(ma.shape, bool) if mask is None else np.broadcast_to(mask, ma.shape)
+    se = np.sqrt(sa**2 + sb**2)[sel]
+    d = (ma - mb)[sel]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(se > 0, d / se, np.where(d == 0, 0.0, np.inf))
+    thr = z_threshold(alpha, z.size)
+    return Result(name, z, thr, _family_p(z), _min_bias(se, mb[sel], thr), z.size)
