@@ -62,6 +62,11 @@ class MaterialTable:
 
     @classmethod
     def from_materials(cls, materials: list[Material]) -> MaterialTable:
+        """Pack materials into arrays; a negative or non-finite emission raises `ValueError`."""
+        for m in materials:
+            e = np.asarray(m.emission, np.float64)
+            if e.shape != (3,) or not np.all(np.isfinite(e)) or np.any(e < 0):
+                raise ValueError(f"material '{m.name}': emission must be 3 finite numbers >= 0, got {m.emission!r}")
         def col(attr: str, dtype: type, width: int | None = None) -> np.ndarray:
             values = [getattr(m, attr) for m in materials]
             shape = (len(materials),) if width is None else (len(materials), width)
@@ -146,6 +151,14 @@ class Light:
     envmap: object | None = None  # ENVIRONMENT: a lights.environment.EnvironmentMap
     #: Directional lights: the CS184 direction (w = 1 quirk) and the node's true -Z axis.
     direction_cs184: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        color = np.asarray(self.color, np.float32).reshape(-1)
+        if color.shape != (3,):
+            raise ValueError(f"light '{self.name}': color must be 3 numbers (RGB), got {self.color!r}")
+        if not np.all(np.isfinite(color)) or np.any(color < 0):
+            raise ValueError(f"light '{self.name}': color must be finite and >= 0, got {tuple(color.tolist())}")
+        self.color = color
 
     def copy_with(self, **changes) -> Light:
         return dataclasses.replace(self, **changes)
