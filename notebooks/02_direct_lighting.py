@@ -53,6 +53,7 @@ show(
     [f"hemisphere, RMSE {rmse(hem):.3f}", f"light sampling, RMSE {rmse(imp):.3f}", "reference"],
 )
 print(f"equal samples: hemisphere sampling has {rmse(hem) / rmse(imp):.1f}x the error of light sampling")
+assert rmse(hem) > 1.3 * rmse(imp), "light sampling should be clearly less noisy at equal samples"
 
 # %% [markdown]
 # **Why the CS184 images differ.** In the course code the lamp is described twice: an *area light* that
@@ -65,4 +66,6 @@ cs_imp = render(max_depth=1, spp=64, light_samples=4).image
 cs_hem = render(max_depth=1, spp=64, light_samples=4, hemisphere=True).image
 show([cs_imp, cs_hem, imp], ["cs184: light sampling", "cs184: -H", "physical"])
 floor = (slice(H - 22, H - 4), slice(W // 4, 3 * W // 4))
-print("floor brightness, cs184 light sampling / physical:", cs_imp[floor].mean() / ref[floor].mean())
+ratio = cs_imp[floor].mean() / ref[floor].mean()
+print("floor brightness, cs184 light sampling / physical:", ratio)
+assert 1.3 < ratio < 1.9, "the pdf quirk brightens the floor by about its distance to the lamp (~1.5x)"

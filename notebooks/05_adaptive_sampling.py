@@ -71,6 +71,9 @@ print(f"fixed 256 spp: {t_fixed:.1f} s, RMSE {rmse(fixed.image):.4f}")
 print(
     f"adaptive:      {t_adapt:.1f} s, RMSE {rmse(adapt.image):.4f}, {adapt.counts.mean():.0f} spp on average"
 )
+assert adapt.counts.min() < 256 and adapt.counts.max() == 256, "some pixels stop early, the noisy ones do not"
+assert adapt.counts.mean() < 0.9 * 256, "adaptive sampling should save samples (measured: 20 %)"
+assert rmse(adapt.image) < 2 * rmse(fixed.image), "... without losing much accuracy"
 
 # %% [markdown]
 # Flat, converged regions (the lamp, the black outside of the box, smooth walls) stop after the first batch;

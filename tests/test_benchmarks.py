@@ -12,12 +12,15 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.bench  # a smoke test of the benchmark suite, not a correctness test
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    pytest.importorskip("pyinstrument")
+    pytest.importorskip("pyinstrument", reason="the benchmark extra is not installed")
+    pytest.importorskip("mitsuba", reason="the benchmark's peer, Mitsuba 3, is not installed")
     out = tmp_path_factory.mktemp("bench") / "bench.json"
     run = subprocess.run(
         [sys.executable, "-m", "benchmarks", "--quick", "--json", str(out)],

@@ -395,6 +395,7 @@ def test_the_suite_counts_its_cases():
 # fuzzing, each kind in a worker process (crashes and hangs show as its exit status and timeout)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_fuzzed_inputs_load_or_give_one_line(kind):
     r = subprocess.run(
@@ -415,6 +416,7 @@ def test_fuzzed_inputs_load_or_give_one_line(kind):
 # soak: SIGKILL at random moments (mid-pass, mid-checkpoint-write), resume, repeat
 
 
+@pytest.mark.slow
 def test_repeated_sigkill_and_resume_end_bit_identical(tmp_path):
     """Four SIGKILLs, each once the checkpoint holds a random share of the samples (then after a
     random 0-50 ms, so that some land during one of the 50 ms checkpoint writes); each run resumes

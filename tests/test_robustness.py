@@ -401,7 +401,11 @@ def test_discarded_samples_are_counted_and_reported(monkeypatch):
 
 
 def test_random_interruptions_leave_complete_files_or_none(tmp_path):
+    """SIGINT or SIGTERM at a random moment of a render far longer than the wait: every run is
+    really interrupted (exit 128 + signal once the handlers are installed, or killed by the
+    signal's default action during start-up), and leaves a complete image and checkpoint or none."""
     rng = np.random.default_rng(2026)
+    handled = 0
     for k in range(6):
         sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
         out, ck = tmp_path / f"r{k}.exr", tmp_path / f"r{k}.npz"
@@ -410,7 +414,7 @@ def test_random_interruptions_leave_complete_files_or_none(tmp_path):
             "-m",
             "gi_pathtracer",
             "-s",
-            "512",
+            "100000",
             "-a",
             "32",
             "0",
@@ -429,13 +433,18 @@ def test_random_interruptions_leave_complete_files_or_none(tmp_path):
         ]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(float(rng.uniform(0.0, 4.0)))  # any moment: start-up, mid-render, mid-checkpoint
+        assert proc.poll() is None, "the render finished before the signal: the test would prove nothing"
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
         assert "Traceback" not in err, err
-        assert proc.returncode in (0, 2, 128 + sig, -sig), (proc.returncode, err)
+        assert proc.returncode in (128 + sig, -sig), (proc.returncode, err)
+        if proc.returncode == 128 + sig:
+            handled += 1
+            assert ("interrupted by" in err) and (out.exists() or "before any sample" in err), err
         if out.exists():
             img = read_image(out)
             assert img.shape == (48, 64, 3) and np.all(np.isfinite(img))
         if ck.exists():
             gp.film.Film.load(ck)  # complete and readable
+    assert handled >= 3, "most signals should reach the render's own handler"
     assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")], "temporary files left behind"

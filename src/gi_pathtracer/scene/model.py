@@ -66,7 +66,9 @@ class MaterialTable:
         for m in materials:
             e = np.asarray(m.emission, np.float64)
             if e.shape != (3,) or not np.all(np.isfinite(e)) or np.any(e < 0):
-                raise ValueError(f"material '{m.name}': emission must be 3 finite numbers >= 0, got {m.emission!r}")
+                raise ValueError(
+                    f"material '{m.name}': emission must be 3 finite numbers >= 0, got {m.emission!r}"
+                )
         def col(attr: str, dtype: type, width: int | None = None) -> np.ndarray:
             values = [getattr(m, attr) for m in materials]
             shape = (len(materials),) if width is None else (len(materials), width)
@@ -157,7 +159,8 @@ class Light:
         if color.shape != (3,):
             raise ValueError(f"light '{self.name}': color must be 3 numbers (RGB), got {self.color!r}")
         if not np.all(np.isfinite(color)) or np.any(color < 0):
-            raise ValueError(f"light '{self.name}': color must be finite and >= 0, got {tuple(color.tolist())}")
+            got = tuple(color.tolist())
+            raise ValueError(f"light '{self.name}': color must be finite and >= 0, got {got}")
         self.color = color
 
     def copy_with(self, **changes) -> Light:
