@@ -69,6 +69,7 @@ class MaterialTable:
                 raise ValueError(
                     f"material '{m.name}': emission must be 3 finite numbers >= 0, got {m.emission!r}"
                 )
+
         def col(attr: str, dtype: type, width: int | None = None) -> np.ndarray:
             values = [getattr(m, attr) for m in materials]
             shape = (len(materials),) if width is None else (len(materials), width)
