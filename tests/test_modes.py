@@ -103,3 +103,118 @@ def test_mirror_and_glass_agree_with_mitsuba():
     bo, bt = blocks(ours), blocks(theirs)
     assert_z(z_scores(bo.mean(axis=1), bt.mean(axis=1)), "mirror+glass image mean vs Mitsuba")
     assert_z(z_scores(bo, bt).ravel(), "mirror+glass per-block vs Mitsuba")
+
+
+# --------------------------------------------------------------------------------------------
+# more physical-mode configurations against Mitsuba 3, block by block (Welch t on replicates,
+# Sidak over the blocks: gi_pathtracer.stats)
+
+
+def view(scene, w=64, h=48):
+    v = Camera.cs184(scene, 480, 360)
+    return Camera(v.position, v.c2w, v.hfov, v.vfov, w, h, v.znear, v.zfar)
+
+
+def against_mitsuba(
+    name, scene, m, reps=16, spp=8, block=8, only_bounce=False, camera=None, rows=None, **ours
+):
+    """Replicates of ours (physical, `ours` settings) and of Mitsuba (max_depth m + 1; for
+    `only_bounce`, the difference of independent m and m - 1 renders), compared block by block,
+    and as a whole (the image mean, or that of `rows`), which must detect a 2 % bias."""
+    pytest.importorskip("mitsuba")
+    from gi_pathtracer import stats
+    from gi_pathtracer.interop import mitsuba as gm
+
+    cam = camera or view(scene)
+    mine = np.array(
+        [
+            gp.render(
+                scene,
+                spp=spp,
+                max_depth=m,
+                mode="physical",
+                adaptive=(spp, 0.0),
+                seed=500 + r,
+                resolution=(cam.width, cam.height),
+                threads=1,
+                camera=cam,
+                accumulate=not only_bounce,
+                **ours,
+            ).image
+            for r in range(reps)
+        ]
+    )
+    theirs = np.array(
+        [gm.render(scene, cam, max_depth=m, spp=spp, seed=600 + r) for r in range(reps)], np.float64
+    )
+    if only_bounce:
+        theirs = theirs - np.array(
+            [gm.render(scene, cam, max_depth=m - 1, spp=spp, seed=700 + r) for r in range(reps)], np.float64
+        )
+    res = stats.welch(name, stats.blocks(mine, block), stats.blocks(theirs, block))
+    region = slice(None) if rows is None else rows
+    whole = stats.welch(
+        name + " (image mean)", mine[:, region].mean(axis=(1, 2)), theirs[:, region].mean(axis=(1, 2))
+    )
+    print(res, whole, sep="\n")
+    assert res.passed, str(res)
+    assert whole.passed and whole.min_bias <= 0.02, str(whole)
+
+
+def test_hemisphere_sampling_agrees_with_mitsuba(cbox):
+    against_mitsuba("-H vs Mitsuba", cbox, 3, light_samples=2, hemisphere=True, spp=32)
+
+
+def test_only_the_mth_bounce_agrees_with_mitsuba(cbox):
+    against_mitsuba("-o 0 (m = 1) vs Mitsuba m=1 minus m=0", cbox, 1, only_bounce=True, spp=96, reps=24)
+
+
+def test_mis_agrees_with_mitsuba(load):
+    against_mitsuba("--mis vs Mitsuba", load("cbox_microfacet.dae"), 4, mis=True, spp=32)
+
+
+def test_point_light_agrees_with_mitsuba(load):
+    """Direct light (m = 1): the bulb sits 1 cm below the ceiling, whose 1/r^2 hot spot makes
+    every indirect bounce firefly-ridden in both renderers (m > 1 is checked against the
+    recursive integrator); the whole-region comparison skips the ceiling's rows."""
+    against_mitsuba("point light vs Mitsuba", load("cbox_point.dae"), 1, spp=16, rows=slice(12, None))
+
+
+def test_microfacet_agrees_with_mitsuba(load):
+    """Mitsuba's roughconductor (Beckmann, exact conductor Fresnel, Smith G); ours in physical mode."""
+    against_mitsuba("microfacet vs Mitsuba", load("cbox_microfacet.dae"), 4, light_samples=2, spp=16)
+
+
+def test_environment_map_agrees_with_mitsuba():
+    """An environment map (exported with its orientation, `interop.mitsuba._envmap`) over a floor
+    with a diffuse and a glossy sphere, seen directly too. The map varies along its columns only:
+    Mitsuba places its rows' bilinear samples slightly differently from CS184's convention."""
+    from gi_pathtracer.driver.tiles import with_environment
+    from gi_pathtracer.lights.environment import EnvironmentMap
+    from gi_pathtracer.scene.model import BSDFKind, Material
+
+    from support.scenes import build, horizontal_quad
+
+    h, w = 32, 64
+    phi = (np.arange(w) + 0.5) / w * 2 * np.pi
+    img = np.zeros((h, w, 3), np.float32)
+    img[...] = np.stack([0.6 + 0.5 * np.sin(phi), 0.6 + 0.5 * np.cos(phi), 0.6 + 0.3 * np.sin(2 * phi)], -1)[
+        None
+    ]
+    mats = [
+        Material("floor", BSDFKind.DIFFUSE, reflectance=(0.5, 0.5, 0.5)),
+        Material("ball", BSDFKind.DIFFUSE, reflectance=(0.7, 0.3, 0.2)),
+        Material("metal", BSDFKind.MICROFACET, alpha=0.25, eta=(0.2, 0.9, 1.1), k=(3.9, 2.4, 2.2)),
+    ]
+    scene = build(
+        [(horizontal_quad((0, 0, 0), 5, 5), 0)],
+        mats,
+        [],
+        spheres=[((-0.5, 0.4, 0), 0.4, 1), ((0.5, 0.4, 0), 0.4, 2)],
+    )
+    scene = with_environment(scene, EnvironmentMap(img, "columns"))
+    tilt = np.radians(-15)
+    c2w = np.array([[1, 0, 0], [0, np.cos(tilt), -np.sin(tilt)], [0, np.sin(tilt), np.cos(tilt)]])
+    vfov = np.degrees(2 * np.arctan(np.tan(np.radians(25)) * 48 / 64))  # Mitsuba derives it from hfov
+    cam = Camera(np.array([0.0, 1.2, 3.5]), c2w, 50.0, vfov, 64, 48, 0.01, 100.0)
+    against_mitsuba("environment map vs Mitsuba", scene, 3, mis=True, camera=cam)

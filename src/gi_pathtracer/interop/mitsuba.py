@@ -143,11 +143,31 @@ def scene_dict(scene: Scene, camera: Camera, max_depth: int, spp: int, folder: s
             }
         elif light.kind in (LightKind.AREA, LightKind.MESH):
             pass  # already geometry with an area emitter
+        elif light.kind == LightKind.ENVIRONMENT:
+            d[f"light_{i}"] = _envmap(light.envmap, folder)
         else:
             raise NotImplementedError(
                 f"no Mitsuba conversion for {LightKind(light.kind).name.lower()} lights yet"
             )
     return d
+
+
+def _envmap(env, folder: str) -> dict:
+    """Mitsuba's `envmap` emitter showing our lat-long map in our orientation.
+
+    Ours (CS184's): ``u = (atan2(-z, x) + pi) / 2 pi``, ``v = acos(y) / pi``; Mitsuba's, in the
+    emitter's local frame: ``u = atan2(x, -z) / 2 pi``, ``v = acos(y) / pi``. With the image
+    mirrored left to right, the two agree for the local direction ``(-z, y, x)`` of a world
+    direction: a rotation about +Y, which becomes the emitter's `to_world`.
+    """
+    import mitsuba as mi
+
+    from ..output import write_image
+
+    path = os.path.join(folder, "envmap.exr")
+    write_image(path, np.ascontiguousarray(env.image[:, ::-1]))
+    to_world = mi.ScalarTransform4f([[0, 0, 1, 0], [0, 1, 0, 0], [-1, 0, 0, 0], [0, 0, 0, 1]])
+    return {"type": "envmap", "filename": path, "to_world": to_world}
 
 
 def _look_at(origin, target, up):
