@@ -134,9 +134,8 @@ def test_glass_lobes_are_exact_and_chosen_with_fresnel_probability(exact, theta,
     if tir[0]:
         F = 1.0
     # The reflect/refract choice is a Bernoulli(F): z-test of the observed frequency.
-    assert_z(
-        z_vs_value(reflected.astype(float), F) if 0 < F < 1 else np.array([0.0]), "glass lobe probability"
-    )
+    if 0 < F < 1:
+        assert_z(z_vs_value(reflected.astype(float), F), "glass lobe probability")
     if F == 1.0:
         assert reflected.all()
     np.testing.assert_allclose(w[reflected], 1, rtol=1e-5)  # lossless: each lobe carries its full weight

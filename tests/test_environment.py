@@ -114,11 +114,11 @@ def test_physical_hemisphere_and_importance_agree_under_a_sky():
     scene = gp.load_scene(SCENES / "cbox_spheres.dae")
     env = EnvironmentMap(sky())
     scene = with_environment(scene, env)
-    imp = path_samples(scene, 20000, seed=7, mode="physical", max_ray_depth=2, ns_area_light=2)
-    hem = path_samples(
-        scene, 60000, seed=8, mode="physical", max_ray_depth=2, ns_area_light=2, direct_hemisphere_sample=True
-    )
-    assert_z(z_scores(hem, imp), "sky + area light, hemisphere vs importance")
+    below = tuple(a.ravel() for a in np.mgrid[0:480, 0:260])  # the lamp's pixels would dominate
+    kw = dict(mode="physical", max_ray_depth=2, ns_area_light=2, pixels=below)
+    imp = path_samples(scene, 80000, seed=7, **kw)
+    hem = path_samples(scene, 320000, seed=8, direct_hemisphere_sample=True, **kw)
+    assert_z(z_scores(hem, imp), "sky + area light, hemisphere vs importance", max_bias=0.06)
 
 
 def test_cli_environment_map(tmp_path):

@@ -10,7 +10,7 @@ import gi_pathtracer as gp
 from gi_pathtracer.camera import Camera
 
 from support.paths import SCENES
-from support.stats import assert_z, mean_se, path_samples, z_scores
+from support.stats import mean_se, path_samples, z_scores
 
 N_WAVEFRONT = 24000
 
@@ -23,7 +23,7 @@ def test_cs184_area_light_quirk_brightens_the_image(cbox):
     ph = path_samples(
         cbox, N_WAVEFRONT, seed=53, max_ray_depth=1, mode="physical", pixels=(floor[0], floor[1])
     )
-    assert np.all(z_scores(cs, ph) > 8)
+    assert np.all(z_scores(cs, ph).z > 8)
     assert np.all(mean_se(cs)[0] > 1.3 * mean_se(ph)[0])
 
 
@@ -64,7 +64,13 @@ def test_physical_mode_agrees_with_mitsuba(cbox):
     constant = (bo.std(axis=0) == 0) & (bt.std(axis=0) == 0)
     np.testing.assert_array_equal(bo[0][constant], bt[0][constant])
     assert (~constant).sum() > 0.9 * constant.size
-    assert_z(z_scores(bo, bt)[~constant], "per-block physical vs Mitsuba")
+    from gi_pathtracer import stats
+
+    # replicate scatter: Welch t, Sidak over the blocks (constant blocks count as agreeing)
+    res = stats.welch("per-block physical vs Mitsuba", bo, bt)
+    whole = stats.welch("image mean physical vs Mitsuba", ours.mean(axis=(1, 2)), theirs.mean(axis=(1, 2)))
+    print(res, whole, sep="\n")
+    assert res.passed and whole.passed and whole.min_bias <= 0.02, (str(res), str(whole))
 
 
 def test_mirror_and_glass_agree_with_mitsuba():
@@ -100,9 +106,13 @@ def test_mirror_and_glass_agree_with_mitsuba():
     def blocks(x):
         return x.reshape(reps, h // 12, 12, w // 12, 12, 3).mean(axis=(2, 4)).reshape(reps, -1, 3)
 
+    from gi_pathtracer import stats
+
     bo, bt = blocks(ours), blocks(theirs)
-    assert_z(z_scores(bo.mean(axis=1), bt.mean(axis=1)), "mirror+glass image mean vs Mitsuba")
-    assert_z(z_scores(bo, bt).ravel(), "mirror+glass per-block vs Mitsuba")
+    whole = stats.welch("mirror+glass image mean vs Mitsuba", bo.mean(axis=1), bt.mean(axis=1))
+    res = stats.welch("mirror+glass per-block vs Mitsuba", bo, bt)
+    print(res, whole, sep="\n")
+    assert res.passed and whole.passed and whole.min_bias <= 0.02, (str(res), str(whole))
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,48 +1,65 @@
-"""Statistics for Monte Carlo tests: means, standard errors, z-scores.
+"""The tests' statistics: thin wrappers over `gi_pathtracer.stats` that name a comparison once.
 
-Every comparison here is ``|mean_a - mean_b| < Z_MAX * sqrt(SE_a^2 + SE_b^2)`` with standard
-errors *measured* from the samples (or from independent replicates), never a hand-tuned
-tolerance. With Z_MAX = 4 a correct estimator fails a single comparison with probability
-6e-5; the seeds are fixed, so a passing test passes every time.
+`z_scores`, `z_scores_pooled` and `z_vs_value` return a `gi_pathtracer.stats.Result`: its
+comparisons' z with standard errors *measured* from the samples, a Sidak-corrected threshold
+(family-wise false-alarm probability 1e-3 per call) and its power (`min_bias`, the relative bias
+detected with 90 % probability). `assert_z` checks the threshold, prints the result (pytest -rP
+shows it: the record of each test's z and power) and asserts the power it is given. Replicate
+statistics (block means of independent renders) use `gi_pathtracer.stats.welch` (t, not z).
+The seeds are fixed, so a passing test passes every time.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from gi_pathtracer import stats
 from gi_pathtracer.teaching import mean_se, path_samples  # noqa: F401  (re-exported for the tests)
 
-Z_MAX = 4.0
+
+def z_scores(a: np.ndarray, b: np.ndarray, what: str = "") -> stats.Result:
+    """Two independent sample sets (n, ...) have the same mean (per trailing element)."""
+    return stats.two_sample(what, a, b)
 
 
-def z_scores(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """z of the difference of the means of two independent sample sets (per channel)."""
-    ma, sa = mean_se(a)
-    mb, sb = mean_se(b)
-    return (ma - mb) / np.sqrt(sa**2 + sb**2)
-
-
-def z_scores_pooled(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """z of the difference of means when both samples come from one estimator under test (the
-    null hypothesis is that their distributions are equal), with the pooled variance.
-
-    Used for wavefront vs recursive: the cheap wavefront sample is large, so the pooled variance
-    is reliable even when the small recursive sample has few non-zero paths (rare light).
-    """
+def z_scores_pooled(a: np.ndarray, b: np.ndarray, what: str = "") -> stats.Result:
+    """Two samples of one estimator under test (null: equal distributions), with the pooled
+    variance: used for wavefront vs recursive, whose small recursive sample may hold few
+    non-zero paths (rare light) while the cheap wavefront sample is large."""
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     na, nb = a.shape[0], b.shape[0]
     pooled = ((na - 1) * a.var(axis=0, ddof=1) + (nb - 1) * b.var(axis=0, ddof=1)) / (na + nb - 2)
-    return (a.mean(axis=0) - b.mean(axis=0)) / np.sqrt(pooled * (1 / na + 1 / nb))
+    se = np.atleast_1d(np.sqrt(pooled * (1 / na + 1 / nb)))
+    d = np.atleast_1d(a.mean(axis=0) - b.mean(axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(se > 0, d / se, np.where(d == 0, 0.0, np.inf))
+    thr = stats.z_threshold(stats.FAMILY_ALPHA, z.size)
+    z90 = 1.2815515655446004
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = (thr + z90) * se / np.abs(np.atleast_1d(a.mean(axis=0)))
+    rel = rel[np.isfinite(rel)]
+    p = float(-math.expm1(z.size * math.log1p(-min(float(np.min(2 * _sf(np.abs(z)))), 1 - 1e-16))))
+    return stats.Result(what, z, thr, p, float(rel.max()) if rel.size else math.inf, z.size)
 
 
-def z_vs_value(a: np.ndarray, expected) -> np.ndarray:
-    m, s = mean_se(a)
-    return (m - np.asarray(expected, np.float64)) / s
+def _sf(z: np.ndarray) -> np.ndarray:
+    from scipy.stats import norm
+
+    return norm.sf(z)
 
 
-def assert_z(z: np.ndarray, what: str) -> None:
-    z = np.atleast_1d(z)
-    assert np.all(np.isfinite(z)), f"{what}: z not finite ({z})"
-    assert np.all(np.abs(z) < Z_MAX), (
-        f"{what}: |z| = {np.abs(z).max():.2f} >= {Z_MAX} (z per channel {np.round(z, 2)})"
-    )
+def z_vs_value(a: np.ndarray, expected, what: str = "") -> stats.Result:
+    """Independent samples (n, ...) have mean `expected`."""
+    return stats.against_value(what, a, expected)
+
+
+def assert_z(result: stats.Result, what: str, max_bias: float = 0.1) -> None:
+    """`result` passes its Sidak threshold, and detects a relative bias of `max_bias` (10 %
+    unless a test asks for more) with 90 % probability."""
+    result.name = what
+    print(result)
+    assert np.all(np.isfinite(result.z)), f"{what}: z not finite ({result.z})"
+    assert result.passed, str(result)
+    assert result.min_bias <= max_bias, f"{what}: too weak a test, {result}"
