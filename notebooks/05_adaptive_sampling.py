@@ -21,23 +21,15 @@
 
 # %%
 import time
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-import gi_pathtracer as gp
-from gi_pathtracer.teaching import course_view, display, render_small
+from gi_pathtracer.teaching import course_renderer, course_scene, display
 
-ROOT = next(p for p in [Path.cwd(), *Path.cwd().parents] if (p / "scenes").is_dir())
-scene = gp.load_scene(ROOT / "scenes" / "cbox_spheres.dae")
+scene = course_scene()  # scenes/cbox_spheres.dae
 W, H = 160, 120
-cam = course_view(scene, W, H)  # the course's 480 x 360 view, at a third of the resolution
-
-
-def render(s=scene, spp=16, **kw):
-    """The course view of `s` at W x H (see `teaching.render_small`)."""
-    return render_small(s, spp=spp, size=(W, H), **kw)
+render = course_renderer(scene, W, H)  # the course's 480 x 360 view, at a third of the resolution
 
 
 # %%

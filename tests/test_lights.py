@@ -1,6 +1,6 @@
-"""Lights against closed forms: a plane under an area light (form factor; CS184's pdf quirk by
-quadrature) and under a point light, hemisphere vs light sampling, and each non-delta light's
-sampler against its pdf (chi-square, `support/chisquare.py`)."""
+"""Lights: hemisphere vs light sampling on the course box, and each non-delta light's sampler
+against its pdf (chi-square, `support/chisquare.py`). Every light kind's closed-form ground
+truth (lit floors in both modes) is the shipped self-test's (`gi_pathtracer.selftest.lights`)."""
 
 from __future__ import annotations
 
@@ -15,78 +15,10 @@ from gi_pathtracer.scene.model import BSDFKind, CameraInfo, Light, LightKind, Ma
 from gi_pathtracer.scene.normals import cs184_vertex_normals
 
 from support.chisquare import ChiSquareTest, SphericalDomain, assert_passes
-from support.scenes import plane_scene, rectangle_form_factor, samples_along
-from support.stats import assert_z, path_samples, z_scores, z_vs_value
+from support.scenes import plane_scene
+from support.stats import assert_z, path_samples, z_scores
 
 N_WAVEFRONT = 24000
-
-
-def test_lit_plane_matches_analytic_irradiance():
-    """A diffuse plane under a 0.6 x 0.8 area light at height 1.5 (as over the CB floor):
-    L = albedo x Le x F (physical); CS184's pdf quirk weights each light point by an extra
-    `dist`: quadrature of that integral."""
-    Le, albedo, h, wx, wz = 10.0, 0.5, 1.5, 0.6, 0.8
-    light = Light(
-        LightKind.AREA,
-        np.full(3, Le, np.float32),
-        "lamp",
-        position=np.array([0, h, 0], np.float32),
-        direction=np.array([0, -1, 0], np.float32),
-        dim_x=np.array([wx, 0, 0], np.float32),
-        dim_y=np.array([0, 0, wz], np.float32),
-    )
-    scene = plane_scene(light, albedo)
-    F = 4 * rectangle_form_factor(wx / 2, wz / 2, h)
-    # CS184: E = Le int cos cos' / r dA  (its pdf is dist / (A cos'), not dist^2 / (A cos')).
-    k = 2000
-    x = (np.arange(k) + 0.5) / k * wx - wx / 2
-    z = (np.arange(k) + 0.5) / k * wz - wz / 2
-    X, Z = np.meshgrid(x, z)
-    r = np.sqrt(X**2 + Z**2 + h * h)
-    E_cs184 = Le * np.sum((h / r) * (h / r) / r) * (wx / k) * (wz / k)
-    origin, target = np.array([0.3, 0.6, 1.0]), np.zeros(3)
-    d = (target - origin) / np.linalg.norm(target - origin)
-    n = 40000
-    for mode, hemisphere, expected in [
-        ("physical", False, albedo * Le * F),
-        ("physical", True, albedo * Le * F),
-        ("cs184", False, albedo / math.pi * E_cs184),
-    ]:
-        L = samples_along(
-            scene,
-            origin,
-            d,
-            n,
-            seed=7,
-            mode=mode,
-            max_ray_depth=1,
-            ns_area_light=4,
-            direct_hemisphere_sample=hemisphere,
-        )
-        assert_z(z_vs_value(L, expected), f"lit plane {mode} H={hemisphere}")
-    assert albedo / math.pi * E_cs184 > 1.4 * albedo * Le * F  # the quirk: ~dist = 1.5 times brighter
-
-
-def test_point_light_closed_form_and_falloff_quirk():
-    intensity, albedo = 2.0, 0.5
-    light = Light(
-        LightKind.POINT,
-        np.full(3, intensity, np.float32),
-        "pt",
-        position=np.array([0.2, 1.5, -0.1], np.float32),
-    )
-    scene = plane_scene(light, albedo)
-    origin = np.array([0.0, 0.5, 1.0])
-    d = -origin / np.linalg.norm(origin)
-    to_light = light.position.astype(np.float64)
-    dist = np.linalg.norm(to_light)
-    cos = to_light[1] / dist
-    for mode, expected in [
-        ("physical", albedo / math.pi * intensity * cos / dist**2),
-        ("cs184", albedo / math.pi * intensity * cos),
-    ]:
-        L = samples_along(scene, origin, d, 8, seed=1, mode=mode, max_ray_depth=1)
-        np.testing.assert_allclose(L, expected, rtol=2e-5)  # a delta light: no noise at all
 
 
 @pytest.mark.parametrize("m", [1, 5])

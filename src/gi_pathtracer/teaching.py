@@ -81,3 +81,27 @@ def show(images: list[np.ndarray], titles: list[str], size: float = 3.2) -> None
         ax.axis("off")
     plt.tight_layout()
     plt.show()
+
+
+def course_scene(name: str = "cbox_spheres.dae"):
+    """A scene of this repository's ``scenes/`` folder, found from the working directory upward
+    (notebooks run from ``notebooks/`` or the repository root)."""
+    import pathlib
+
+    from .scene import load_scene
+
+    here = pathlib.Path.cwd()
+    root = next((p for p in [here, *here.parents] if (p / "scenes").is_dir()), None)
+    if root is None:
+        raise FileNotFoundError(f"no scenes/ folder above {here}: run from a clone of the repository")
+    return load_scene(root / "scenes" / name)
+
+
+def course_renderer(scene, width: int = 160, height: int = 120):
+    """``render(s=scene, spp=16, **settings)``: `render_small` at width x height, with `scene` as
+    the default scene (the notebooks' one-line renders)."""
+
+    def render(s=scene, spp: int = 16, **settings):
+        return render_small(s, spp=spp, size=(width, height), **settings)
+
+    return render

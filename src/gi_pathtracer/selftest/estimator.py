@@ -17,6 +17,7 @@ from .. import stats
 from .registry import check, exact
 from .scenes import (
     box_enclosure,
+    ceiling_lamp,
     horizontal_quad,
     plane_scene,
     rectangle_form_factor,
@@ -217,15 +218,7 @@ def recursive_alone():
         L = furnace(n, 300, mode, 2, integrator="recursive", direct_hemisphere_sample=hemi)
         out.append(stats.against_value(f"recursive furnace {mode} m=2", L, furnace_value(2)))
     Le, albedo, h = 10.0, 0.5, 1.5
-    lamp = Light(
-        LightKind.AREA,
-        np.full(3, Le, np.float32),
-        "lamp",
-        position=np.array([0, h, 0], np.float32),
-        direction=np.array([0, -1, 0], np.float32),
-        dim_x=np.array([0.6, 0, 0], np.float32),
-        dim_y=np.array([0, 0, 0.8], np.float32),
-    )
+    lamp = ceiling_lamp(Le, h)
     F = 4 * rectangle_form_factor(0.3, 0.4, h)
     origin, d = _view()
     L = samples_along(

@@ -12,7 +12,7 @@ import numpy as np
 from .. import stats
 from ..scene.model import BSDFKind, Light, LightKind, Material
 from .registry import check, exact
-from .scenes import horizontal_quad, plane_scene, rectangle_form_factor, samples_along
+from .scenes import ceiling_lamp, horizontal_quad, plane_scene, rectangle_form_factor, samples_along
 
 ALBEDO = 0.5
 N = 60_000
@@ -44,15 +44,7 @@ def strategies(mode: str) -> dict[str, dict]:
 )
 def area_light():
     Le, h, wx, wz = 10.0, 1.5, 0.6, 0.8
-    lamp = Light(
-        LightKind.AREA,
-        np.full(3, Le, np.float32),
-        "lamp",
-        position=np.array([0, h, 0], np.float32),
-        direction=np.array([0, -1, 0], np.float32),
-        dim_x=np.array([wx, 0, 0], np.float32),
-        dim_y=np.array([0, 0, wz], np.float32),
-    )
+    lamp = ceiling_lamp(Le, h, wx, wz)
     scene = plane_scene(lamp, ALBEDO)
     physical = ALBEDO * Le * 4 * rectangle_form_factor(wx / 2, wz / 2, h)
     # CS184's pdf is dist / (A cos') (spec 4.1): its estimate of E is Le int cos cos' / r dA

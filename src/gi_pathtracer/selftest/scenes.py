@@ -64,6 +64,19 @@ def plane_scene(
     return build(quads, mats, [light] if light is not None else [], spheres, "plane")
 
 
+def ceiling_lamp(Le: float = 10.0, h: float = 1.5, wx: float = 0.6, wz: float = 0.8) -> Light:
+    """A wx x wz area light of radiance Le centred at height h, facing down (the CB lamp)."""
+    return Light(
+        LightKind.AREA,
+        np.full(3, Le, np.float32),
+        "lamp",
+        position=np.array([0, h, 0], np.float32),
+        direction=np.array([0, -1, 0], np.float32),
+        dim_x=np.array([wx, 0, 0], np.float32),
+        dim_y=np.array([0, 0, wz], np.float32),
+    )
+
+
 def box_enclosure(albedo: float, Le: float) -> Scene:
     """A furnace: a closed cube of six separate quads of a diffuse material that also emits Le.
 
