@@ -12,7 +12,7 @@ Distributions and quantiles come from `scipy.stats`.
 A test is only as good as its power, so every result also carries the smallest bias it would
 detect with probability 90 % (``min_bias``, relative to the tested quantity).
 
-Used by the test suite, by ``python -m gi_pathtracer.selftest`` and by `gi-check`.
+Used by the test suite and by ``python -m gi_pathtracer.selftest`` (and meant for the coming `gi-check`).
 """
 
 from __future__ import annotations
