@@ -479,3 +479,20 @@ def test_repeated_sigkill_and_resume_end_bit_identical(tmp_path):
     print("killed at", [f"{k:.0%}" for k in kills], "of the samples")
     assert len(kills) == 4
     assert np.array_equal(read_image(out), read_image(ref))
+    assert not list(tmp_path.glob(".*.tmp")), "the finished run removes what killed writers left"
+
+
+def test_stale_temporaries_are_removed_and_live_ones_kept(tmp_path):
+    import time
+
+    from gi_pathtracer.output import remove_stale_temporaries
+
+    stale, live = tmp_path / ".run.npz.abc.tmp", tmp_path / ".run.npz.def.tmp"
+    other = tmp_path / ".other.npz.abc.tmp"
+    for f in (stale, live, other):
+        f.write_bytes(b"partial")
+    old = time.time() - 60
+    os.utime(stale, (old, old))
+    os.utime(other, (old, old))
+    assert remove_stale_temporaries(str(tmp_path / "run.npz")) == 1
+    assert not stale.exists() and live.exists() and other.exists()

@@ -91,6 +91,25 @@ def atomic_path(path: str):
         raise
 
 
+def remove_stale_temporaries(path: str, older_than: float = 2.0) -> int:
+    """Delete the temporary files `atomic_path` left beside `path` when a writer was killed
+    (SIGKILL, power loss) mid-write: those not touched for `older_than` seconds, since a live
+    writer holds its own for milliseconds. Returns how many were removed."""
+    import glob
+    import time
+
+    folder, name = os.path.split(os.path.abspath(path))
+    removed = 0
+    for tmp in glob.glob(os.path.join(glob.escape(folder), "." + glob.escape(name) + ".*.tmp")):
+        try:
+            if time.time() - os.path.getmtime(tmp) > older_than:
+                os.unlink(tmp)
+                removed += 1
+        except OSError:
+            pass  # gone already, or not ours to remove
+    return removed
+
+
 def _write_atomic(path: str, fmt: str, pixels: np.ndarray, oiio_type, channel_names: tuple[str, ...]) -> None:
     import OpenImageIO as oiio
 

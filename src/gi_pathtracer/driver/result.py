@@ -111,7 +111,10 @@ def finish(
 ) -> RenderResult:
     """The result of a render (and its final checkpoint); `stats.camera_samples` is filled in."""
     if s.checkpoint:
+        from ..output import remove_stale_temporaries
+
         film.save(s.checkpoint)
+        remove_stale_temporaries(s.checkpoint)  # left by a run killed mid-write
     stats.camera_samples = int(film.count.sum()) - (int(resume.count.sum()) if resume else 0)
     return RenderResult(film.image(), film.counts(), s, stats, film, film.aovs(), interrupted=interrupted)
 
