@@ -107,8 +107,9 @@ def rgb(px: Pixels, path: str, what: str) -> np.ndarray:
 
 
 def read_environment_map(path: str | os.PathLike) -> np.ndarray:
-    """(H, W, 3) float32 linear radiance of a lat-long map: OpenEXR (CS184's format) or Radiance
-    HDR; 8-bit formats are refused (their values are tone-mapped, not radiance)."""
+    """(H, W, 3) float32 pixels of a lat-long map: OpenEXR (CS184's format) or Radiance HDR;
+    8-bit formats are refused (their values are tone-mapped, not radiance). `EnvironmentMap`
+    refuses NaN, infinite and negative texels, for maps from files and arrays alike."""
     p = os.fspath(path)
     px = read_pixels(p, "environment map")
     if px.format not in LINEAR_FORMATS:
@@ -116,12 +117,7 @@ def read_environment_map(path: str | os.PathLike) -> np.ndarray:
             f"{p}: environment maps must be linear OpenEXR (or .hdr) images, not {px.format}: "
             "8-bit images hold tone-mapped values, not radiance"
         )
-    img = rgb(px, p, "environment map")
-    if not np.all(np.isfinite(img)):
-        raise SceneError(f"{p}: the environment map has NaN or infinite texels")
-    if np.any(img < 0):
-        raise SceneError(f"{p}: the environment map has negative texels")
-    return img
+    return rgb(px, p, "environment map")  # its values are checked by `EnvironmentMap`
 
 
 def read_render(path: str | os.PathLike, width: int, height: int) -> tuple[np.ndarray, bool]:

@@ -201,14 +201,8 @@ def write_rate_image(path: str, counts: np.ndarray, ns_aa: int) -> str:
 
 
 def read_image(path: str | os.PathLike) -> np.ndarray:
-    """Read an image as float32 HxWxC (for tests, environment maps and resume)."""
-    import OpenImageIO as oiio
+    """Read an image as float32 H x W x C (tests, tools); damaged files give one `SceneError`
+    line (`images.read_pixels`)."""
+    from .images import read_pixels
 
-    p = os.fspath(path)
-    inp = oiio.ImageInput.open(p)
-    if inp is None:
-        raise SceneError(f"{p}: cannot read image ({oiio.geterror()})")
-    try:
-        return np.asarray(inp.read_image(format="float"), np.float32)
-    finally:
-        inp.close()
+    return read_pixels(path, "image").data

@@ -92,15 +92,20 @@ class Result:
 
 
 def _family_p(z: np.ndarray, dof: np.ndarray | float | None = None) -> float:
+    """The smallest two-sided p-value of the comparisons, Sidak-adjusted to the family."""
     st = _stats()
     if z.size == 0:
         return 1.0
-    if dof is None:
-        p = 2 * st.norm.sf(np.abs(z))
-    else:
-        p = 2 * st.t.sf(np.abs(z), dof)
-    p_min = float(np.min(p))
-    return float(-math.expm1(z.size * math.log1p(-min(p_min, 1 - 1e-16))))  # Sidak-adjusted
+    p = 2 * (st.norm.sf(np.abs(z)) if dof is None else st.t.sf(np.abs(z), dof))
+    return family_p(p)
+
+
+def family_p(p_values) -> float:
+    """Sidak adjustment of the smallest of m p-values: ``1 - (1 - p_min)^m``."""
+    p = np.asarray(p_values, np.float64)
+    if p.size == 0:
+        return 1.0
+    return float(-math.expm1(p.size * math.log1p(-min(float(p.min()), 1 - 1e-16))))
 
 
 def _min_bias(se: np.ndarray, expected: np.ndarray, threshold: float) -> float:
@@ -113,24 +118,42 @@ def _min_bias(se: np.ndarray, expected: np.ndarray, threshold: float) -> float:
     return float(np.max(rel)) if rel.size else math.inf
 
 
+def z_test(
+    name: str, diff, se, reference, alpha: float = FAMILY_ALPHA, details: dict | None = None
+) -> Result:
+    """The z-test of differences `diff` with measured standard errors `se` (elementwise), the
+    tested quantity being `reference` (for the power). A zero SE counts as agreement only
+    where the difference is exactly zero."""
+    d, e = (
+        np.atleast_1d(np.asarray(diff, np.float64)).ravel(),
+        np.atleast_1d(np.asarray(se, np.float64)).ravel(),
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(e > 0, d / e, np.where(d == 0, 0.0, np.inf))
+    thr = z_threshold(alpha, z.size)
+    ref = np.broadcast_to(np.asarray(reference, np.float64), np.shape(diff)).ravel()
+    return Result(name, z, thr, _family_p(z), _min_bias(e, ref, thr), z.size, details or {})
+
+
+def from_p_values(
+    name: str, p_values, labels: list[str] | None = None, alpha: float = FAMILY_ALPHA
+) -> Result:
+    """A check made of tests that give p-values (chi-square, correlation): shown as the
+    equivalent two-sided z, Sidak-corrected; such tests state no bias, so `min_bias` is inf."""
+    p = np.clip(np.atleast_1d(np.asarray(p_values, np.float64)), 1e-300, 1)
+    z = _stats().norm.isf(p / 2)
+    return Result(
+        name, z, z_threshold(alpha, p.size), family_p(p), math.inf, p.size, {"labels": labels or [], "p": p}
+    )
+
+
 def against_value(name: str, samples: np.ndarray, expected, alpha: float = FAMILY_ALPHA) -> Result:
     """Do independent samples (n, ...) have mean `expected` (broadcast to the trailing shape)?
     z = (mean - expected) / SE per trailing element (e.g. RGB channel)."""
     m, se = mean_se(samples)
     exp = np.broadcast_to(np.asarray(expected, np.float64), m.shape)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(se > 0, (m - exp) / se, np.where(m == exp, 0.0, np.inf))
-    z = np.atleast_1d(z)
-    thr = z_threshold(alpha, z.size)
-    return Result(
-        name,
-        z,
-        thr,
-        _family_p(z),
-        _min_bias(np.atleast_1d(se), np.atleast_1d(exp), thr),
-        z.size,
-        {"mean": np.atleast_1d(m), "se": np.atleast_1d(se), "expected": np.atleast_1d(exp)},
-    )
+    details = {"mean": np.atleast_1d(m), "se": np.atleast_1d(se), "expected": np.atleast_1d(exp)}
+    return z_test(name, m - exp, se, exp, alpha, details)
 
 
 def two_sample(name: str, a: np.ndarray, b: np.ndarray, alpha: float = FAMILY_ALPHA) -> Result:
@@ -139,18 +162,8 @@ def two_sample(name: str, a: np.ndarray, b: np.ndarray, alpha: float = FAMILY_AL
     ma, sa = mean_se(a)
     mb, sb = mean_se(b)
     se = np.sqrt(sa**2 + sb**2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.atleast_1d(np.where(se > 0, (ma - mb) / se, np.where(ma == mb, 0.0, np.inf)))
-    thr = z_threshold(alpha, z.size)
-    return Result(
-        name,
-        z,
-        thr,
-        _family_p(z),
-        _min_bias(np.atleast_1d(se), np.atleast_1d(mb), thr),
-        z.size,
-        {"mean_a": np.atleast_1d(ma), "mean_b": np.atleast_1d(mb), "se": np.atleast_1d(se)},
-    )
+    details = {"mean_a": np.atleast_1d(ma), "mean_b": np.atleast_1d(mb), "se": np.atleast_1d(se)}
+    return z_test(name, ma - mb, se, mb, alpha, details)
 
 
 def welch(name: str, reps_a: np.ndarray, reps_b: np.ndarray, alpha: float = FAMILY_ALPHA) -> Result:
@@ -223,9 +236,4 @@ def compare_blocks(
     ma, sa, mb = (np.asarray(x, np.float64) for x in (mean_a, se_a, mean_b))
     sb = np.zeros_like(mb) if se_b is None else np.asarray(se_b, np.float64)
     sel = np.ones(ma.shape, bool) if mask is None else np.broadcast_to(mask, ma.shape)
-    se = np.sqrt(sa**2 + sb**2)[sel]
-    d = (ma - mb)[sel]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(se > 0, d / se, np.where(d == 0, 0.0, np.inf))
-    thr = z_threshold(alpha, z.size)
-    return Result(name, z, thr, _family_p(z), _min_bias(se, mb[sel], thr), z.size)
+    return z_test(name, (ma - mb)[sel], np.sqrt(sa**2 + sb**2)[sel], mb[sel], alpha)

@@ -9,6 +9,7 @@ from .camera import Camera
 from .integrators import INTEGRATORS, make_context
 from .modes import get_mode
 from .output import cs184_tonemap
+from .stats import mean_se  # noqa: F401  (the notebooks' mean and standard error)
 
 
 def course_view(scene, width: int = 160, height: int = 120, course: tuple[int, int] = (480, 360)) -> Camera:
@@ -47,12 +48,6 @@ def path_samples(
     o, d = cam.generate_rays(px, py, rng.uniform(size=(n, 2)).astype(np.float32))
     path_ids = np.arange(n, dtype=np.uint64) + np.uint64(seed) * np.uint64(1 << 40)
     return INTEGRATORS[integrator](ctx).Li(o, d, path_ids).astype(np.float64)
-
-
-def mean_se(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and standard error of the mean along axis 0."""
-    x = np.asarray(samples, np.float64)
-    return x.mean(axis=0), x.std(axis=0, ddof=1) / np.sqrt(x.shape[0])
 
 
 def display(img: np.ndarray) -> np.ndarray:

@@ -11,8 +11,6 @@ The seeds are fixed, so a passing test passes every time.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from gi_pathtracer import stats
@@ -31,23 +29,9 @@ def z_scores_pooled(a: np.ndarray, b: np.ndarray, what: str = "") -> stats.Resul
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     na, nb = a.shape[0], b.shape[0]
     pooled = ((na - 1) * a.var(axis=0, ddof=1) + (nb - 1) * b.var(axis=0, ddof=1)) / (na + nb - 2)
-    se = np.atleast_1d(np.sqrt(pooled * (1 / na + 1 / nb)))
-    d = np.atleast_1d(a.mean(axis=0) - b.mean(axis=0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(se > 0, d / se, np.where(d == 0, 0.0, np.inf))
-    thr = stats.z_threshold(stats.FAMILY_ALPHA, z.size)
-    z90 = 1.2815515655446004
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = (thr + z90) * se / np.abs(np.atleast_1d(a.mean(axis=0)))
-    rel = rel[np.isfinite(rel)]
-    p = float(-math.expm1(z.size * math.log1p(-min(float(np.min(2 * _sf(np.abs(z)))), 1 - 1e-16))))
-    return stats.Result(what, z, thr, p, float(rel.max()) if rel.size else math.inf, z.size)
-
-
-def _sf(z: np.ndarray) -> np.ndarray:
-    from scipy.stats import norm
-
-    return norm.sf(z)
+    return stats.z_test(
+        what, a.mean(axis=0) - b.mean(axis=0), np.sqrt(pooled * (1 / na + 1 / nb)), a.mean(axis=0)
+    )
 
 
 def z_vs_value(a: np.ndarray, expected, what: str = "") -> stats.Result:

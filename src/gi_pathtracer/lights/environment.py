@@ -38,8 +38,10 @@ class EnvironmentMap:
         if img.ndim != 3 or img.shape[2] < 3 or img.shape[0] < 1 or img.shape[1] < 1:
             raise SceneError(f"{name}: an environment map needs H x W x 3 pixels, got shape {img.shape}")
         img = img[..., :3]
-        if not np.all(np.isfinite(img)) or np.any(img < 0):
-            raise SceneError(f"{name}: environment map has negative, NaN or infinite pixels")
+        if not np.all(np.isfinite(img)):
+            raise SceneError(f"{name}: the environment map has NaN or infinite texels")
+        if np.any(img < 0):
+            raise SceneError(f"{name}: the environment map has negative texels")
         self.image = np.ascontiguousarray(img)
         self.name = name
         h, w = img.shape[:2]

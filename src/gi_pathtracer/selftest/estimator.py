@@ -16,8 +16,10 @@ import numpy as np
 from .. import stats
 from .registry import check, exact
 from .scenes import (
+    DARK,
     box_enclosure,
     ceiling_lamp,
+    glow,
     horizontal_quad,
     plane_scene,
     rectangle_form_factor,
@@ -138,25 +140,15 @@ def adaptive_sampling():
         threads=1,
     )
     f = r.film
-    n = f.count.astype(np.float64)
-    mean = f.sum_illum / n
-    se2 = np.maximum(f.sum_illum_sq - f.sum_illum**2 / n, 0) / (n - 1) / n
+    mean, se = stats.film_blocks(f.sum_illum, f.sum_illum_sq, f.count, 1)  # per pixel, from the film
     stopped = float((f.count < 256).mean())
-    z = (mean.mean() - furnace_value(3)) / (math.sqrt(se2.sum()) / n.size)
-    thr = stats.z_threshold()
-    res = stats.Result(
+    res = stats.z_test(
         f"adaptive furnace image mean ({stopped:.0%} of pixels stopped early)",
-        np.atleast_1d(z),
-        thr,
-        float(2 * _norm_sf(abs(z))),
-        (thr + 1.2816) * math.sqrt(se2.sum()) / n.size / furnace_value(3),
-        1,
+        mean.mean() - furnace_value(3),
+        math.sqrt(np.sum(se**2)) / mean.size,
+        furnace_value(3),
     )
     return [res, exact("adaptive sampling stopped some pixels", float(stopped > 0.2), 1.0)]
-
-
-def _norm_sf(z: float) -> float:
-    return 0.5 * math.erfc(z / math.sqrt(2))
 
 
 @check("thin lens (-b, -d)", "both", "closed form: uniform disk (chi-square), exact focus")
@@ -187,17 +179,8 @@ def thin_lens():
     t = -focus / d[:, 2]
     hit = o + t[:, None] * d
     spread = np.max(np.linalg.norm(hit - hit.mean(axis=0), axis=1))
-    z = np.atleast_1d(st.norm.isf(max(chi2.pvalue, 1e-300) / 2))
-    thr = stats.z_threshold()
     return [
-        stats.Result(
-            "lens points uniform on the disk (chi-square, 200 cells)",
-            z if chi2.pvalue < 1 else np.zeros(1),
-            thr,
-            float(chi2.pvalue),
-            math.inf,
-            1,
-        ),
+        stats.from_p_values("lens points uniform on the disk (chi-square, 200 cells)", [chi2.pvalue]),
         on_lens,
         exact("rays of one pixel meet at the focal distance", spread, 0.0, atol=1e-4),
     ]
@@ -210,7 +193,6 @@ def thin_lens():
     max_bias=0.1,
 )
 def recursive_alone():
-    from gi_pathtracer.scene.model import BSDFKind, Light, LightKind, Material
 
     n = 1200
     out = []
@@ -233,9 +215,7 @@ def recursive_alone():
         ns_area_light=4,
     )
     out.append(stats.against_value("recursive lit plane, physical", L, albedo * Le * F))
-    glow = Material("glow", BSDFKind.EMISSION, reflectance=(0, 0, 0), emission=(3.0, 3.0, 3.0))
-    dark = Light(LightKind.POINT, np.zeros(3, np.float32), "dark")
-    scene = plane_scene(dark, albedo, [(horizontal_quad((0, 1.2, 0), 0.3, 0.4), 1)], [glow])
+    scene = plane_scene(DARK, albedo, [(horizontal_quad((0, 1.2, 0), 0.3, 0.4), 1)], [glow(3.0)])
     F = 4 * rectangle_form_factor(0.3, 0.4, 1.2)
     L = samples_along(
         scene,

@@ -10,15 +10,22 @@ import math
 import numpy as np
 
 from .. import stats
-from ..scene.model import BSDFKind, Light, LightKind, Material
+from ..scene.model import Light, LightKind
 from .registry import check, exact
-from .scenes import ceiling_lamp, horizontal_quad, plane_scene, rectangle_form_factor, samples_along
+from .scenes import (
+    DARK,
+    ceiling_lamp,
+    glow,
+    horizontal_quad,
+    plane_scene,
+    rectangle_form_factor,
+    samples_along,
+)
 
 ALBEDO = 0.5
 N = 60_000
 ORIGIN = np.array([0.3, 0.6, 1.0])
 VIEW = -ORIGIN / np.linalg.norm(ORIGIN)  # hits the floor at the origin
-DARK = Light(LightKind.POINT, np.zeros(3, np.float32), "dark")  # CS184's -H draws lights x l samples
 
 
 N_H = 10 * N  # uniform hemisphere samples rarely find a small light: ten times as many paths
@@ -39,6 +46,14 @@ def strategies(mode: str) -> dict[str, dict]:
     return STRATEGIES if mode == "physical" else {k: v for k, v in STRATEGIES.items() if k != "MIS"}
 
 
+def physical_strategies(label: str, scene, seed: int, expected) -> list[stats.Result]:
+    """Light sampling, -H and MIS of physical mode against one expectation (seeds seed, seed + 1, ...)."""
+    return [
+        stats.against_value(f"{label}, physical, {w}", along(scene, "physical", seed + i, **s), expected)
+        for i, (w, s) in enumerate(strategies("physical").items())
+    ]
+
+
 @check(
     "area light", "both", "closed form: form factor (physical); quadrature of CS184's dist-weighted integral"
 )
@@ -54,13 +69,7 @@ def area_light():
     X, Z = np.meshgrid(x, z)
     r = np.sqrt(X**2 + Z**2 + h * h)
     cs184 = ALBEDO / math.pi * Le * np.sum((h / r) * (h / r) / r) * (wx / k) * (wz / k)
-    out = []
-    for i, (what, s) in enumerate(strategies("physical").items()):
-        out.append(
-            stats.against_value(
-                f"area light, physical, {what}", along(scene, "physical", 10 + i, **s), physical
-            )
-        )
+    out = physical_strategies("area light", scene, 10, physical)
     out.append(stats.against_value("area light, cs184, light sampling", along(scene, "cs184", 13), cs184))
     # in cs184 mode an area light is not geometry: -H samples never find it
     out.append(
@@ -157,10 +166,7 @@ def directional_light():
 def ambient_light():
     L = 0.8
     scene = plane_scene(Light(LightKind.AMBIENT, np.full(3, L, np.float32), "sky"))
-    out = [
-        stats.against_value(f"ambient, physical, {w}", along(scene, "physical", 20 + i, **s), ALBEDO * L)
-        for i, (w, s) in enumerate(strategies("physical").items())
-    ]
+    out = physical_strategies("ambient", scene, 20, ALBEDO * L)
     out.append(stats.against_value("ambient, cs184, light sampling", along(scene, "cs184", 25), ALBEDO * L))
     out.append(
         exact(
@@ -172,10 +178,6 @@ def ambient_light():
     return out
 
 
-def _glow(Le: float) -> Material:
-    return Material("glow", BSDFKind.EMISSION, reflectance=(0, 0, 0), emission=(Le,) * 3)
-
-
 @check(
     "emissive sphere",
     "both",
@@ -183,15 +185,10 @@ def _glow(Le: float) -> Material:
 )
 def emissive_sphere():
     Le, c, r = 4.0, np.array([0.3, 1.2, 0.1]), 0.3
-    scene = plane_scene(DARK, ALBEDO, extra_materials=[_glow(Le)], spheres=[(tuple(c), r, 1)])
+    scene = plane_scene(DARK, ALBEDO, extra_materials=[glow(Le)], spheres=[(tuple(c), r, 1)])
     d = np.linalg.norm(c)
     expected = ALBEDO * Le * (r / d) ** 2 * (c[1] / d)
-    out = [
-        stats.against_value(
-            f"emissive sphere, physical, {w}", along(scene, "physical", 30 + i, **s), expected
-        )
-        for i, (w, s) in enumerate(strategies("physical").items())
-    ]
+    out = physical_strategies("emissive sphere", scene, 30, expected)
     out.append(
         stats.against_value(
             "emissive sphere, cs184, -H", along(scene, "cs184", 34, direct_hemisphere_sample=True), expected
@@ -210,12 +207,9 @@ def emissive_sphere():
 @check("emissive mesh", "both", "closed form: a Le F (a rectangle's form factor); CS184 never samples it")
 def emissive_mesh():
     Le, h = 3.0, 1.2
-    scene = plane_scene(DARK, ALBEDO, [(horizontal_quad((0, h, 0), 0.3, 0.4), 1)], [_glow(Le)])
+    scene = plane_scene(DARK, ALBEDO, [(horizontal_quad((0, h, 0), 0.3, 0.4), 1)], [glow(Le)])
     expected = ALBEDO * Le * 4 * rectangle_form_factor(0.3, 0.4, h)
-    out = [
-        stats.against_value(f"emissive mesh, physical, {w}", along(scene, "physical", 40 + i, **s), expected)
-        for i, (w, s) in enumerate(strategies("physical").items())
-    ]
+    out = physical_strategies("emissive mesh", scene, 40, expected)
     out.append(
         stats.against_value(
             "emissive mesh, cs184, -H", along(scene, "cs184", 44, direct_hemisphere_sample=True), expected
@@ -241,15 +235,9 @@ def _with_env(scene, image: np.ndarray):
 def environment_map():
     from scipy import integrate
 
-    out = []
     E = 0.7
     const = _with_env(plane_scene(DARK, ALBEDO), np.full((16, 32, 3), E))
-    for i, (w, s) in enumerate(strategies("physical").items()):
-        out.append(
-            stats.against_value(
-                f"constant sky, physical, {w}", along(const, "physical", 50 + i, **s), ALBEDO * E
-            )
-        )
+    out = physical_strategies("constant sky", const, 50, ALBEDO * E)
     out.append(
         stats.against_value("constant sky, cs184, light sampling", along(const, "cs184", 54), ALBEDO * E)
     )

@@ -10,23 +10,18 @@ import math
 import numpy as np
 
 from .. import bsdfs, stats
-from ..scene.model import BSDFKind, Light, LightKind, Material, MaterialTable
+from ..scene.model import BSDFKind, Material, MaterialTable
 from .registry import check, exact
-from .scenes import build, horizontal_quad, samples_along
+from .scenes import DARK, build, glow, horizontal_quad, samples_along
 
-DARK = Light(LightKind.POINT, np.zeros(3, np.float32), "dark")
 ORIGIN = np.array([0.0, 1.0, 1.0])
 VIEW = -ORIGIN / np.linalg.norm(ORIGIN)  # 45 degrees onto the surface at the origin
-
-
-def _glow(Le: float) -> Material:
-    return Material("glow", BSDFKind.EMISSION, reflectance=(0, 0, 0), emission=(Le,) * 3)
 
 
 @check("mirror", "both", "closed form: R Le (an emitter seen in a mirror; exact without Russian roulette)")
 def mirror():
     R, Le = 0.8, 3.0
-    mats = [Material("mirror", BSDFKind.MIRROR, reflectance=(R,) * 3), _glow(Le)]
+    mats = [Material("mirror", BSDFKind.MIRROR, reflectance=(R,) * 3), glow(Le)]
     scene = build(
         [(horizontal_quad((0, 0, 0), 20, 20), 0), (horizontal_quad((0, 2, 0), 20, 20), 1)], mats, [DARK]
     )
@@ -67,7 +62,7 @@ def glass_slab():
     cos_i = 1 / math.sqrt(2)
     out = []
     for kind in (BSDFKind.GLASS, BSDFKind.REFRACTION):
-        mats = [Material("glass", kind, reflectance=(1,) * 3, transmittance=(T,) * 3, ior=ior), _glow(Le)]
+        mats = [Material("glass", kind, reflectance=(1,) * 3, transmittance=(T,) * 3, ior=ior), glow(Le)]
         # the glass surface at y = 0 (normal up: air above); an emitter inside, below it; nothing above
         scene = build(
             [(horizontal_quad((0, 0, 0), 20, 20), 0), (horizontal_quad((0, -1, 0), 20, 20), 1)], mats, [DARK]

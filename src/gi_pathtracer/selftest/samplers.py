@@ -4,8 +4,6 @@ across purposes, bounces, light-sample indices, dimensions, neighbouring paths a
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .. import stats
@@ -13,17 +11,6 @@ from ..sampling import Purpose, Sampler, light_sample_index, stream_key
 from .registry import check
 
 N = 200_000
-
-
-def _p_to_result(name: str, pvalues: list[float], labels: list[str]) -> stats.Result:
-    """One check over several p-values (Sidak across them), shown as equivalent two-sided z."""
-    from scipy import stats as st
-
-    p = np.clip(np.asarray(pvalues), 1e-300, 1)
-    z = st.norm.isf(p / 2)
-    thr = stats.z_threshold(stats.FAMILY_ALPHA, len(p))
-    fam = float(-math.expm1(len(p) * math.log1p(-min(float(p.min()), 1 - 1e-16))))
-    return stats.Result(name, z, thr, fam, math.inf, len(p), {"labels": labels, "p": p})
 
 
 def _chi2_uniform(u: np.ndarray, bins: int = 64) -> float:
@@ -55,7 +42,7 @@ def sampler_uniformity():
             for d in range(3):
                 p.append(_chi2_uniform(u[:, d]))
                 labels.append(f"{purpose.name} bounce {bounce} dim {d}")
-    return [_p_to_result("uniformity of every purpose, bounce and dimension", p, labels)]
+    return [stats.from_p_values("uniformity of every purpose, bounce and dimension", p, labels)]
 
 
 @check(
@@ -100,7 +87,9 @@ def sampler_independence():
         p += [_chi2_joint(a, b), _corr_p(a, b)]
         labels += [f"{name} (joint chi-square)", f"{name} (correlation)"]
     out = [
-        _p_to_result("independence across purposes, bounces, indices, dimensions, paths and seeds", p, labels)
+        stats.from_p_values(
+            "independence across purposes, bounces, indices, dimensions, paths and seeds", p, labels
+        )
     ]
     from .registry import exact
 

@@ -12,6 +12,16 @@ from ..modes import get_mode
 from ..scene.model import BSDFKind, CameraInfo, Light, LightKind, Material, MaterialTable, Scene
 from ..scene.normals import cs184_vertex_normals
 
+#: A light that emits nothing: CS184's -H draws (lights x l) samples, so a scene lit only by
+#: emitting geometry needs one to be seen by -H at all.
+DARK = Light(LightKind.POINT, np.zeros(3, np.float32), "dark")
+
+
+def glow(Le: float) -> Material:
+    """CS184's emission BSDF radiating Le on both faces."""
+    return Material("glow", BSDFKind.EMISSION, reflectance=(0, 0, 0), emission=(Le,) * 3)
+
+
 #: Corner order of a horizontal quad that CS184's boundary normal rule turns to +Y.
 _UP_QUAD = np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], np.float64)
 
