@@ -172,7 +172,11 @@ def _mutated_checkpoint(good: str, name: str, how: str) -> bytes:
 
 
 def run(kind: str, examples: int) -> dict:
-    folder = tempfile.mkdtemp(prefix=f"fuzz-{kind}-")
+    with tempfile.TemporaryDirectory(prefix=f"fuzz-{kind}-") as folder:  # removed afterwards
+        return _run_in(kind, examples, folder)
+
+
+def _run_in(kind: str, examples: int, folder: str) -> dict:
     good = good_file(kind, folder)
     data = open(good, "rb").read()
     out = Outcome(kind, folder, good)
