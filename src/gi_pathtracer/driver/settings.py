@@ -54,7 +54,7 @@ class RenderSettings:
     resolution: tuple[int, int] = (800, 600)  # -r W H
     seed: int = 0
     threads: int = 0  # 0 = all cores
-    integrator: str = "wavefront"  # or "recursive"
+    integrator: str | type = "wavefront"  # "recursive", or an integrator class (e.g. a subclass)
     camera: str | Camera = "cs184"  # CS184 framing, "file" (literal COLLADA camera) or a Camera
     camera_settings: str | None = None  # -c file
     lens_radius: float = 0.0  # -b
@@ -85,8 +85,7 @@ class RenderSettings:
                 "--mis needs --physical and light sampling (not -H): in cs184 mode the lamp that rays "
                 "hit is not the light that is sampled"
             )
-        if self.integrator not in INTEGRATORS:
-            raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {self.integrator!r}")
+        integrator_class(self.integrator)
         self._validate_camera(w, h)
         b, tol = self.adaptive
         need_int("adaptive batch (-a)", b, 1)
@@ -144,8 +143,23 @@ class RenderSettings:
             v = getattr(self, k)
             if k == "envmap" and v is not None and not isinstance(v, str):
                 v = v.name
+            if k == "integrator" and isinstance(v, type):
+                v = f"{v.__module__}.{v.__qualname__}"
             out[k] = list(v) if isinstance(v, tuple) else v
         return out
+
+
+def integrator_class(integrator: str | type) -> type:
+    """The integrator class a setting names: a key of `INTEGRATORS` or a subclass of one of
+    them (how `gi_pathtracer.check.mistakes` renders its variants)."""
+    if isinstance(integrator, type) and issubclass(integrator, tuple(INTEGRATORS.values())):
+        return integrator
+    if isinstance(integrator, str) and integrator in INTEGRATORS:
+        return INTEGRATORS[integrator]
+    raise ValueError(
+        f"integrator must be one of {', '.join(INTEGRATORS)} or a subclass of their classes, "
+        f"got {integrator!r}"
+    )
 
 
 def need_int(name: str, v, lo: int, hi: int | None = None) -> None:

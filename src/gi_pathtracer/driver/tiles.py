@@ -22,13 +22,13 @@ import numpy as np
 
 from ..camera import Camera
 from ..film import AOV_CHANNELS, Film
-from ..integrators import INTEGRATORS, Context, make_context
+from ..integrators import Context, make_context
 from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
 from ..sampling import Purpose, illum, path_ids, stream_key
 from ..scene.model import Light, LightKind, Scene
 from .aovs import first_hit_aovs
-from .settings import RenderSettings
+from .settings import RenderSettings, integrator_class
 
 TILE = 32  # the smallest tile side
 MAX_TILE = 256
@@ -169,7 +169,7 @@ class TileRenderer:
             znear=self.camera.znear,
             zfar=self.camera.zfar,
         )
-        self.integrator = INTEGRATORS[s.integrator](self.ctx)
+        self.integrator = integrator_class(s.integrator)(self.ctx)
         self.pass_size, self.tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
         self.batch = s.batch or auto_batch(self.ctx)
         w, h = s.resolution

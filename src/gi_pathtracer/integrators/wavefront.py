@@ -83,11 +83,16 @@ class WavefrontIntegrator:
             np.ones((live.size, 3), np.float32),
             depth=m,
         )
-        if ctx.accumulate_bounces or m == 0:
+        self.est_radiance_global_illumination(state, L)
+        return np.ascontiguousarray(L.T)
+
+    def est_radiance_global_illumination(self, state: PathState, L: np.ndarray) -> None:
+        """Adds the light of the camera rays' hits `state` to `L` (3, N): their emission
+        (zero bounces) and then, vertex by vertex, `at_least_one_bounce_radiance`."""
+        if self.ctx.accumulate_bounces or self.max_ray_depth == 0:
             add_rows(L, state.index, self.zero_bounce_radiance(state.isect, state.d))
         while state.depth > 0 and len(state):
             state = self.at_least_one_bounce_radiance(state, L)
-        return np.ascontiguousarray(L.T)
 
     def at_least_one_bounce_radiance(self, state: PathState, L: np.ndarray) -> PathState:
         """One vertex of every live path: adds the light found there (times each path's
@@ -119,7 +124,9 @@ class WavefrontIntegrator:
         w_in, pdf, f = bsdfs.sample_f(mats, sp.isect.material, sp.wo, u, exact=ctx.mode.physical)
         cos_theta = np.abs(w_in[:, 2])
         ok = (pdf > 0) & (channel_sum(f) > 0)  # f >= 0
-        weight = scale(f, np.where(ok, cos_theta / np.where(ok, pdf, 1), 0).astype(np.float32))
+        weight = scale(
+            f, np.where(ok, self.bsdf_sample_weight(cos_theta, np.where(ok, pdf, 1)), 0).astype(np.float32)
+        )
 
         # -- Russian roulette, with the forced first bounce of the camera ray's hit (spec 5.5)
         forced = ctx.forced_first_bounce and self.max_ray_depth > 1 and state.depth == self.max_ray_depth
@@ -138,11 +145,13 @@ class WavefrontIntegrator:
         if keep.size == 0:
             return state.take(keep)
         wi = sp.frame.take(keep).to_world(take(w_in, keep))
-        throughput = scale(take(state.throughput, keep) * take(weight, keep), 1 / p_continue[keep])
+        throughput = scale(
+            take(state.throughput, keep) * take(weight, keep), self.roulette_weight(p_continue[keep])
+        )
         p_prev, bsdf_pdf = take(sp.isect.p, keep), pdf[keep]
         origin = ctx.accel.spawn(p_prev, take(sp.ng, keep), wi)
         index, path_id, is_delta = state.index[keep], state.path_id[keep], is_delta[keep]
-        next_isect = ctx.accel.intersect(origin, wi)
+        next_isect = self.trace_bounce(origin, wi, sp, keep)
 
         # -- light the BSDF sample found (the recursion adds these to L_next at this vertex)
         if count_here and ctx.mis and not np.all(is_delta):
@@ -228,7 +237,7 @@ class WavefrontIntegrator:
             Le[h] = zero_bounce_radiance(ctx, light_hit.take(h), wi[h])
         if np.any(~h):
             Le[~h] = ctx.lights.escaped(wi[~h])
-        weighted = Le * (w_in[:, 2] / (num_samples * UNIFORM_HEMISPHERE_PDF))[:, None]
+        weighted = Le * self.hemisphere_sample_weight(w_in[:, 2], num_samples)[:, None]
         return self._apply_f(sp, wi, weighted, num_samples)
 
     def estimate_direct_lighting_importance(self, sp: ShadingPoint) -> np.ndarray:
@@ -257,7 +266,10 @@ class WavefrontIntegrator:
             if not np.any(valid):
                 continue
             weighted = scale(
-                Li, np.where(valid, cos_theta / (n * np.where(valid, pdf, 1)), 0).astype(np.float32)
+                Li,
+                np.where(valid, self.light_sample_weight(cos_theta, np.where(valid, pdf, 1), n), 0).astype(
+                    np.float32
+                ),
             )
             if ctx.mis and not ctx.lights.lights[i].is_delta:  # BSDF sampling could find it too
                 bsdf_pdf = bsdfs.pdf(ctx.scene.materials, *per_sample(sp, wi, n))
@@ -266,8 +278,7 @@ class WavefrontIntegrator:
                 )
             idx = np.nonzero(valid)[0]
             point = idx // n  # sample idx belongs to point idx // n
-            o, dd, t_max = shadow_ray(
-                ctx,
+            o, dd, t_max = self.shadow_ray(
                 np.take(p, idx, axis=0),
                 np.take(sp.ng, point, axis=0),
                 np.take(wi, idx, axis=0),
@@ -290,6 +301,34 @@ class WavefrontIntegrator:
             weighted[idx[blocked[start : start + idx.size]]] = 0
             L_out += self._apply_f(sp, wi, weighted, n)
         return L_out
+
+    # -- the factors of each estimate, one method each: they are the terms of the estimator's
+    # formulas, and `gi_pathtracer.check.mistakes` overrides them to model common slips
+    def light_sample_weight(self, cos_theta: np.ndarray, pdf: np.ndarray, n: int) -> np.ndarray:
+        """Weight of one of the n light samples of a point: ``cos(theta) / (n pdf)`` (times Li and f)."""
+        return cos_theta / (n * pdf)
+
+    def hemisphere_sample_weight(self, cos_theta: np.ndarray, n: int) -> np.ndarray:
+        """Weight of one of n uniform hemisphere samples: ``cos(theta) / (n / (2 pi))``."""
+        return cos_theta / (n * UNIFORM_HEMISPHERE_PDF)
+
+    def bsdf_sample_weight(self, cos_theta: np.ndarray, pdf: np.ndarray) -> np.ndarray:
+        """Weight of the BSDF-sampled direction: ``|cos(theta)| / pdf`` (times f)."""
+        return cos_theta / pdf
+
+    def roulette_weight(self, p_continue: np.ndarray) -> np.ndarray:
+        """What a path that survived Russian roulette is multiplied by: ``1 / p_continue``."""
+        return 1 / p_continue
+
+    def shadow_ray(self, p: np.ndarray, ng: np.ndarray, wi: np.ndarray, dist: np.ndarray):
+        """Shadow rays toward light samples (`common.shadow_ray`): pushed off the surface and
+        stopped short of the light."""
+        return shadow_ray(self.ctx, p, ng, wi, dist)
+
+    def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
+        """The next hits of the bounce rays leaving the points `keep` of `sp`: a new ray, from
+        the pushed-off origin with ``max_t`` infinite (spec 5.5, step 6)."""
+        return self.ctx.accel.intersect(origin, wi)
 
     def _apply_f(self, sp: ShadingPoint, wi: np.ndarray, weighted: np.ndarray, n: int) -> np.ndarray:
         """Sum over each point's n contiguous samples of ``f(wo, wi) x weighted``.
