@@ -1,0 +1,227 @@
+"""`gi-check`: is a student's render right, where is it wrong, and which common mistake is it?
+
+``check(image, scene, **settings)`` renders a reference with the student's settings (cached),
+compares the two images block by block and region by region (`compare`), and when they differ
+ranks the catalogue of common mistakes (`mistakes`, `fit`) against the difference.
+
+The modules: `compare` (the statistics), `mistakes` (the catalogue of variant estimators),
+`fit` (the ranking), `reference` (reference, catalogue, cache), `report` (PNG and JSON), `cli`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+import time
+import types
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..driver.settings import RenderSettings
+from ..errors import SceneError
+from ..scene.model import Scene
+from .compare import Comparison, account, code_radiance, compare
+from .fit import Fit, best, rank
+from .mistakes import CATALOGUE, Mistake
+from .reference import REFERENCE_SEED, Reference, add_catalogue, build
+
+__all__ = ["CATALOGUE", "CheckResult", "Mistake", "check", "read_student_image"]
+
+
+@dataclass
+class CheckResult:
+    """The outcome of `check`."""
+
+    verdict: str  # "match" or "differs"
+    comparison: Comparison
+    ranking: list[Fit]  # every applicable mistake, best fit first (empty when the image matches)
+    mistake: Fit | None  # the best fit, when it fits
+    student: np.ndarray = field(repr=False)  # (H, W, 3) radiance (PNG codes decoded)
+    reference: Reference = field(repr=False)
+    code_space: bool = False  # the student's image was an 8-bit CS184 PNG
+    settings: RenderSettings | None = field(repr=False, default=None)
+    seconds: float = 0.0
+
+    @property
+    def matches(self) -> bool:
+        return self.verdict == "match"
+
+    @property
+    def zmap(self) -> np.ndarray:
+        """(rows, cols) signed z of each block (student brighter > 0)."""
+        return self.comparison.zmap
+
+    def summary(self) -> str:
+        """The verdict and a short per-region account (and the mistake it looks like)."""
+        text = f"{self.verdict}: {account(self.comparison)}"
+        if self.verdict == "differs":
+            if self.mistake is not None:
+                f = self.mistake
+                text += (
+                    f"\n  looks like '{f.mistake.name}': {f.mistake.description} "
+                    f"(explains {min(f.explained, 1):.0%} of the difference, amplitude {f.amplitude:.2f})"
+                )
+            else:
+                close = self.ranking[0] if self.ranking and self.ranking[0].visible else None
+                text += "\n  no catalogued mistake fits" + (
+                    f" (closest: '{close.mistake.name}', explains {max(close.explained, 0):.0%})"
+                    if close
+                    else ""
+                )
+        return text
+
+    def as_dict(self) -> dict:
+        c = self.comparison
+        return {
+            "verdict": self.verdict,
+            "z_max": _finite(c.z_max),
+            "z_threshold": round(c.z_threshold, 3),
+            "comparisons": c.n_tests,
+            "family_p": c.family_p,
+            "block_size": c.block,
+            "blocks": list(c.shape),
+            "input": "cs184-png" if self.code_space else "linear",
+            "regions": [
+                {
+                    "name": r.name,
+                    "description": r.description,
+                    "pixels": r.test.n,
+                    "relative": _finite(r.relative),
+                    "relative_se": _finite(r.relative_se),
+                    "z": _finite(r.test.z),
+                    "differs": bool(r.test.p < c.threshold_p),
+                }
+                for r in c.regions
+            ],
+            "mistake": (
+                {**self.mistake.as_dict(), "fit": round(self.mistake.explained, 4)} if self.mistake else None
+            ),
+            "ranking": [f.as_dict() for f in self.ranking],
+            "reference_seconds": round(self.reference.seconds, 2),
+            "reference_cached": self.reference.cached,
+            "seconds": round(self.seconds, 2),
+        }
+
+
+def _finite(x: float):
+    return None if x is None or not np.isfinite(x) else round(float(x), 4)
+
+
+def read_student_image(image, width: int, height: int) -> tuple[np.ndarray, bool]:
+    """(radiance (H, W, 3) float64, is_cs184_png) from a path or an array.
+
+    Paths: a CS184 8-bit PNG (its codes decoded by `compare.code_radiance`) or a linear
+    EXR/HDR. Arrays: uint8 means PNG codes, floats mean radiance.
+    """
+    if isinstance(image, (str, os.PathLike)):
+        from ..images import read_render
+
+        px, is_8bit = read_render(image, width, height)
+    else:
+        arr = np.asarray(image)
+        if arr.ndim == 2:
+            arr = np.repeat(arr[..., None], 3, axis=2)
+        if arr.ndim != 3 or arr.shape[2] not in (3, 4):
+            raise SceneError(f"the image array has shape {arr.shape}; expected (H, W, 3)")
+        if arr.shape[:2] != (height, width):
+            raise SceneError(
+                f"the image is {arr.shape[1]}x{arr.shape[0]}, but the render is {width}x{height}"
+            )
+        is_8bit = arr.dtype == np.uint8
+        px = arr[..., :3].astype(np.float64)
+        if not is_8bit and (not np.all(np.isfinite(px)) or np.any(px < 0)):
+            raise SceneError("the image has NaN, infinite or negative pixels")
+    if is_8bit:
+        return code_radiance(px), True
+    return np.asarray(px, np.float64), False
+
+
+def check_settings(settings: RenderSettings | None = None, **kwargs) -> RenderSettings:
+    """The reference's settings: the student's (CS184's defaults for the rest), in cs184 mode
+    unless asked, with the course's own roulette rule (least noise; any rule has the same
+    expectation) and our reference seed unless one is given."""
+    base = {f.name: getattr(settings, f.name) for f in dataclasses.fields(RenderSettings)} if settings else {}
+    defaults = {} if settings else {"mode": "cs184", "rr": "cs184", "seed": REFERENCE_SEED}
+    merged = {**defaults, **base, **kwargs}
+    return RenderSettings(**merged).validate()
+
+
+def check(
+    image,
+    scene: Scene | str | os.PathLike,
+    settings: RenderSettings | None = None,
+    *,
+    progress=None,
+    use_cache: bool = True,
+    **kwargs,
+) -> CheckResult:
+    """Check a student's render against the reference for the same settings.
+
+    Parameters
+    ----------
+    image : path or ndarray
+        The student's output: CS184's 8-bit PNG (or an ``uint8`` array of its codes), or a
+        linear EXR/HDR (or a float array of radiance), (H, W, 3) top row first; with ``region``
+        just that cell.
+    scene : Scene or path
+        The scene the student rendered.
+    settings : RenderSettings, optional
+        The student's settings; keyword arguments (`RenderSettings` fields: ``spp``,
+        ``light_samples``, ``max_depth``, ``accumulate``, ``hemisphere``, ``resolution``,
+        ``adaptive``, ``region``, ``envmap``, ``camera_settings``, ``lens_radius``,
+        ``focal_distance``, ``mode``, ``seed``, ``threads`` ...) override its fields. Omitted ones
+        take CS184's defaults (adaptive sampling on, as in the course).
+    progress : callable(what), optional
+        Called before each render of the reference and the catalogue, with what it renders.
+    use_cache : bool
+        Reuse (and store) the reference in the user's cache directory.
+
+    Returns
+    -------
+    CheckResult
+        ``verdict`` ("match" / "differs"), the comparison (`zmap`, regions), the catalogue's
+        ranking and the mistake that fits, if any.
+    """
+    start = time.monotonic()
+    s = check_settings(settings, **kwargs)
+    if not isinstance(scene, Scene):
+        from ..scene import load_scene
+
+        scene = load_scene(scene)
+    w, h = s.region[2:] if s.region else s.resolution
+    student, code_space = read_student_image(image, w, h)
+    ref = build(scene, s, progress=progress, use_cache=use_cache)
+    comparison = compare(student, ref.image, ref.direct, code_space)
+    ranking: list[Fit] = []
+    mistake = None
+    if comparison.differs:
+        add_catalogue(ref, scene, s, progress=progress)
+        kind = "clipped" if code_space else "linear"
+        catalogue = {m.name: (m, *ref.deltas[m.name][kind]) for m in CATALOGUE if m.name in ref.deltas}
+        ranking = rank(comparison, catalogue)
+        mistake = best(ranking)
+    return CheckResult(
+        "differs" if comparison.differs else "match",
+        comparison,
+        ranking,
+        mistake,
+        student,
+        ref,
+        code_space,
+        s,
+        time.monotonic() - start,
+    )
+
+
+class _CallableModule(types.ModuleType):
+    """``gp.check(image, scene, ...)`` calls `check`: the package and the function share the
+    name (importing the package makes ``gi_pathtracer.check`` the module, so the module is made
+    callable rather than shadowed)."""
+
+    def __call__(self, *args, **kwargs) -> CheckResult:
+        return check(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

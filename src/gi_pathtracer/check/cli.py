@@ -1,0 +1,174 @@
+"""`gi-check IMAGE [pathtracer options] SCENE`: is a student's render right?
+
+The options are the flags the student gave CS184's ``pathtracer`` (``-s -l -m -o -H -a -r -t -e
+-b -d -c -p``, and ``-f``, which is ignored), with CS184's defaults for those omitted. Exit 0: the
+image has the reference's expectation; 1: it differs; 2: bad input (one line on stderr, no
+traceback, no output file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+from .. import __version__
+from ..cli import _float, _install_signal_handlers, _int
+
+EPILOG = """\
+examples:
+  gi-check spheres.png -t 8 -s 64 -l 16 -m 5 -r 480 360 CBspheres_lambertian.dae
+  gi-check bunny.exr -s 2048 -a 64 0.05 -l 1 -m 5 -r 480 360 --report check.png CBbunny.dae
+
+Exit status: 0 consistent with the reference, 1 differs, 2 bad input.
+The reference is rendered with the same settings (cs184 mode unless --physical) and cached in
+$XDG_CACHE_HOME/gi_pathtracer/check (~/.cache/...), so a second check of the same scene and
+settings takes seconds.
+"""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:
+        sys.stderr.write(f"gi-check: error: {message} (see gi-check --help)\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="gi-check",
+        description="Check a CS184 pathtracer render against a reference with the same settings.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    a = p.add_argument
+    a("image", help="the student's render: CS184's 8-bit PNG or a linear EXR/HDR")
+    a("scene", help="the scene file the student rendered (.dae)")
+    a("-s", type=_int("-s", 1), default=1, dest="spp", help="camera rays per pixel [1]")
+    a("-l", type=_int("-l", 1), default=1, dest="light_samples", help="samples per area light [1]")
+    a("-t", type=_int("-t", 0), default=0, dest="threads", help="threads for the reference [all cores]")
+    a("-m", type=_int("-m", 0), default=1, dest="max_depth", help="max ray depth [1]")
+    a(
+        "-o",
+        type=int,
+        default=1,
+        dest="accumulate",
+        metavar="N",
+        help="N > 0 sum bounces, 0 only bounce m [1]",
+    )
+    a("-e", dest="envmap", metavar="EXR", help="environment map")
+    a("-b", type=_float("-b", 0.0), default=0.0, dest="lens_radius", help="lens radius [0]")
+    a(
+        "-d",
+        type=_float("-d", 0.0, strict=True),
+        default=4.7,
+        dest="focal_distance",
+        help="focal distance [4.7]",
+    )
+    a("-f", dest="output", metavar="FILE", help="the student's -f (ignored: IMAGE is what is checked)")
+    a("-r", nargs=2, type=_int("-r", 1), default=[800, 600], metavar=("W", "H"), dest="resolution")
+    a("-p", nargs=4, type=_int("-p", 0), metavar=("X", "Y", "DX", "DY"), dest="region", help="cell")
+    a("-c", dest="camera_settings", metavar="FILE", help="camera settings file")
+    a("-a", nargs=2, default=["32", "0.05"], metavar=("BATCH", "TOL"), dest="adaptive", help="[32 0.05]")
+    a("-H", action="store_true", dest="hemisphere", help="uniform hemisphere sampling for direct light")
+    a("--physical", action="store_true", help="check against physical mode instead of cs184")
+    a("--seed", type=_int("--seed", 0), default=None, help="the reference's seed [a fixed one]")
+    a("--report", metavar="PNG", help="write student | reference | z-map of blocks here")
+    a("--json", metavar="FILE", help="write the verdict, regions and mistake ranking as JSON")
+    a("--no-cache", action="store_true", help="render the reference afresh and do not store it")
+    a("-q", "--quiet", action="store_true", help="only the verdict line")
+    a("--version", action="version", version=f"gi-check (gi_pathtracer) {__version__}")
+    return p
+
+
+def _fail(msg: str) -> int:
+    sys.stderr.write(f"gi-check: error: {msg}\n")
+    return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of `gi-check` and `python -m gi_pathtracer.check`; returns the exit status."""
+    stop, _ = _install_signal_handlers()
+    args = build_parser().parse_args(argv)
+    from ..errors import SceneError, SceneWarning
+    from ..scene import load_scene
+    from . import check, check_settings
+    from .report import write_json, write_report
+
+    try:
+        try:
+            adaptive = (int(args.adaptive[0]), float(args.adaptive[1]))
+        except ValueError:
+            return _fail(f"-a needs an integer batch and a number tolerance, got '{' '.join(args.adaptive)}'")
+        for path, what in ((args.report, "--report"), (args.json, "--json")):
+            if path:
+                folder = os.path.dirname(os.path.abspath(path))
+                if not os.path.isdir(folder):
+                    return _fail(f"{what} {path}: folder '{folder}' does not exist")
+        if args.envmap and not os.path.exists(args.envmap):
+            return _fail(f"{args.envmap}: no such environment map")
+        if args.camera_settings and not os.path.exists(args.camera_settings):
+            return _fail(f"{args.camera_settings}: no such camera settings file")
+        extra = {} if args.seed is None else {"seed": args.seed}
+        settings = check_settings(
+            spp=args.spp,
+            light_samples=args.light_samples,
+            max_depth=args.max_depth,
+            accumulate=args.accumulate > 0,
+            hemisphere=args.hemisphere,
+            mode="physical" if args.physical else "cs184",
+            resolution=tuple(args.resolution),
+            threads=args.threads,
+            camera_settings=args.camera_settings,
+            lens_radius=args.lens_radius,
+            focal_distance=args.focal_distance,
+            region=tuple(args.region) if args.region else None,
+            adaptive=adaptive,
+            envmap=args.envmap,
+            **extra,
+        )
+        w, h = settings.region[2:] if settings.region else settings.resolution
+        from . import read_student_image
+
+        read_student_image(args.image, w, h)  # a bad image fails before anything is rendered
+        import warnings
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", SceneWarning)
+            scene = load_scene(args.scene)
+        for warn in caught:
+            if issubclass(warn.category, SceneWarning) and not args.quiet:
+                sys.stderr.write(f"gi-check: warning: {warn.message}\n")
+        start = time.monotonic()
+
+        def progress(what: str) -> None:
+            if stop.is_set():
+                raise KeyboardInterrupt
+            if not args.quiet:
+                sys.stderr.write(f"gi-check: rendering {what} ({time.monotonic() - start:.0f} s)\n")
+
+        result = check(args.image, scene, settings, progress=progress, use_cache=not args.no_cache)
+        if args.json:
+            write_json(result, args.json)
+        if args.report:
+            write_report(result, args.report)
+    except KeyboardInterrupt:
+        sys.stderr.write("gi-check: interrupted; nothing written\n")
+        return 130
+    except (SceneError, ValueError) as e:
+        return _fail(str(e))
+    lines = result.summary().splitlines()
+    print(f"gi-check: {lines[0]}")
+    if not args.quiet:
+        for line in lines[1:]:
+            print(line)
+        ref = result.reference
+        src = "cached" if ref.cached else f"rendered in {ref.seconds:.0f} s"
+        print(
+            f"  ({result.comparison.n_tests} comparisons; reference {src}; check took {result.seconds:.1f} s)"
+        )
+    return 0 if result.matches else 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,269 @@
+"""A catalogue of common mistakes in CS184's Parts 3-5, each a small variant of the estimator.
+
+Every entry is a subclass of `WavefrontIntegrator` that overrides one term of the estimator
+(a sample weight, a ray's bounds, one step of `at_least_one_bounce_radiance`) the way a
+student's slip changes it; the reference integrators know nothing of them. Each changes the
+*expected* image (a slip that only changes noise, such as another roulette constant, is not a
+mistake). `gi-check` renders the variants that apply to the student's settings and ranks them
+against a differing image; the tests render them as "student" images.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..accel import Hits
+from ..driver.settings import RenderSettings
+from ..integrators.common import Context, ShadingPoint
+from ..integrators.wavefront import PathState, WavefrontIntegrator
+from ..sampling import UNIFORM_HEMISPHERE_PDF
+
+#: The continuation probability the roulette mistake is rendered with (the handout suggests 0.6-0.7).
+STUDENT_RR = 0.65
+
+
+# -- Part 3: direct lighting --------------------------------------------------------------------
+class NoCosineDirect(WavefrontIntegrator):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return np.ones_like(cos_theta) / (n * pdf)
+
+    def hemisphere_sample_weight(self, cos_theta, n):
+        return np.ones_like(cos_theta) / (n * UNIFORM_HEMISPHERE_PDF)
+
+
+class NoLightPdf(WavefrontIntegrator):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return cos_theta / n
+
+
+class LightSamplesNotAveraged(WavefrontIntegrator):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return cos_theta / pdf
+
+
+class DividedByLightCount(WavefrontIntegrator):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return cos_theta / (n * pdf * len(self.ctx.lights))
+
+
+class HemispherePdfWrong(WavefrontIntegrator):
+    def hemisphere_sample_weight(self, cos_theta, n):
+        return cos_theta / (n / np.pi)  # the cosine-weighted normaliser 1/pi, not 1/(2 pi)
+
+
+class ShadowRayNoOffset(WavefrontIntegrator):
+    def shadow_ray(self, p, ng, wi, dist):
+        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
+        finite = np.isfinite(dist)
+        d = np.where(finite[:, None], d + (o - p), d).astype(np.float32)  # from p itself, min_t 0
+        return p.astype(np.float32), d, t_max
+
+
+class ShadowRayNotShortened(WavefrontIntegrator):
+    def shadow_ray(self, p, ng, wi, dist):
+        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
+        return o, d, np.where(np.isfinite(dist), np.float32(1), t_max).astype(np.float32)  # max_t = dist
+
+
+class NoZeroBounce(WavefrontIntegrator):
+    def est_radiance_global_illumination(self, state: PathState, L: np.ndarray) -> None:
+        while state.depth > 0 and len(state):  # zero_bounce_radiance left out
+            state = self.at_least_one_bounce_radiance(state, L)
+
+
+# -- Part 4: global illumination ----------------------------------------------------------------
+class BsdfUniformPdf(WavefrontIntegrator):
+    def bsdf_sample_weight(self, cos_theta, pdf):
+        return cos_theta / np.float32(UNIFORM_HEMISPHERE_PDF)
+
+
+class NoBsdfPdf(WavefrontIntegrator):
+    def bsdf_sample_weight(self, cos_theta, pdf):
+        return cos_theta
+
+
+class RouletteNotDivided(WavefrontIntegrator):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(dataclasses.replace(ctx, rr=STUDENT_RR))
+
+    def roulette_weight(self, p_continue):
+        return np.ones_like(p_continue)
+
+
+class EmissionEveryBounce(WavefrontIntegrator):
+    def at_least_one_bounce_radiance(self, state: PathState, L: np.ndarray) -> PathState:
+        if state.depth < self.max_ray_depth:  # a bounce ray's hit: its emission added again
+            _add(L, state.index, state.throughput * self.zero_bounce_radiance(state.isect, state.d))
+        return super().at_least_one_bounce_radiance(state, L)
+
+
+class DirectOnly(WavefrontIntegrator):
+    def at_least_one_bounce_radiance(self, state: PathState, L: np.ndarray) -> PathState:
+        following = super().at_least_one_bounce_radiance(state, L)
+        return following.take(np.zeros(0, np.int64))  # no recursion: one_bounce_radiance only
+
+
+class OneBounceShort(WavefrontIntegrator):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(ctx)
+        self.max_ray_depth = ctx.max_ray_depth - 1  # stops at depth 1 instead of 0
+
+
+class OneBounceExtra(WavefrontIntegrator):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(ctx)
+        self.max_ray_depth = ctx.max_ray_depth + 1
+
+
+class BounceMaxTStale(WavefrontIntegrator):
+    def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
+        # the ray object reused: max_t still the length of the segment that arrived here
+        return self.ctx.accel.intersect(origin, wi, 0.0, sp.isect.t[keep])
+
+
+# -- Part 5 and -o 0 -------------------------------------------------------------------------------
+class OnlyBounceAccumulates(WavefrontIntegrator):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(dataclasses.replace(ctx, accumulate_bounces=True))
+
+
+def _add(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:
+    for c in range(3):
+        L[c, idx] += x[:, c]
+
+
+@dataclass(frozen=True)
+class Mistake:
+    """One catalogued mistake: its name, what a student would recognise, its estimator, and
+    when it changes the expected image at all."""
+
+    name: str
+    description: str
+    integrator: type
+    applies: Callable[[RenderSettings, int], bool] = lambda s, n_lights: True
+    dims_emitters: bool = False  # the lamp seen by the camera goes dark (it does not saturate)
+
+
+def _light_sampling(s: RenderSettings, n: int) -> bool:
+    return not s.hemisphere
+
+
+def _accumulating(s: RenderSettings, n: int) -> bool:
+    return s.accumulate
+
+
+CATALOGUE: tuple[Mistake, ...] = (
+    Mistake(
+        "no-cosine-direct",
+        "the cosine term is missing in direct lighting (L * f / pdf instead of L * f * cos / pdf)",
+        NoCosineDirect,
+    ),
+    Mistake(
+        "no-light-pdf",
+        "direct lighting does not divide by the light sample's pdf",
+        NoLightPdf,
+        _light_sampling,
+    ),
+    Mistake(
+        "light-samples-not-averaged",
+        "direct lighting sums the -l light samples without dividing by their number",
+        LightSamplesNotAveraged,
+        lambda s, n: not s.hemisphere and s.light_samples > 1,
+    ),
+    Mistake(
+        "divided-by-light-count",
+        "direct lighting also divides each light's estimate by the number of lights",
+        DividedByLightCount,
+        lambda s, n: not s.hemisphere and n > 1,
+    ),
+    Mistake(
+        "hemisphere-pdf",
+        "-H: uniform hemisphere samples divided by 1/pi instead of the pdf 1/(2 pi)",
+        HemispherePdfWrong,
+        lambda s, n: s.hemisphere,
+    ),
+    Mistake(
+        "shadow-ray-no-offset",
+        "shadow rays start on the surface (min_t 0, no EPS_F offset): surfaces shadow themselves",
+        ShadowRayNoOffset,
+        _light_sampling,
+    ),
+    Mistake(
+        "shadow-ray-reaches-light",
+        "shadow rays are not stopped short of the light (max_t = distance, not distance - EPS_F)",
+        ShadowRayNotShortened,
+        _light_sampling,
+    ),
+    Mistake(
+        "no-zero-bounce",
+        "est_radiance_global_illumination leaves out zero_bounce_radiance: light sources look black",
+        NoZeroBounce,
+        lambda s, n: s.accumulate or s.max_depth == 0,
+        dims_emitters=True,
+    ),
+    Mistake(
+        "bsdf-uniform-pdf",
+        "the indirect bounce divides by the uniform pdf 1/(2 pi), not the pdf sample_f returned",
+        BsdfUniformPdf,
+        lambda s, n: s.max_depth >= 2,
+    ),
+    Mistake(
+        "no-bsdf-pdf",
+        "the indirect bounce does not divide by the BSDF sample's pdf",
+        NoBsdfPdf,
+        lambda s, n: s.max_depth >= 2,
+    ),
+    Mistake(
+        "roulette-not-divided",
+        f"Russian roulette does not divide by the continuation probability (rendered with p = {STUDENT_RR})",
+        RouletteNotDivided,
+        lambda s, n: s.max_depth >= 3,
+    ),
+    Mistake(
+        "emission-every-bounce",
+        "emission is added at every bounce, counting the light twice (it is already in direct light)",
+        EmissionEveryBounce,
+        lambda s, n: s.accumulate and s.max_depth >= 2,
+    ),
+    Mistake(
+        "direct-only",
+        "at_least_one_bounce_radiance returns only one_bounce_radiance: no indirect light",
+        DirectOnly,
+        lambda s, n: s.accumulate and s.max_depth >= 2,
+    ),
+    Mistake(
+        "one-bounce-short",
+        "the bounce count is one short (recursion stops at depth 1 instead of 0)",
+        OneBounceShort,
+        lambda s, n: s.max_depth >= 3,
+    ),
+    Mistake(
+        "one-bounce-extra",
+        "the bounce count is one too many (-m k traces k + 1 bounces)",
+        OneBounceExtra,
+        lambda s, n: s.max_depth >= 1,
+    ),
+    Mistake(
+        "bounce-max-t-stale",
+        "the bounce ray's max_t is left at the previous segment's length (far hits are missed)",
+        BounceMaxTStale,
+        lambda s, n: s.max_depth >= 2,
+    ),
+    Mistake(
+        "o0-accumulates",
+        "-o 0 returns the accumulated sum of bounces 0..m instead of only the m-th bounce",
+        OnlyBounceAccumulates,
+        lambda s, n: not s.accumulate and s.max_depth >= 1,
+    ),
+)
+
+BY_NAME = {m.name: m for m in CATALOGUE}
+
+
+def applicable(settings: RenderSettings, n_lights: int) -> list[Mistake]:
+    """The catalogued mistakes that change the expected image under `settings`."""
+    return [m for m in CATALOGUE if m.applies(settings, n_lights)]

@@ -1,0 +1,189 @@
+"""What a check compares against, rendered once per scene and settings and then cached.
+
+* the **reference**: the student's settings in cs184 mode (their -s, -l, -m, -o, -H, -a ...), a
+  full-resolution image whose per-pixel noise enters the residuals;
+* the **direct light** (light of exactly one bounce), only to name regions;
+* the **catalogue**: for each applicable mistake, the block means of its variant's image minus
+  the correct estimator's, both rendered with the same random numbers (so that what differs is
+  the mistake, not the noise) at `catalogue_spp` samples per pixel without adaptive stopping.
+
+The cache lives in ``$XDG_CACHE_HOME/gi_pathtracer/check`` (``~/.cache/...``), one ``.npz`` per
+key: the scene's content hash, every setting that changes the expectation, the files ``-e`` and
+``-c`` name (by content), and `CACHE_VERSION`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..driver.settings import RenderSettings
+from ..output import atomic_path
+from ..renderer import render
+from ..scene.model import Scene
+from .compare import CLIP, block_labels, block_size
+from .mistakes import applicable
+
+CACHE_VERSION = 1
+#: The seed of the references (any seed would do; a student's own seed is never ours).
+REFERENCE_SEED = 184_2023
+
+
+def cache_dir() -> str:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "gi_pathtracer", "check")
+
+
+def catalogue_spp(s: RenderSettings) -> int:
+    """Samples per pixel of the catalogue's renders: an eighth of the student's, 4 to 16."""
+    return int(min(16, max(4, s.spp // 8)))
+
+
+def _file_digest(path) -> str:
+    if not isinstance(path, str):
+        return repr(path)
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
+
+
+def cache_key(scene: Scene, s: RenderSettings) -> str:
+    fields = {k: v for k, v in s.resume_key().items() if k not in ("envmap",)}
+    fields["camera_settings"] = _file_digest(s.camera_settings) if s.camera_settings else None
+    fields["envmap"] = _file_digest(s.envmap) if s.envmap else None
+    fields["camera"] = s.camera if isinstance(s.camera, str) else repr(s.camera)
+    text = json.dumps({"v": CACHE_VERSION, "scene": scene.content_hash(), "settings": fields}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+@dataclass
+class Reference:
+    image: np.ndarray  # (H, W, 3) float32: the reference render (region only with -p)
+    direct: np.ndarray  # (H, W, 3) float32: light of exactly one bounce
+    deltas: dict  # mistake name -> {"clipped" | "linear": (delta_b, var_delta_b)}
+    seconds: float  # rendering time when it was made
+    cached: bool = False  # read from the cache
+    has_catalogue: bool = False
+    path: str | None = None  # its cache file (None: not cached)
+
+    def save(self) -> None:
+        if self.path is not None:
+            _save(self.path, self)
+
+
+def _settings_for(s: RenderSettings, **changes) -> RenderSettings:
+    return dataclasses.replace(s, checkpoint=None, aovs=(), **changes)
+
+
+def _delta_blocks(v: np.ndarray, c: np.ndarray, clip: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Block means of the variant-minus-correct luminance and the variance of those means."""
+    from .compare import luminance
+
+    if clip:
+        v, c = np.minimum(v, CLIP), np.minimum(c, CLIP)
+    d = luminance(v) - luminance(c)
+    h, w = d.shape
+    labels, shape = block_labels(w, h, block_size(w, h))
+    nb = shape[0] * shape[1]
+    n = np.bincount(labels.ravel(), minlength=nb).astype(np.float64)
+    s1 = np.bincount(labels.ravel(), d.ravel(), minlength=nb)
+    s2 = np.bincount(labels.ravel(), (d * d).ravel(), minlength=nb)
+    mean = s1 / n
+    var = np.maximum(s2 / n - mean * mean, 0) * n / np.maximum(n - 1, 1) / n
+    return mean, var
+
+
+def build(scene: Scene, s: RenderSettings, progress=None, use_cache: bool = True) -> Reference:
+    """The reference and direct image for `scene` under the student's settings `s` (validated
+    `RenderSettings`), from the cache when it has them. The catalogue comes later, and only
+    when needed (`add_catalogue`)."""
+    path = os.path.join(cache_dir(), cache_key(scene, s) + ".npz")
+    if use_cache and os.path.exists(path):
+        try:
+            return _load(path)
+        except (OSError, ValueError, KeyError):
+            pass  # a damaged cache entry is rebuilt
+    start = time.monotonic()
+    _report(progress, "reference")
+    image = render(scene, _settings_for(s)).region_image
+    _report(progress, "direct light")
+    direct = render(scene, _settings_for(_catalogue_settings(s), max_depth=1, accumulate=False)).region_image
+    ref = Reference(image, direct, {}, time.monotonic() - start, path=path if use_cache else None)
+    ref.save()
+    return ref
+
+
+def add_catalogue(ref: Reference, scene: Scene, s: RenderSettings, progress=None) -> None:
+    """Render the catalogue of `ref` (the mistakes that apply to `s`), unless it has one."""
+    if ref.has_catalogue:
+        return
+    start = time.monotonic()
+    cat = _catalogue_settings(s)
+    _report(progress, "catalogue: the correct estimator")
+    correct = render(scene, cat).region_image
+    for m in applicable(s, len(scene.lights)):
+        _report(progress, f"catalogue: {m.name}")
+        ms = _settings_for(cat, integrator=m.integrator)
+        if m.name == "light-samples-not-averaged":
+            ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
+        v = render(scene, ms).region_image
+        ref.deltas[m.name] = {
+            "clipped": _delta_blocks(v, correct, True),
+            "linear": _delta_blocks(v, correct, False),
+        }
+    ref.has_catalogue = True
+    ref.seconds += time.monotonic() - start
+    ref.save()
+
+
+def _catalogue_settings(s: RenderSettings) -> RenderSettings:
+    # one light sample: no mistake's expectation depends on -l but the one that is given it
+    return _settings_for(s, spp=catalogue_spp(s), adaptive=(1, 0.0), light_samples=1)
+
+
+def _report(progress, what: str) -> None:
+    if progress is not None:
+        progress(what)
+
+
+def _save(path: str, ref: Reference) -> None:
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    arrays = {
+        "image": ref.image,
+        "direct": ref.direct,
+        "seconds": np.float64(ref.seconds),
+        "has_catalogue": np.bool_(ref.has_catalogue),
+    }
+    for name, kinds in ref.deltas.items():
+        for kind, (mean, var) in kinds.items():
+            arrays[f"delta/{name}/{kind}/mean"] = mean
+            arrays[f"delta/{name}/{kind}/var"] = var
+    try:
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **arrays)
+    except OSError:
+        pass  # an unwritable cache only costs time
+
+
+def _load(path: str) -> Reference:
+    with np.load(path) as z:
+        deltas: dict = {}
+        for k in z.files:
+            if k.startswith("delta/") and k.endswith("/mean"):
+                _, name, kind, _ = k.split("/")
+                deltas.setdefault(name, {})[kind] = (z[k], z[k[: -len("mean")] + "var"])
+        return Reference(
+            z["image"],
+            z["direct"],
+            deltas,
+            float(z["seconds"]),
+            cached=True,
+            has_catalogue=bool(z["has_catalogue"]),
+            path=path,
+        )

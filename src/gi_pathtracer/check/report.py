@@ -1,0 +1,88 @@
+"""`gi-check --report out.png` and `--json out.json`: the check's outcome as files.
+
+The PNG shows three labelled panels, student | reference | the signed z of every block (red:
+the student's image is brighter there, blue: darker; blocks beyond the threshold are outlined),
+with the verdict above them. It needs matplotlib (the ``check`` extra).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import textwrap
+
+import numpy as np
+
+from ..errors import SceneError
+from ..output import atomic_path, cs184_tonemap
+from . import CheckResult
+
+
+def write_json(result: CheckResult, path: str) -> None:
+    data = result.as_dict()
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as fh:
+            json.dump(data, fh, indent=2)
+            fh.write("\n")
+
+
+def write_report(result: CheckResult, path: str) -> None:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+        from matplotlib.patches import Rectangle
+    except ImportError:
+        raise SceneError("--report needs matplotlib: pip install 'gi_pathtracer[check]'") from None
+    c = result.comparison
+    student = cs184_tonemap(result.student)
+    reference = cs184_tonemap(result.reference.image)
+    h, w = student.shape[:2]
+    z = c.zmap
+    lim = max(2 * c.z_threshold, float(np.nanmax(np.abs(np.clip(z, -50, 50)))) if np.isfinite(z).any() else 1)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.9), dpi=100)
+    s = result.settings
+    axes[0].imshow(student, interpolation="nearest")
+    axes[0].set_title("student", fontsize=11)
+    axes[1].imshow(reference, interpolation="nearest")
+    axes[1].set_title(
+        f"reference (gi_pathtracer {s.mode}, -s {s.spp} -l {s.light_samples} -m {s.max_depth})", fontsize=11
+    )
+    im = axes[2].imshow(
+        np.clip(np.nan_to_num(z, nan=0.0), -lim, lim),
+        cmap="RdBu_r",
+        vmin=-lim,
+        vmax=lim,
+        extent=(0, c.shape[1] * c.block, c.shape[0] * c.block, 0),
+        interpolation="nearest",
+    )
+    for i, t in enumerate(c.blocks):
+        if t.n >= 8 and t.p < c.threshold_p:
+            r, col = divmod(i, c.shape[1])
+            axes[2].add_patch(
+                Rectangle((col * c.block, r * c.block), c.block, c.block, fill=False, lw=0.8, ec="black")
+            )
+    axes[2].set_xlim(0, w)
+    axes[2].set_ylim(h, 0)
+    axes[2].set_title(
+        f"z of {c.block}x{c.block} blocks (student - reference; |z| > {c.z_threshold:.1f} outlined)",
+        fontsize=11,
+    )
+    fig.colorbar(im, ax=axes[2], fraction=0.035, pad=0.02, label="z")
+    for ax in axes:
+        ax.set_xticks([])
+        ax.set_yticks([])
+    headline = "\n".join(textwrap.fill(line, 170) for line in result.summary().splitlines())
+    fig.suptitle(
+        headline,
+        fontsize=10,
+        x=0.01,
+        ha="left",
+        color="darkred" if result.verdict == "differs" else "darkgreen",
+    )
+    fig.tight_layout(rect=(0, 0, 1, 0.9))
+    ext = os.path.splitext(path)[1] or ".png"
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=ext.lstrip(".").lower() if ext.lower() in (".png", ".pdf", ".svg") else "png")
+    plt.close(fig)
