@@ -12,7 +12,7 @@ Distributions and quantiles come from `scipy.stats`.
 A test is only as good as its power, so every result also carries the smallest bias it would
 detect with probability 90 % (``min_bias``, relative to the tested quantity).
 
-Used by the test suite and by ``python -m gi_pathtracer.selftest`` (and meant for the coming `gi-check`).
+Used by the test suite, ``python -m gi_pathtracer.selftest`` and `gi-check` (`gi_pathtracer.check`).
 """
 
 from __future__ import annotations
@@ -106,6 +106,26 @@ def family_p(p_values) -> float:
     if p.size == 0:
         return 1.0
     return float(-math.expm1(p.size * math.log1p(-min(float(p.min()), 1 - 1e-16))))
+
+
+def one_sample_t(x: np.ndarray) -> tuple[float, float, float, float]:
+    """Student's t-test of "the independent values `x` have mean 0": ``(mean, se, p, z)`` with
+    the two-sided p-value and its signed normal equivalent z (comparable across sample sizes).
+    Values that are all equal give p = 1 when they are 0 and p = 0 otherwise (no scatter: any
+    difference is certain); fewer than two values give p = 1 with an infinite SE."""
+    x = np.asarray(x, np.float64).ravel()
+    n = x.size
+    if n < 2:
+        return 0.0, math.inf, 1.0, 0.0
+    mean, var = float(x.mean()), float(x.var(ddof=1))
+    if var <= 0:
+        return (mean, 0.0, 1.0, 0.0) if mean == 0 else (mean, 0.0, 0.0, math.copysign(math.inf, mean))
+    st = _stats()
+    se = math.sqrt(var / n)
+    t = mean / se
+    p = float(2 * st.t.sf(abs(t), n - 1))
+    z = float(st.norm.isf(p / 2)) if p > 0 else math.inf
+    return mean, se, p, math.copysign(z, t)
 
 
 def _min_bias(se: np.ndarray, expected: np.ndarray, threshold: float) -> float:

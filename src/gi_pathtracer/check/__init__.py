@@ -22,7 +22,7 @@ import numpy as np
 from ..driver.settings import RenderSettings
 from ..errors import SceneError
 from ..scene.model import Scene
-from .compare import Comparison, account, code_radiance, compare
+from .compare import REGION_ORDER, Comparison, account, code_radiance, compare
 from .fit import Fit, best, rank
 from .mistakes import CATALOGUE, Mistake
 from .reference import REFERENCE_SEED, Reference, add_catalogue, build
@@ -193,13 +193,16 @@ def check(
     w, h = s.region[2:] if s.region else s.resolution
     student, code_space = read_student_image(image, w, h)
     ref = build(scene, s, progress=progress, use_cache=use_cache)
-    comparison = compare(student, ref.image, ref.direct, code_space)
+    comparison = compare(student, ref.image, code_space, regions=(ref.total, ref.direct))
     ranking: list[Fit] = []
     mistake = None
     if comparison.differs:
         add_catalogue(ref, scene, s, progress=progress)
-        kind = "clipped" if code_space else "linear"
-        catalogue = {m.name: (m, *ref.deltas[m.name][kind]) for m in CATALOGUE if m.name in ref.deltas}
+        catalogue = {
+            m.name: (m, *_expected_change(ref.deltas[m.name], comparison, code_space))
+            for m in CATALOGUE
+            if m.name in ref.deltas
+        }
         ranking = rank(comparison, catalogue)
         mistake = best(ranking)
     return CheckResult(
@@ -213,6 +216,24 @@ def check(
         s,
         time.monotonic() - start,
     )
+
+
+def _expected_change(delta: dict, comparison: Comparison, code_space: bool) -> tuple[np.ndarray, np.ndarray]:
+    """A mistake's expected change of each block as the student's file can show it.
+
+    A PNG clips at white, which changes a block's expectation where the block is near white
+    with or without the mistake (the bright region, or where the variant or the correct
+    estimator reach half of white): there the catalogue's clipped change is the model.
+    Elsewhere clipping only trims noise, and the catalogue's few samples per pixel are far
+    noisier than the student's: clipping them would shrink the change (a fainter copy of the
+    mistake), so the linear change is the model there.
+    """
+    mean, var = delta["linear"]
+    if not code_space:
+        return mean, var
+    white = delta["white"][0].astype(bool) | (comparison.block_region == REGION_ORDER.index("bright")).ravel()
+    cmean, cvar = delta["clipped"]
+    return np.where(white, cmean, mean), np.where(white, cvar, var)
 
 
 class _CallableModule(types.ModuleType):

@@ -66,8 +66,8 @@ def block_means(x: np.ndarray, labels: np.ndarray, n_blocks: int, mask: np.ndarr
 
 
 @dataclass
-class Test:
-    """Mean residual of a set of pixels, with its standard error and two-sided p-value."""
+class Residual:
+    """The mean residual of a set of pixels, with its standard error and two-sided p-value."""
 
     n: int
     mean: float  # mean residual (student - reference), radiance
@@ -76,20 +76,9 @@ class Test:
     z: float  # signed normal-equivalent of p
 
     @classmethod
-    def of(cls, d: np.ndarray) -> Test:
-        n = int(d.size)
-        if n < 2:
-            return cls(n, 0.0, math.inf, 1.0, 0.0)
-        mean, var = float(d.mean()), float(d.var(ddof=1))
-        st = stats._stats()
-        if var <= 0:  # identical residuals: no noise at all
-            p = 1.0 if mean == 0 else 0.0
-            return cls(n, mean, 0.0, p, 0.0 if mean == 0 else math.copysign(math.inf, mean))
-        se = math.sqrt(var / n)
-        t = mean / se
-        p = float(2 * st.t.sf(abs(t), n - 1))
-        z = math.copysign(float(st.norm.isf(p / 2)), t) if p > 0 else math.copysign(math.inf, t)
-        return cls(n, mean, se, p, z)
+    def of(cls, d: np.ndarray) -> Residual:
+        """The one-sample t-test of the residuals `d` (`stats.one_sample_t`)."""
+        return cls(int(np.size(d)), *stats.one_sample_t(d))
 
 
 @dataclass
@@ -98,7 +87,7 @@ class Region:
 
     name: str
     description: str
-    test: Test
+    test: Residual
     reference_mean: float  # mean reference luminance there (code space)
 
     @property
@@ -124,13 +113,14 @@ class Comparison:
 
     block: int  # block edge (pixels)
     shape: tuple[int, int]  # blocks (rows, cols)
-    blocks: list[Test]
+    blocks: list[Residual]
     regions: list[Region]
     block_region: np.ndarray  # (rows, cols) region name index into REGION_ORDER, -1 unused
     threshold_p: float  # per-comparison p below which a comparison differs (Sidak)
     family_p: float  # probability of so large a deviation anywhere if the image is right
     residual_blocks: np.ndarray = field(repr=False, default=None)  # (rows*cols,) mean residual
     residual_var: np.ndarray = field(repr=False, default=None)  # (rows*cols,) its variance
+    alpha: float = stats.FAMILY_ALPHA  # the family's false-alarm probability
 
     @property
     def n_tests(self) -> int:
@@ -138,7 +128,7 @@ class Comparison:
 
     @property
     def differs(self) -> bool:
-        return self.family_p < stats.FAMILY_ALPHA
+        return self.family_p < self.alpha
 
     @property
     def zmap(self) -> np.ndarray:
@@ -153,7 +143,7 @@ class Comparison:
 
     @property
     def z_threshold(self) -> float:
-        return float(stats._stats().norm.isf(self.threshold_p / 2))
+        return stats.z_threshold(self.alpha, self.n_tests)
 
 
 REGION_ORDER = ("bright", "direct", "indirect", "black")
@@ -161,14 +151,15 @@ MIN_BLOCK = 8  # pixels a block needs to be tested on its own
 
 
 def region_of_blocks(
-    ref: np.ndarray, direct: np.ndarray, labels: np.ndarray, n_blocks: int, mask: np.ndarray
+    total: np.ndarray, direct: np.ndarray, labels: np.ndarray, n_blocks: int, mask: np.ndarray
 ) -> np.ndarray:
-    """Region index (into `REGION_ORDER`) of each block, from the reference alone: bright
-    where at least a quarter of the pixels saturate CS184's PNG, black where nothing is lit,
-    else direct or indirect by which makes up more of the block's light (`direct`: the light
-    of exactly one bounce)."""
-    sat = block_means((ref.max(axis=-1) >= CLIP).astype(np.float64), labels, n_blocks, mask)
-    lum = block_means(luminance(ref), labels, n_blocks, mask)
+    """Region index (into `REGION_ORDER`) of each block, from renders independent of both
+    compared images (`total`, and `direct`: its light of exactly one bounce): bright where at
+    least a quarter of the pixels saturate CS184's PNG, black where nothing is lit, else direct
+    or indirect by which makes up more of the block's light. (Regions chosen from the reference
+    itself would select its noise: blocks that happen to come out bright would test too dark.)"""
+    sat = block_means((total.max(axis=-1) >= CLIP).astype(np.float64), labels, n_blocks, mask)
+    lum = block_means(luminance(total), labels, n_blocks, mask)
     dlum = block_means(luminance(direct), labels, n_blocks, mask)
     out = np.where(dlum >= 0.5 * lum, 1, 2)
     out = np.where(lum <= 0, 3, out)
@@ -178,15 +169,15 @@ def region_of_blocks(
 def compare(
     student: np.ndarray,
     reference: np.ndarray,
-    direct: np.ndarray,
     code_space: bool,
+    regions: tuple[np.ndarray, np.ndarray],
     alpha: float = stats.FAMILY_ALPHA,
 ) -> Comparison:
     """Test whether `student` (H, W, 3) has the expectation of `reference` (H, W, 3, linear).
 
     `student` is radiance (an EXR) or, with `code_space`, already decoded PNG codes
-    (`code_radiance`); `direct` is a (noisy) image of the direct light alone, used only to name
-    regions.
+    (`code_radiance`); `regions` are two images independent of both, the whole light and the
+    direct light, that only name the regions (`region_of_blocks`).
     """
     h, w = reference.shape[:2]
     ref_q = to_code_space(reference) if code_space else np.asarray(reference, np.float64)
@@ -196,13 +187,13 @@ def compare(
     b = block_size(w, h)
     labels, shape = block_labels(w, h, b)
     nb = shape[0] * shape[1]
-    region = region_of_blocks(reference, direct, labels, nb, mask)
+    region = region_of_blocks(*regions, labels, nb, mask)
 
     lab, dm = labels[mask], d[mask]
     order = np.argsort(lab, kind="stable")
     bounds = np.searchsorted(lab[order], np.arange(nb + 1))
     sorted_d = dm[order]
-    blocks = [Test.of(sorted_d[bounds[i] : bounds[i + 1]]) for i in range(nb)]
+    blocks = [Residual.of(sorted_d[bounds[i] : bounds[i + 1]]) for i in range(nb)]
 
     pixel_region = region[labels]
     ref_lum = luminance(ref_q)
@@ -210,12 +201,10 @@ def compare(
     for k, name in enumerate(REGION_ORDER):
         sel = mask & (pixel_region == k)
         if sel.sum() >= MIN_BLOCK:
-            regions.append(Region(name, REGION_TEXT[name], Test.of(d[sel]), float(ref_lum[sel].mean())))
+            regions.append(Region(name, REGION_TEXT[name], Residual.of(d[sel]), float(ref_lum[sel].mean())))
 
     tested = [t.p for t in blocks if t.n >= MIN_BLOCK] + [r.test.p for r in regions]
     m = len(tested)
-    p_min = min(tested) if tested else 1.0
-    family = float(-math.expm1(m * math.log1p(-p_min))) if p_min < 1 else 1.0
     mean = np.array([t.mean for t in blocks])
     var = np.array([t.se**2 if math.isfinite(t.se) else np.inf for t in blocks])
     return Comparison(
@@ -225,9 +214,10 @@ def compare(
         regions,
         region.reshape(shape),
         stats.sidak(alpha, m),
-        family,
+        stats.family_p(tested),
         mean,
         var,
+        alpha,
     )
 
 

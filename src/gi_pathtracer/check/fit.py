@@ -76,7 +76,8 @@ def rank(comparison: Comparison, catalogue: dict[str, tuple[Mistake, np.ndarray,
     chi2_0 = float(np.sum(r * r / var_r))
     excess = max(chi2_0 - nb, 1e-12)
     out = []
-    st = stats._stats()
+    from scipy import stats as st
+
     for mistake, delta, var_delta in catalogue.values():
         dlt, vd = delta[tested], np.maximum(var_delta[tested], VAR_FLOOR)
         visible = bool(st.chi2.sf(float(np.sum(dlt * dlt / vd)), max(nb, 1)) < stats.FAMILY_ALPHA)

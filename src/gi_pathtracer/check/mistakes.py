@@ -131,6 +131,14 @@ class OnlyBounceAccumulates(WavefrontIntegrator):
         super().__init__(dataclasses.replace(ctx, accumulate_bounces=True))
 
 
+def _divided_by_spp(result) -> np.ndarray:
+    """Pixels that adaptive sampling stopped early come out too dark by taken / -s."""
+    from ..driver.result import crop
+
+    counts = crop(result.counts, result.settings.region).astype(np.float32)
+    return result.region_image * (counts / np.float32(result.settings.spp))[..., None]
+
+
 def _add(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:
     for c in range(3):
         L[c, idx] += x[:, c]
@@ -142,10 +150,13 @@ class Mistake:
     when it changes the expected image at all."""
 
     name: str
+    part: int  # the assignment part (3: direct lighting, 4: global illumination, 5: adaptive sampling)
     description: str
-    integrator: type
+    integrator: type | None  # the variant estimator (None: the slip is in the pixel loop)
     applies: Callable[[RenderSettings, int], bool] = lambda s, n_lights: True
-    dims_emitters: bool = False  # the lamp seen by the camera goes dark (it does not saturate)
+    #: a slip in the pixel loop (raytrace_pixel): the pixel values from the correct render's
+    #: result (its image and per-pixel sample counts)
+    pixel_value: Callable | None = None
 
 
 def _light_sampling(s: RenderSettings, n: int) -> bool:
@@ -159,102 +170,126 @@ def _accumulating(s: RenderSettings, n: int) -> bool:
 CATALOGUE: tuple[Mistake, ...] = (
     Mistake(
         "no-cosine-direct",
+        3,
         "the cosine term is missing in direct lighting (L * f / pdf instead of L * f * cos / pdf)",
         NoCosineDirect,
     ),
     Mistake(
         "no-light-pdf",
+        3,
         "direct lighting does not divide by the light sample's pdf",
         NoLightPdf,
         _light_sampling,
     ),
     Mistake(
         "light-samples-not-averaged",
+        3,
         "direct lighting sums the -l light samples without dividing by their number",
         LightSamplesNotAveraged,
         lambda s, n: not s.hemisphere and s.light_samples > 1,
     ),
     Mistake(
         "divided-by-light-count",
+        3,
         "direct lighting also divides each light's estimate by the number of lights",
         DividedByLightCount,
         lambda s, n: not s.hemisphere and n > 1,
     ),
     Mistake(
         "hemisphere-pdf",
+        3,
         "-H: uniform hemisphere samples divided by 1/pi instead of the pdf 1/(2 pi)",
         HemispherePdfWrong,
         lambda s, n: s.hemisphere,
     ),
     Mistake(
         "shadow-ray-no-offset",
+        3,
         "shadow rays start on the surface (min_t 0, no EPS_F offset): surfaces shadow themselves",
         ShadowRayNoOffset,
         _light_sampling,
     ),
     Mistake(
         "shadow-ray-reaches-light",
+        3,
         "shadow rays are not stopped short of the light (max_t = distance, not distance - EPS_F)",
         ShadowRayNotShortened,
         _light_sampling,
     ),
     Mistake(
         "no-zero-bounce",
+        3,
         "est_radiance_global_illumination leaves out zero_bounce_radiance: light sources look black",
         NoZeroBounce,
         lambda s, n: s.accumulate or s.max_depth == 0,
-        dims_emitters=True,
     ),
     Mistake(
         "bsdf-uniform-pdf",
+        4,
         "the indirect bounce divides by the uniform pdf 1/(2 pi), not the pdf sample_f returned",
         BsdfUniformPdf,
         lambda s, n: s.max_depth >= 2,
     ),
     Mistake(
         "no-bsdf-pdf",
+        4,
         "the indirect bounce does not divide by the BSDF sample's pdf",
         NoBsdfPdf,
         lambda s, n: s.max_depth >= 2,
     ),
     Mistake(
         "roulette-not-divided",
+        4,
         f"Russian roulette does not divide by the continuation probability (rendered with p = {STUDENT_RR})",
         RouletteNotDivided,
         lambda s, n: s.max_depth >= 3,
     ),
     Mistake(
         "emission-every-bounce",
+        4,
         "emission is added at every bounce, counting the light twice (it is already in direct light)",
         EmissionEveryBounce,
         lambda s, n: s.accumulate and s.max_depth >= 2,
     ),
     Mistake(
         "direct-only",
+        4,
         "at_least_one_bounce_radiance returns only one_bounce_radiance: no indirect light",
         DirectOnly,
         lambda s, n: s.accumulate and s.max_depth >= 2,
     ),
     Mistake(
         "one-bounce-short",
+        4,
         "the bounce count is one short (recursion stops at depth 1 instead of 0)",
         OneBounceShort,
         lambda s, n: s.max_depth >= 3,
     ),
     Mistake(
         "one-bounce-extra",
+        4,
         "the bounce count is one too many (-m k traces k + 1 bounces)",
         OneBounceExtra,
         lambda s, n: s.max_depth >= 1,
     ),
     Mistake(
         "bounce-max-t-stale",
+        4,
         "the bounce ray's max_t is left at the previous segment's length (far hits are missed)",
         BounceMaxTStale,
         lambda s, n: s.max_depth >= 2,
     ),
     Mistake(
+        "adaptive-divides-by-spp",
+        5,
+        "adaptive sampling divides a pixel's sum by -s instead of the samples it actually took",
+        None,
+        lambda s, n: s.adaptive_on,
+        pixel_value=_divided_by_spp,
+    ),
+    Mistake(
         "o0-accumulates",
+        4,
         "-o 0 returns the accumulated sum of bounces 0..m instead of only the m-th bounce",
         OnlyBounceAccumulates,
         lambda s, n: not s.accumulate and s.max_depth >= 1,
@@ -262,6 +297,17 @@ CATALOGUE: tuple[Mistake, ...] = (
 )
 
 BY_NAME = {m.name: m for m in CATALOGUE}
+
+
+def render_mistake(scene, mistake: Mistake, **settings) -> np.ndarray:
+    """The image (region only with ``region``) a student making `mistake` would get:
+    `gi_pathtracer.render` with the variant estimator, or the correct render passed through the
+    mistake's pixel rule. `settings` are `RenderSettings` fields."""
+    from ..renderer import render
+
+    if mistake.pixel_value is not None:
+        return mistake.pixel_value(render(scene, **settings))
+    return render(scene, integrator=mistake.integrator, **settings).region_image
 
 
 def applicable(settings: RenderSettings, n_lights: int) -> list[Mistake]:

@@ -2,7 +2,9 @@
 
 * the **reference**: the student's settings in cs184 mode (their -s, -l, -m, -o, -H, -a ...), a
   full-resolution image whose per-pixel noise enters the residuals;
-* the **direct light** (light of exactly one bounce), only to name regions;
+* two renders with *another seed* that name the regions (so that which pixels count as, say,
+  bright does not depend on the reference's own noise, which would bias the test there): the
+  whole image and its direct light (light of exactly one bounce), at the catalogue's settings;
 * the **catalogue**: for each applicable mistake, the block means of its variant's image minus
   the correct estimator's, both rendered with the same random numbers (so that what differs is
   the mistake, not the noise) at `catalogue_spp` samples per pixel without adaptive stopping.
@@ -23,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..driver.result import RenderResult, crop
 from ..driver.settings import RenderSettings
 from ..output import atomic_path
 from ..renderer import render
@@ -30,7 +33,7 @@ from ..scene.model import Scene
 from .compare import CLIP, block_labels, block_size
 from .mistakes import applicable
 
-CACHE_VERSION = 1
+CACHE_VERSION = 4
 #: The seed of the references (any seed would do; a student's own seed is never ours).
 REFERENCE_SEED = 184_2023
 
@@ -64,8 +67,11 @@ def cache_key(scene: Scene, s: RenderSettings) -> str:
 @dataclass
 class Reference:
     image: np.ndarray  # (H, W, 3) float32: the reference render (region only with -p)
-    direct: np.ndarray  # (H, W, 3) float32: light of exactly one bounce
-    deltas: dict  # mistake name -> {"clipped" | "linear": (delta_b, var_delta_b)}
+    total: np.ndarray  # (H, W, 3) float32: an independent render at the catalogue's settings
+    direct: np.ndarray  # (H, W, 3) float32: its light of exactly one bounce
+    counts: np.ndarray  # (H, W) int32: the reference's samples per pixel
+    # mistake name -> {"clipped" | "linear": (delta_b, var_delta_b), "white": (near_white_b, None)}
+    deltas: dict
     seconds: float  # rendering time when it was made
     cached: bool = False  # read from the cache
     has_catalogue: bool = False
@@ -98,8 +104,18 @@ def _delta_blocks(v: np.ndarray, c: np.ndarray, clip: bool) -> tuple[np.ndarray,
     return mean, var
 
 
+def _near_white(img: np.ndarray) -> np.ndarray:
+    """Blocks whose mean (brightest channel) is at least half of PNG white: there clipping
+    changes the expectation, not only the noise."""
+    h, w = img.shape[:2]
+    labels, shape = block_labels(w, h, block_size(w, h))
+    nb = shape[0] * shape[1]
+    n = np.bincount(labels.ravel(), minlength=nb)
+    return np.bincount(labels.ravel(), img.max(axis=-1).ravel(), minlength=nb) / n >= 0.5 * CLIP
+
+
 def build(scene: Scene, s: RenderSettings, progress=None, use_cache: bool = True) -> Reference:
-    """The reference and direct image for `scene` under the student's settings `s` (validated
+    """The reference and the region renders for `scene` under the student's settings `s` (validated
     `RenderSettings`), from the cache when it has them. The catalogue comes later, and only
     when needed (`add_catalogue`)."""
     path = os.path.join(cache_dir(), cache_key(scene, s) + ".npz")
@@ -110,10 +126,16 @@ def build(scene: Scene, s: RenderSettings, progress=None, use_cache: bool = True
             pass  # a damaged cache entry is rebuilt
     start = time.monotonic()
     _report(progress, "reference")
-    image = render(scene, _settings_for(s)).region_image
-    _report(progress, "direct light")
-    direct = render(scene, _settings_for(_catalogue_settings(s), max_depth=1, accumulate=False)).region_image
-    ref = Reference(image, direct, {}, time.monotonic() - start, path=path if use_cache else None)
+    first = render(scene, _settings_for(s))
+    image = first.region_image
+    counts = crop(first.counts, s.region).astype(np.int32)
+    _report(progress, "regions")
+    cat = _catalogue_settings(s)
+    total = render(scene, cat).region_image
+    direct = render(scene, _settings_for(cat, max_depth=1, accumulate=False)).region_image
+    ref = Reference(
+        image, total, direct, counts, {}, time.monotonic() - start, path=path if use_cache else None
+    )
     ref.save()
     return ref
 
@@ -124,17 +146,21 @@ def add_catalogue(ref: Reference, scene: Scene, s: RenderSettings, progress=None
         return
     start = time.monotonic()
     cat = _catalogue_settings(s)
-    _report(progress, "catalogue: the correct estimator")
-    correct = render(scene, cat).region_image
+    correct = ref.total  # the correct estimator at the catalogue's settings and seed
     for m in applicable(s, len(scene.lights)):
         _report(progress, f"catalogue: {m.name}")
-        ms = _settings_for(cat, integrator=m.integrator)
-        if m.name == "light-samples-not-averaged":
-            ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
-        v = render(scene, ms).region_image
+        if m.pixel_value is not None:  # a slip of the pixel loop: applied to the reference itself
+            full = RenderResult(ref.image, ref.counts, dataclasses.replace(s, region=None))
+            v, base = m.pixel_value(full), ref.image
+        else:
+            ms = _settings_for(cat, integrator=m.integrator)
+            if m.name == "light-samples-not-averaged":
+                ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
+            v, base = render(scene, ms).region_image, correct
         ref.deltas[m.name] = {
-            "clipped": _delta_blocks(v, correct, True),
-            "linear": _delta_blocks(v, correct, False),
+            "clipped": _delta_blocks(v, base, True),
+            "linear": _delta_blocks(v, base, False),
+            "white": (_near_white(v) | _near_white(base), None),
         }
     ref.has_catalogue = True
     ref.seconds += time.monotonic() - start
@@ -142,8 +168,9 @@ def add_catalogue(ref: Reference, scene: Scene, s: RenderSettings, progress=None
 
 
 def _catalogue_settings(s: RenderSettings) -> RenderSettings:
-    # one light sample: no mistake's expectation depends on -l but the one that is given it
-    return _settings_for(s, spp=catalogue_spp(s), adaptive=(1, 0.0), light_samples=1)
+    # one light sample: no mistake's expectation depends on -l but the one that is given it;
+    # another seed than the reference's: independent of its noise
+    return _settings_for(s, spp=catalogue_spp(s), adaptive=(1, 0.0), light_samples=1, seed=s.seed + 1)
 
 
 def _report(progress, what: str) -> None:
@@ -155,14 +182,16 @@ def _save(path: str, ref: Reference) -> None:
     os.makedirs(os.path.dirname(path), exist_ok=True)
     arrays = {
         "image": ref.image,
+        "total": ref.total,
         "direct": ref.direct,
+        "counts": ref.counts,
         "seconds": np.float64(ref.seconds),
         "has_catalogue": np.bool_(ref.has_catalogue),
     }
     for name, kinds in ref.deltas.items():
         for kind, (mean, var) in kinds.items():
             arrays[f"delta/{name}/{kind}/mean"] = mean
-            arrays[f"delta/{name}/{kind}/var"] = var
+            arrays[f"delta/{name}/{kind}/var"] = np.zeros(0) if var is None else var
     try:
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as fh:
@@ -180,7 +209,9 @@ def _load(path: str) -> Reference:
                 deltas.setdefault(name, {})[kind] = (z[k], z[k[: -len("mean")] + "var"])
         return Reference(
             z["image"],
+            z["total"],
             z["direct"],
+            z["counts"],
             deltas,
             float(z["seconds"]),
             cached=True,

@@ -1,0 +1,98 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # A gallery of common mistakes, and `gi-check` on each
+#
+# Each entry of `gi_pathtracer.check.mistakes.CATALOGUE` is a small variant of the course estimator
+# (one overridden term of `WavefrontIntegrator`) that makes a mistake students make in Parts 3-5. Here
+# each is rendered on the course Cornell box beside the correct image, and `gp.check` -- the Python
+# side of the `gi-check` command -- is asked about it: is the image right, where is it wrong, and which
+# mistake does it look like?
+#
+# The student images use another seed and another Russian-roulette constant than the check's
+# reference: `gi-check` compares *expectations*, not noise.
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+
+import gi_pathtracer as gp
+from gi_pathtracer.check import CATALOGUE
+from gi_pathtracer.check.mistakes import applicable, render_mistake
+from gi_pathtracer.teaching import course_scene, course_view, display
+
+scene = course_scene("CBspheres_lambertian.dae")  # the course's Cornell box, as scenes/ ships it
+W, H = 160, 120
+view = course_view(scene, W, H)  # the course's 480 x 360 view (lamp included) at 160 x 120
+settings = dict(spp=64, light_samples=2, max_depth=3, resolution=(W, H))
+
+
+def student(mistake=None, seed=5, **extra):
+    """A student's render: their own seed and roulette constant (0.7), the course's flags; with
+    `mistake`, the image a student making it gets (`render_mistake`)."""
+    kw = dict(camera=view, seed=seed, rr=0.7, **{**settings, **extra})
+    return render_mistake(scene, mistake, **kw) if mistake else gp.render(scene, **kw).image
+
+
+correct = student()
+result = gp.check(correct, scene, camera=view, **settings)
+print(result.summary())
+
+# %% [markdown]
+# The correct image passes: every block's mean residual (student minus reference) is within the
+# noise both images carry. Now each mistake that changes this image. The z-map shows where: red blocks
+# are brighter than the reference, blue darker.
+
+# %%
+shown = [m for m in applicable(gp.RenderSettings(**settings).validate(), len(scene.lights))]
+for m in shown:
+    img = student(m)
+    res = gp.check(img, scene, camera=view, **settings)
+    fig, ax = plt.subplots(1, 3, figsize=(11, 2.9))
+    ax[0].imshow(display(correct))
+    ax[0].set_title("correct")
+    ax[1].imshow(display(img))
+    ax[1].set_title(m.name)
+    lim = 3 * res.comparison.z_threshold
+    ax[2].imshow(np.clip(np.nan_to_num(res.zmap), -lim, lim), cmap="RdBu_r", vmin=-lim, vmax=lim)
+    ax[2].set_title("z of blocks")
+    for a in ax:
+        a.axis("off")
+    plt.tight_layout()
+    plt.show()
+    print(f"{m.name}: {m.description}")
+    print("gi-check:", res.summary(), "\n")
+
+# %% [markdown]
+# Two entries need other settings to show at all: the wrong hemisphere pdf only matters with `-H`, and
+# `-o 0` returning the accumulated sum only with `-o 0`. (A third, dividing by the number of lights,
+# needs a scene with more than one light.)
+
+# %%
+for name, extra in (("hemisphere-pdf", dict(hemisphere=True)), ("o0-accumulates", dict(accumulate=False))):
+    m = next(m for m in CATALOGUE if m.name == name)
+    res = gp.check(student(m, **extra), scene, camera=view, **{**settings, **extra})
+    print(f"{name}: {m.description}\ngi-check:", res.summary(), "\n")
+
+# %% [markdown]
+# How the ranking works: for every mistake the catalogue holds its expected change of each block (its
+# variant's render minus the correct estimator's, with the same random numbers). The student's block
+# residuals are fitted as `a x` that change (a weighted least-squares fit, `a` between 1/2 and 2); the
+# mistake with the smallest chi-square that explains most of the deviation is named. The ranking of the
+# last image:
+
+# %%
+for f in res.ranking[:5]:
+    print(f"{f.mistake.name:28s} explains {f.explained:6.1%}  amplitude {f.amplitude:4.2f}  fits: {f.fits}")

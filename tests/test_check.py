@@ -1,0 +1,246 @@
+"""gi-check: the code-space reader, the block statistics, correct renders pass, every catalogued
+mistake is detected and named, bad input exits 2.
+
+Student images are renders of our own estimator (or of a mistake's variant) with seeds and
+roulette rules other than the reference's: the check must not care about the student's noise,
+only about its expectation. The views are 240 x 180 renders of the whole Cornell box (the
+course's 480 x 360 framing, so that the lamp is in view).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+import gi_pathtracer as gp
+from gi_pathtracer.check import CATALOGUE, check
+from gi_pathtracer.check.compare import CLIP, Residual, code_radiance, to_code_space
+from gi_pathtracer.check.mistakes import BY_NAME, applicable, render_mistake
+from gi_pathtracer.output import cs184_tonemap, write_image
+from gi_pathtracer.scene.model import Light, LightKind
+from gi_pathtracer.teaching import course_view
+
+from support.paths import SCENES
+
+SCENE = SCENES / "CBspheres_lambertian.dae"
+SIZE = (240, 180)
+# The student's settings: 64 spp; -l 2 so that the light sample count matters; -m 3 so that every
+# depth mistake applies (the mistake tests render each part's mistakes at that part's depth).
+STUDENT = dict(spp=64, light_samples=2, max_depth=3, resolution=SIZE)
+SEEDS = range(101, 111)  # ten students; the reference and catalogue use REFERENCE_SEED
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path_factory, monkeypatch):
+    """A cache folder of the session's own (never the user's)."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+@pytest.fixture(scope="module")
+def view(cbox):
+    return course_view(cbox, *SIZE)
+
+
+def student(scene, cam, seed, integrator="wavefront", png=True, mistake=None, **settings):
+    """A student's image: our render (or one making `mistake`) with the student's seed and
+    roulette constant 0.7."""
+    kw = {**STUDENT, "rr": 0.7, "camera": cam, "seed": seed, "threads": 2, **settings}
+    if mistake is not None:
+        img = render_mistake(scene, mistake, **kw)
+    else:
+        img = gp.render(scene, integrator=integrator, **kw).image
+    return cs184_tonemap(img) if png else img
+
+
+# -- the reader and the statistics -----------------------------------------------------------------
+def test_code_radiance_is_the_tone_maps_inverse():
+    codes = np.arange(256)
+    assert np.array_equal(cs184_tonemap(code_radiance(codes)), codes)
+    L = np.random.default_rng(0).uniform(0, 1.2, 10000)
+    q = to_code_space(L)
+    lo = (cs184_tonemap(L) / 255.0) ** 2.2 / np.sqrt(2)
+    hi = ((cs184_tonemap(L) + 1) / 255.0) ** 2.2 / np.sqrt(2)
+    inside = L < CLIP
+    assert np.all((q[inside] >= lo[inside]) & (q[inside] <= hi[inside]))
+    assert np.all(q[~inside] == CLIP)
+
+
+def test_block_test_is_students_t():
+    d = np.random.default_rng(1).normal(0.3, 1.0, 40)
+    t = Residual.of(d)
+    ref = sps.ttest_1samp(d, 0.0)
+    assert t.p == pytest.approx(ref.pvalue, rel=1e-9)
+    assert np.sign(t.z) == np.sign(ref.statistic)
+    assert Residual.of(np.zeros(10)).p == 1.0  # identical pixels (a black background): no evidence
+    assert Residual.of(np.full(10, -0.5)).p == 0.0  # identical but different (a lamp gone black)
+
+
+def test_catalogue_has_descriptions_and_distinct_names():
+    names = [m.name for m in CATALOGUE]
+    assert len(names) == len(set(names)) >= 10
+    assert all(len(m.description) > 20 for m in CATALOGUE)
+    s = gp.RenderSettings(**STUDENT).validate()
+    assert {m.name for m in applicable(s, 1)} >= {
+        "no-cosine-direct",
+        "light-samples-not-averaged",
+        "roulette-not-divided",
+        "one-bounce-short",
+    }
+    assert "hemisphere-pdf" not in {m.name for m in applicable(s, 1)}
+
+
+# -- correct images pass ---------------------------------------------------------------------------
+CORRECT = [
+    dict(seed=201),
+    dict(seed=202, rr=0.5),
+    dict(seed=203, rr=1.0),  # no Russian roulette at all
+    dict(seed=204, rr="auto"),
+    dict(seed=205, adaptive=(1, 0.0), png=False),  # adaptive sampling off (-a 1 0), an EXR
+    dict(seed=206, integrator="recursive", spp=4, resolution=(40, 30)),
+]
+
+
+FLAGS = ("spp", "resolution", "adaptive")  # what the student tells gi-check; the rest is their noise
+
+
+@pytest.mark.parametrize("case", CORRECT, ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()))
+def test_correct_images_pass(cbox, case):
+    settings = {**STUDENT, **case}
+    cam = course_view(cbox, *settings["resolution"])
+    img = student(cbox, cam, **settings)
+    res = check(img, cbox, camera=cam, **{**STUDENT, **{k: v for k, v in case.items() if k in FLAGS}})
+    assert res.verdict == "match", res.summary()
+    assert res.mistake is None and res.ranking == []
+
+
+def test_a_uniform_two_percent_error_is_detected(cbox, view):
+    img = student(cbox, view, 301, png=False) * np.float32(0.98)
+    res = check(cs184_tonemap(img), cbox, camera=view, **STUDENT)
+    assert res.verdict == "differs"
+    assert any(r.relative < -0.01 and r.test.p < res.comparison.threshold_p for r in res.comparison.regions)
+
+
+# -- every catalogued mistake is detected and named first --------------------------------------------
+def _mistake_case(name, cbox):
+    """(scene, settings) under which the mistake shows, at the depth its part renders with:
+    Parts 3 (direct lighting) and 5 (adaptive sampling) at -m 1, Part 4 at the smallest depth
+    where the mistake applies."""
+    m = BY_NAME[name]
+    scene, extra = cbox, {}
+    if name == "hemisphere-pdf":
+        extra = dict(hemisphere=True)
+    elif name == "o0-accumulates":
+        extra = dict(accumulate=False)
+    elif name == "divided-by-light-count":
+        point = Light(LightKind.POINT, np.float32([1.0, 1.0, 1.0]), position=np.float32([0.5, 1.2, 0.6]))
+        scene = cbox.replace(lights=[*cbox.lights, point])
+    # a stale max_t first bites on the second bounce ray: the first inherits the camera ray's
+    # length, longer than any bounce inside the box
+    depths = (3,) if name == "bounce-max-t-stale" else (1, 2, 3) if m.part in (3, 5) else (2, 3)
+    for depth in depths:
+        settings = {**STUDENT, **extra, "max_depth": depth}
+        if m.applies(gp.RenderSettings(**settings).validate(), len(scene.lights)):
+            return scene, settings
+    raise AssertionError(f"{name} applies at no depth")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [m.name for m in CATALOGUE])
+def test_each_mistake_is_detected_and_named(cbox, view, name):
+    scene, settings = _mistake_case(name, cbox)
+    named = []
+    for seed in SEEDS:
+        img = student(scene, view, seed, mistake=BY_NAME[name], **settings)
+        res = check(img, scene, camera=view, **settings)
+        named.append(res.mistake.mistake.name if res.mistake else f"({res.verdict}, none named)")
+    assert sum(n == name for n in named) >= 9, named
+
+
+# -- the command line ---------------------------------------------------------------------------------
+def gi_check(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "gi_pathtracer.check", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+    )
+
+
+def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
+    # CS184's own -r 160 120 framing (a crop), -s 16, adaptive on by default
+    img = gp.render(cbox, resolution=(160, 120), spp=16, light_samples=2, max_depth=3, seed=7, rr=0.6)
+    gp.save(img, str(tmp_path / "student.png"))
+    flags = ["-t", 8, "-s", 16, "-l", 2, "-m", 3, "-r", 160, 120, "-f", "student.png"]
+    r = gi_check(
+        tmp_path / "student.png", *flags, "--json", tmp_path / "c.json", "--report", tmp_path / "r.png", SCENE
+    )
+    assert r.returncode == 0, r.stderr + r.stdout
+    assert r.stdout.startswith("gi-check: match")
+    data = json.loads((tmp_path / "c.json").read_text())
+    assert data["verdict"] == "match" and data["mistake"] is None and data["input"] == "cs184-png"
+    assert {"z_max", "regions"} <= set(data)
+    assert (tmp_path / "r.png").stat().st_size > 10000
+    again = gi_check(tmp_path / "student.png", *flags, SCENE)
+    assert again.returncode == 0 and "reference cached" in again.stdout
+
+
+def test_cli_differs_and_names_the_mistake(tmp_path, cbox, view):
+    img = gp.render(
+        cbox, resolution=(160, 120), spp=16, max_depth=3, seed=8, integrator=BY_NAME["direct-only"].integrator
+    )
+    gp.save(img, str(tmp_path / "s.exr"))
+    out = tmp_path / "c.json"
+    r = gi_check(tmp_path / "s.exr", "-s", 16, "-m", 3, "-r", 160, 120, "--json", out, SCENE)
+    assert r.returncode == 1, r.stderr + r.stdout
+    assert r.stdout.startswith("gi-check: differs: too dark")
+    assert "direct-only" in r.stdout
+    data = json.loads(out.read_text())
+    assert data["verdict"] == "differs" and data["mistake"]["name"] == "direct-only"
+    assert data["input"] == "linear" and 0.8 <= data["mistake"]["fit"] <= 1.2
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["missing.png", SCENE], "no such image"),
+        (["{bad}", SCENE], "cannot read the image"),
+        (["{png}", "-r", 100, 80, SCENE], "the image is 160x120, but the render is 100x80"),
+        (["{png}", "-r", 160, 120, "-s", "x", SCENE], "-s must be an integer"),
+        (["{png}", "-r", 160, 120, "-a", "4", "y", SCENE], "-a needs an integer batch"),
+        (["{png}", "-r", 160, 120, "--report", "/no/such/dir/r.png", SCENE], "does not exist"),
+        (["{png}", "-r", 160, 120, "{bad}"], "error"),
+        (["{png}"], "the following arguments are required"),
+    ],
+)
+def test_cli_bad_input_exits_2(tmp_path, args, message):
+    png, bad = tmp_path / "s.png", tmp_path / "bad.png"
+    write_image(str(png), np.zeros((120, 160, 3), np.float32))
+    bad.write_bytes(b"not a png at all")
+    args = [str(a).format(png=png, bad=bad) for a in args]
+    r = gi_check(*args)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert r.stderr.startswith("gi-check: error:") and len(r.stderr.strip().splitlines()) == 1
+    assert message in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_python_api_is_gp_check(cbox, view):
+    img = student(cbox, view, 401, spp=8, png=False)
+    res = gp.check(img, cbox, camera=view, **{**STUDENT, "spp": 8})
+    assert res.matches and res.zmap.shape == res.comparison.shape
+    assert res.as_dict()["verdict"] == "match"
+
+
+def test_a_cell_rendered_with_p_is_checked_as_that_cell(cbox):
+    region = (40, 30, 48, 36)  # -p X Y DX DY, Y from the bottom
+    kw = dict(spp=16, light_samples=2, max_depth=2, resolution=(160, 120), region=region)
+    cell = gp.render(cbox, seed=31, rr=0.6, **kw).region_image
+    assert cell.shape == (36, 48, 3)
+    assert check(cs184_tonemap(cell), cbox, **kw).verdict == "match"
+    wrong = render_mistake(cbox, BY_NAME["direct-only"], seed=32, **kw)
+    assert check(cs184_tonemap(wrong), cbox, **kw).verdict == "differs"
