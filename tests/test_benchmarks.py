@@ -80,3 +80,20 @@ def test_quality_and_scaling_figures(report):
     # the -t 8 point ran, but on no more threads than the cores
     t8 = next(p for p in sc["threads"] if p["threads"] == 8)
     assert t8["threads_used"] == sc["cores"] and sc["t8_over_tcores"] > 0
+
+
+def test_check_calibration_runs_every_part(tmp_path):
+    out = tmp_path / "cal.json"
+    run = subprocess.run(
+        [sys.executable, "-m", "benchmarks.check_calibration", "--quick", "--json", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    res = json.loads(out.read_text())
+    assert {"false_alarms", "power_small", "timing"} <= set(res)
+    assert res["false_alarms"]["checks"] == 2 * res["false_alarms"]["images"] > 0
+    assert res["timing"]["differs_cached_verdict"] == "differs"
+    assert "false alarms:" in run.stdout and "power" in run.stdout and "time at" in run.stdout

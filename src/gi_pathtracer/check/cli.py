@@ -66,10 +66,32 @@ def build_parser() -> argparse.ArgumentParser:
         help="focal distance [4.7]",
     )
     a("-f", dest="output", metavar="FILE", help="the student's -f (ignored: IMAGE is what is checked)")
-    a("-r", nargs=2, type=_int("-r", 1), default=[800, 600], metavar=("W", "H"), dest="resolution")
-    a("-p", nargs=4, type=_int("-p", 0), metavar=("X", "Y", "DX", "DY"), dest="region", help="cell")
+    a(
+        "-r",
+        nargs=2,
+        type=_int("-r", 1),
+        default=[800, 600],
+        metavar=("W", "H"),
+        dest="resolution",
+        help="frame size [800 600]",
+    )
+    a(
+        "-p",
+        nargs=4,
+        type=_int("-p", 0),
+        metavar=("X", "Y", "DX", "DY"),
+        dest="region",
+        help="the cell rendered (Y from the bottom)",
+    )
     a("-c", dest="camera_settings", metavar="FILE", help="camera settings file")
-    a("-a", nargs=2, default=["32", "0.05"], metavar=("BATCH", "TOL"), dest="adaptive", help="[32 0.05]")
+    a(
+        "-a",
+        nargs=2,
+        default=["32", "0.05"],
+        metavar=("BATCH", "TOL"),
+        dest="adaptive",
+        help="adaptive sampling [32 0.05]",
+    )
     a("-H", action="store_true", dest="hemisphere", help="uniform hemisphere sampling for direct light")
     a("--physical", action="store_true", help="check against physical mode instead of cs184")
     a("--seed", type=_int("--seed", 0), default=None, help="the reference's seed [a fixed one]")

@@ -83,7 +83,7 @@ class Residual:
 
 @dataclass
 class Region:
-    """A named part of the image (from the reference alone), tested as one."""
+    """A named part of the image (named from renders independent of both images), tested as one."""
 
     name: str
     description: str
@@ -197,13 +197,13 @@ def compare(
 
     pixel_region = region[labels]
     ref_lum = luminance(ref_q)
-    regions = []
+    named = []
     for k, name in enumerate(REGION_ORDER):
         sel = mask & (pixel_region == k)
         if sel.sum() >= MIN_BLOCK:
-            regions.append(Region(name, REGION_TEXT[name], Residual.of(d[sel]), float(ref_lum[sel].mean())))
+            named.append(Region(name, REGION_TEXT[name], Residual.of(d[sel]), float(ref_lum[sel].mean())))
 
-    tested = [t.p for t in blocks if t.n >= MIN_BLOCK] + [r.test.p for r in regions]
+    tested = [t.p for t in blocks if t.n >= MIN_BLOCK] + [r.test.p for r in named]
     m = len(tested)
     mean = np.array([t.mean for t in blocks])
     var = np.array([t.se**2 if math.isfinite(t.se) else np.inf for t in blocks])
@@ -211,7 +211,7 @@ def compare(
         b,
         shape,
         blocks,
-        regions,
+        named,
         region.reshape(shape),
         stats.sidak(alpha, m),
         stats.family_p(tested),
@@ -232,7 +232,10 @@ def account(c: Comparison) -> str:
                 bad.append(f"{r.description} is not black (mean {r.test.mean:+.3g})")
                 continue
             word = "too bright" if r.test.mean > 0 else "too dark"
-            bad.append(f"{word} by {abs(r.relative):.1%} ± {r.relative_se:.1%} on {r.description}")
+            digits = 2 if r.relative_se < 0.0005 else 1  # never "± 0.0 %"
+            bad.append(
+                f"{word} by {abs(r.relative):.{digits}%} ± {r.relative_se:.{digits}%} on {r.description}"
+            )
         else:
             good.append(r.description)
     if not bad:
