@@ -139,12 +139,11 @@ def read_student_image(image, width: int, height: int) -> tuple[np.ndarray, bool
 
 
 def check_settings(settings: RenderSettings | None = None, **kwargs) -> RenderSettings:
-    """The reference's settings: the student's (CS184's defaults for the rest), in cs184 mode
-    unless asked, with the course's own roulette rule (least noise; any rule has the same
-    expectation) and our reference seed unless one is given."""
+    """The reference's settings: the student's (CS184's defaults for the rest; cs184 mode unless
+    they say otherwise), with the course's own roulette rule (least noise; any rule has the same
+    expectation) and our reference seed, never the student's, unless `kwargs` name them."""
     base = {f.name: getattr(settings, f.name) for f in dataclasses.fields(RenderSettings)} if settings else {}
-    defaults = {} if settings else {"mode": "cs184", "rr": "cs184", "seed": REFERENCE_SEED}
-    merged = {**defaults, **base, **kwargs}
+    merged = {**base, "rr": "cs184", "seed": REFERENCE_SEED, **kwargs}
     return RenderSettings(**merged).validate()
 
 
