@@ -2,9 +2,15 @@
 
 `CONFIGS` covers every estimator path (both modes, light and hemisphere sampling, -o 0, MIS,
 every RR rule, delta and microfacet BSDFs, point and environment lights, thin lens, adaptive
-stopping, AOVs, a -p region, the recursive integrator). `tests/data/golden.npz` holds their
-images as rendered at commit bf91d55, before the architecture step. Regenerate it only for a
-deliberate change of the images::
+stopping, AOVs, a -p region, the recursive integrator).
+
+Bits depend on the CPU: NumPy's float32 ``sin``/``exp``/``log`` and Embree take other code paths
+with AVX-512 than with AVX2 (differences of about 1e-6). So there is one golden file per
+instruction-set family, ``tests/data/golden-<platform_key()>.npz``: the AVX-512 file holds the
+images rendered at commit bf91d55 (before the architecture step), the AVX2 one the same
+configurations rendered on an AVX2 machine at 6b543e4, whose images the AVX-512 file had
+checked bit for bit. Regenerate a file only for a deliberate change of the images, on a machine
+of its family::
 
     python -m support.golden --write   (from tests/)
 """
@@ -17,7 +23,23 @@ import numpy as np
 
 from .paths import SCENES, TESTS
 
-GOLDEN = TESTS / "data" / "golden.npz"
+GOLDEN_DIR = TESTS / "data"
+
+
+def platform_key() -> str:
+    """The instruction-set family whose float results a golden file holds, e.g. ``x86_64-avx2``."""
+    import platform
+
+    features = np._core._multiarray_umath.__cpu_features__
+    isa = "avx512" if features.get("AVX512_SKX") else "avx2" if features.get("AVX2") else "baseline"
+    return f"{platform.machine()}-{isa}"
+
+
+def golden_path(key: str | None = None):
+    return GOLDEN_DIR / f"golden-{key or platform_key()}.npz"
+
+
+GOLDEN = golden_path()
 
 SMALL = dict(resolution=(48, 36), seed=3, threads=2)
 CONFIGS: dict[str, tuple[str, dict]] = {
@@ -117,11 +139,11 @@ def render_config(name: str) -> dict[str, np.ndarray]:
 def main() -> None:
     if "--write" not in sys.argv:
         sys.exit(
-            "usage (from tests/): python -m support.golden --write [NAME ...]  (regenerates data/golden.npz)"
+            f"usage (from tests/): python -m support.golden --write [NAME ...]  (regenerates {GOLDEN.name})"
         )
     names = [a for a in sys.argv[1:] if a != "--write"] or list(CONFIGS)
     arrays = {}
-    if names != list(CONFIGS):
+    if names != list(CONFIGS) and GOLDEN.exists():
         with np.load(GOLDEN) as z:
             arrays = {k: z[k] for k in z.files if k.split("/")[0] not in names}
     for name in names:
