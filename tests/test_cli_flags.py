@@ -136,7 +136,5 @@ def test_lights_and_materials_refuse_negative_or_nan_values():
         gp.Light(gp.LightKind.AREA, np.array([-1.0, 1, 1]), "lamp")
     with pytest.raises(ValueError, match="must be finite and >= 0"):
         gp.Light(gp.LightKind.POINT, np.array([np.nan, 1, 1]), "bulb")
-    from gi_pathtracer.scene.model import MaterialTable
-
-    with pytest.raises(ValueError, match="emission must be 3 finite numbers >= 0"):
-        MaterialTable.from_materials([gp.Material("glow", emission=(-2.0, 0, 0))])
+    with pytest.raises(ValueError, match="negative emission"):  # refused when the material is made
+        gp.Material("glow", emission=(-2.0, 0, 0))

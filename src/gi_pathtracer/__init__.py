@@ -11,10 +11,6 @@ The public names are imported on first use (PEP 562), so that ``gi-render`` star
 signal handlers and answers ``--help`` before NumPy and Embree load.
 """
 
-from __future__ import annotations
-
-import importlib
-
 __version__ = "0.1.0"
 
 _PUBLIC = {
@@ -26,6 +22,8 @@ _PUBLIC = {
     "LightKind": "scene",
     "Material": "scene",
     "Scene": "scene",
+    "SceneBuilder": "scene",
+    "MaterialTable": "scene",
     "load_collada": "scene",
     "load_mesh": "scene",
     "load_scene": "scene",
@@ -35,12 +33,18 @@ _PUBLIC = {
     "save": "driver.result",
     "Camera": "camera",
     "Film": "film",
+    "merge": "film",
+    "load_checkpoint": "film",
 }
+#: Subpackages that are part of the API: ``gp.check(image, scene, ...)`` (gi-check in Python).
+_SUBPACKAGES = ("check",)
 
-__all__ = ["__version__", *_PUBLIC]
+__all__ = ["__version__", *_PUBLIC, *_SUBPACKAGES]
 
 
 def __getattr__(name: str):
+    import importlib  # imported here, so that it is not a public name of the package
+
     if name in _PUBLIC:
         value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
         globals()[name] = value
@@ -51,5 +55,5 @@ def __getattr__(name: str):
         raise AttributeError(f"module 'gi_pathtracer' has no attribute {name!r}") from None
 
 
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+def __dir__() -> list[str]:
+    return sorted(__all__)

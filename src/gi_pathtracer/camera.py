@@ -4,7 +4,8 @@ CS184 does not use the camera node's matrix directly. It keeps only the view *di
 camera at 1.5 x the scene bounding-box diagonal from the box centre, and first configures an
 800x600 screen (widening the narrow field of view), then resizes to ``-r W H`` at a fixed focal
 length in pixels. A smaller ``-r`` is therefore a centred crop, not a rescaled image. Both
-rendering modes frame this way; ``camera="file"`` uses the COLLADA camera literally.
+rendering modes frame this way; ``camera="file"`` uses the COLLADA camera literally and
+``camera="fit"`` keeps CS184's placement with a field of view showing the whole 800x600 framing.
 """
 
 from __future__ import annotations
@@ -46,7 +47,87 @@ class Camera:
         """Focal length in pixels (875 for every course scene)."""
         return self.height / (2 * math.tan(math.radians(self.vfov) / 2))
 
+    def __repr__(self) -> str:
+        p = ", ".join(f"{x:.3g}" for x in self.position)
+        d = ", ".join(f"{x:.3g}" for x in -self.c2w[:, 2])
+        lens = (
+            f", lens radius {self.lens_radius:g} focused at {self.focal_distance:g}"
+            if self.lens_radius
+            else ""
+        )
+        return (
+            f"<Camera {self.width}x{self.height} at ({p}) looking ({d}), "
+            f"fov {self.hfov:.4g} x {self.vfov:.4g} deg{lens}>"
+        )
+
     # --------------------------------------------------------------------------------------
+    @classmethod
+    def look_at(
+        cls,
+        eye,
+        target,
+        up=(0.0, 1.0, 0.0),
+        fov: float = 50.0,
+        resolution: tuple[int, int] = (800, 600),
+        fov_axis: str = "x",
+        znear: float = 1e-3,
+        zfar: float = 1e5,
+        **lens,
+    ) -> Camera:
+        """A pinhole (or thin-lens) camera at `eye` looking at `target`.
+
+        Parameters
+        ----------
+        eye, target : 3 numbers
+            Camera position and the point at the image centre (world units).
+        up : 3 numbers
+            The direction that appears up in the image (made orthogonal to the view).
+        fov : float
+            Field of view in degrees along `fov_axis` (``"x"``: across the width, as Mitsuba's
+            default; ``"y"``: across the height); the other follows from the aspect ratio.
+        resolution : (width, height)
+            Pixels; pass the same ``resolution`` to `render`.
+        znear, zfar : float
+            Clip distances along the ray.
+        **lens
+            ``lens_radius`` and ``focal_distance`` for depth of field.
+
+        Raises
+        ------
+        ValueError
+            Coincident eye and target, `up` along the view, a field of view outside (0, 180).
+        """
+        from .scene.builder import look_at_matrix
+
+        w, h = (int(x) for x in resolution)
+        if not (w > 0 and h > 0):
+            raise ValueError(f"look_at: resolution must be two positive integers, got {resolution!r}")
+        if not (isinstance(fov, (int, float)) and 0 < fov < 180) or fov_axis not in ("x", "y"):
+            raise ValueError(
+                f"look_at: fov must be in (0, 180) degrees along 'x' or 'y', got {fov!r}, {fov_axis!r}"
+            )
+        m = look_at_matrix(eye, target, up)
+        t = math.tan(math.radians(fov) / 2)
+        th, tv = (t, t * h / w) if fov_axis == "x" else (t * w / h, t)
+        hfov, vfov = math.degrees(2 * math.atan(th)), math.degrees(2 * math.atan(tv))
+        return cls(m[:3, 3].copy(), m[:3, :3].copy(), hfov, vfov, w, h, znear, zfar, **lens)
+
+    @classmethod
+    def fit(cls, scene: Scene, width: int, height: int, **lens) -> Camera:
+        """CS184's placement with a field of view that shows the whole 800 x 600 framing at any
+        ``-r`` (``--camera fit``): the same picture as ``-r 800 600``, scaled, where CS184's own
+        rule crops it; a wider or taller frame adds view at the sides or top and bottom."""
+        base = cls.cs184(scene, *CS184_SCREEN, **lens)
+        th, tv = math.tan(math.radians(base.hfov) / 2), math.tan(math.radians(base.vfov) / 2)
+        if width * CS184_SCREEN[1] >= height * CS184_SCREEN[0]:  # wider than 4:3: keep the height
+            th = tv * width / height
+        else:
+            tv = th * height / width
+        hfov, vfov = math.degrees(2 * math.atan(th)), math.degrees(2 * math.atan(tv))
+        if (width, height) == CS184_SCREEN:
+            hfov, vfov = base.hfov, base.vfov
+        return cls(base.position, base.c2w, hfov, vfov, width, height, base.znear, base.zfar, **lens)
+
     @classmethod
     def cs184(cls, scene: Scene, width: int, height: int, **lens) -> Camera:
         """Frame `scene` the way CS184's `pathtracer` does (sections 3.1 and 3.2)."""

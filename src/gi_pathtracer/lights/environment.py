@@ -77,7 +77,16 @@ class EnvironmentMap:
         from ..images import read_environment_map
 
         p = os.fspath(path)
+        ext = os.path.splitext(p)[1].lower()
+        if os.path.isfile(p) and ext not in (".exr", ".hdr"):  # e.g. a float TIFF OIIO would read
+            raise SceneError(
+                f"{p}: an environment map must be linear OpenEXR (.exr) or Radiance (.hdr) radiance "
+                f"in lat-long layout, not a '{ext or 'extensionless'}' file"
+            )
         return cls(read_environment_map(p), p)
+
+    def __repr__(self) -> str:
+        return f"<EnvironmentMap {self.name!r} {self.w}x{self.h}>"
 
     # -- mapping -----------------------------------------------------------------------------
     def to_pixel(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

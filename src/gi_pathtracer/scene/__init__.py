@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 from ..errors import SceneError
+from .builder import SceneBuilder
 from .collada import load_collada
 from .mesh_import import load_mesh
 from .model import BSDFKind, CameraInfo, Light, LightKind, Material, MaterialTable, Scene
@@ -14,6 +15,17 @@ MESH_EXTENSIONS = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
 
 def load_scene(path: str | os.PathLike) -> Scene:
     """Load a scene file: ``.dae`` (CS184 COLLADA) or a mesh format trimesh reads.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A CS184 COLLADA file (scene-format.md) or a mesh (``.obj``, ``.ply``, ``.stl``, ``.glb``,
+        ``.gltf``, ``.off``: see `load_mesh` for their materials, lights and camera).
+
+    Returns
+    -------
+    Scene
+        Geometry, materials, lights and the file camera as arrays (world units).
 
     Raises
     ------
@@ -39,6 +51,7 @@ __all__ = [
     "Material",
     "MaterialTable",
     "Scene",
+    "SceneBuilder",
     "SceneError",
     "load_collada",
     "load_mesh",

@@ -1,7 +1,8 @@
-"""Plain meshes (OBJ, PLY, STL, GLB, ...) through trimesh into a `Scene`.
+"""Plain meshes (OBJ, PLY, STL, GLB, ...) and `trimesh` objects into a `Scene`.
 
-Such files carry no CS184 materials, lights or camera, so the caller provides them (or gets
-defaults: one diffuse material, no lights, a camera framing the object from +Z).
+Such files carry no CS184 lights or camera, so the caller provides them (or gets defaults: no
+lights, a camera framing the object from +Z). Materials come from the file where trimesh reads
+them (`materials_of`): glTF PBR materials, OBJ/MTL diffuse colours, PLY face or vertex colours.
 """
 
 from __future__ import annotations
@@ -12,32 +13,40 @@ import warnings
 import numpy as np
 
 from ..errors import SceneError
-from .model import CameraInfo, Light, Material, MaterialTable, Scene
-from .normals import cs184_vertex_normals
+from .builder import SceneBuilder
+from .mesh_materials import geometries, materials_of
+from .model import CameraInfo, Light, Material, Scene
 
 
 def load_mesh(
-    path: str | os.PathLike,
+    source,
     material: Material | None = None,
     lights: list[Light] | None = None,
     camera: CameraInfo | None = None,
     transform: np.ndarray | None = None,
 ) -> Scene:
-    """Load any mesh format trimesh reads into a `Scene`.
+    """Load a mesh file, or take a `trimesh.Trimesh` / `trimesh.Scene`, into a `Scene`.
 
     Parameters
     ----------
-    path : str or path-like
-        Mesh file (``.obj``, ``.ply``, ``.stl``, ``.glb``, ``.off``, ...). Multi-mesh files are
-        concatenated (scene graph transforms applied).
+    source : str, path-like, trimesh.Trimesh or trimesh.Scene
+        Mesh file (``.obj``, ``.ply``, ``.stl``, ``.glb``, ``.off``, ...) or an object in memory.
+        A scene's geometries keep their own materials, with the scene graph's transforms applied.
     material : Material, optional
-        Material of every triangle; default diffuse 0.5 gray.
+        One material for every triangle. By default each mesh gets the material its file
+        describes (`materials_of`), or diffuse 0.5 gray where it describes none.
     lights : list of Light, optional
-        Lights of the scene; default none (add them, or use the ambient light of a `Light`).
+        Lights of the scene; default none (``gi-render`` warns that the image will be black).
     camera : CameraInfo, optional
-        Default: looks down -Z from the +Z side (the CS184 framing rule then fits the object).
+        Default: a camera on +Z of the object looking down -Z, at the distance CS184's framing
+        rule places it, so that ``camera="file"`` and ``"cs184"`` give the same view.
     transform : (4, 4) array, optional
         Applied to all vertices (e.g. to turn a Z-up model Y-up).
+
+    Returns
+    -------
+    Scene
+        One mesh per geometry of the file, in its own materials.
 
     Raises
     ------
@@ -46,43 +55,52 @@ def load_mesh(
     """
     import trimesh
 
-    source = os.fspath(path)
+    if isinstance(source, (trimesh.Trimesh, trimesh.Scene)):
+        name, loaded = "<trimesh>", source
+    else:
+        name = os.fspath(source)
+        loaded = _read(name)
+    meshes = geometries(loaded)
+    parts = []  # (vertices, faces, face_material_local, materials, mesh name)
+    for i, mesh in enumerate(meshes):
+        v = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=np.float64)
+        f = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
+        if f.ndim != 2 or f.shape[0] == 0:
+            continue
+        if material is not None:
+            mats, fm = [material], np.zeros(len(f), np.int32)
+        else:
+            mats, fm = materials_of(mesh, f"{_stem(name)}:{i}")
+        parts.append((v, f, fm, mats, getattr(mesh, "metadata", {}).get("name") or f"{_stem(name)}{i}"))
+    if not parts:
+        raise SceneError(f"{name}: no triangles found")
+    b = SceneBuilder(source=name)
+    for v, f, fm, mats, mesh_name in parts:
+        if transform is not None:
+            h = np.c_[v, np.ones(len(v))] @ np.asarray(transform, float).T
+            v = h[:, :3] / h[:, 3:4]
+        if not np.all(np.isfinite(v)):
+            raise SceneError(f"{name}: NaN or infinite vertex positions")
+        if f.min() < 0 or f.max() >= len(v):
+            raise SceneError(f"{name}: face index out of range")
+        b.add_mesh((v, f), mats, name=mesh_name, face_material=fm)
+    for light in lights or []:
+        b.add_light(light)
+    return b.build(camera=camera)  # no camera: `framing_camera`
+
+
+def _stem(name: str) -> str:
+    return os.path.splitext(os.path.basename(name))[0] or "mesh"
+
+
+def _read(source: str):
+    import trimesh
+
     if not os.path.exists(source):
         raise SceneError(f"{source}: no such file")
     try:
         with warnings.catch_warnings():  # a damaged file's numeric warnings are not the user's business
             warnings.simplefilter("ignore")
-            loaded = trimesh.load(source, force="mesh", process=True)  # merges duplicate vertices (STL soups)
+            return trimesh.load(source, process=True)  # merges duplicate vertices (STL soups)
     except Exception as e:  # trimesh raises many types for bad files
         raise SceneError(f"{source}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]) from None
-    vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64)
-    faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64)
-    if faces.ndim != 2 or faces.shape[0] == 0:
-        raise SceneError(f"{source}: no triangles found")
-    if transform is not None:
-        h = np.c_[vertices, np.ones(len(vertices))] @ np.asarray(transform, float).T
-        vertices = h[:, :3] / h[:, 3:4]
-    if not np.all(np.isfinite(vertices)):
-        raise SceneError(f"{source}: NaN or infinite vertex positions")
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        raise SceneError(f"{source}: face index out of range")
-    mat = material or Material("default-diffuse-0.5")
-    if camera is None:
-        m = np.eye(4)
-        m[2, 3] = 1.0
-        camera = CameraInfo(hfov=49.13434, vfov=37.849, znear=0.001, zfar=1e4, matrix=m, name="default")
-    name = os.path.splitext(os.path.basename(source))[0]
-    return Scene(
-        vertices=vertices.astype(np.float32),
-        faces=faces.astype(np.int32),
-        normals=cs184_vertex_normals(vertices, faces),
-        face_material=np.zeros(len(faces), np.int32),
-        sphere_center=np.zeros((0, 3), np.float32),
-        sphere_radius=np.zeros(0, np.float32),
-        sphere_material=np.zeros(0, np.int32),
-        materials=MaterialTable.from_materials([mat]),
-        lights=list(lights or []),
-        camera=camera,
-        source=source,
-        mesh_ranges=[(name, 0, len(faces))],
-    )

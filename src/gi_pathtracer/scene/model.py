@@ -14,106 +14,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .material import BSDFKind, Material, MaterialTable, _kind
 
-class BSDFKind(enum.IntEnum):
-    """Material kinds of the CS184 format (scene-format.md section 2.3)."""
-
-    DIFFUSE = 0
-    EMISSION = 1
-    MIRROR = 2
-    REFRACTION = 3
-    GLASS = 4
-    MICROFACET = 5
-
-
-@dataclass
-class Material:
-    """One material as read from a file; `MaterialTable` packs many of them into arrays."""
-
-    name: str
-    kind: BSDFKind = BSDFKind.DIFFUSE
-    reflectance: tuple[float, float, float] = (0.5, 0.5, 0.5)
-    transmittance: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    emission: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    #: Emission on both faces (CGL `<emission>`, 3-1) or only along the geometric normal.
-    two_sided_emission: bool = True
-    ior: float = 1.0
-    roughness: float = 0.0
-    alpha: float = 0.0
-    eta: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    k: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-@dataclass
-class MaterialTable:
-    """Struct-of-arrays material table indexed by material id (`int32`)."""
-
-    names: list[str]
-    kind: np.ndarray  # (M,) int8, a BSDFKind
-    reflectance: np.ndarray  # (M, 3) float32
-    transmittance: np.ndarray  # (M, 3) float32
-    emission: np.ndarray  # (M, 3) float32, emitted radiance Le
-    two_sided_emission: np.ndarray  # (M,) bool
-    ior: np.ndarray  # (M,) float32
-    roughness: np.ndarray  # (M,) float32 (stored, unused as in CS184)
-    alpha: np.ndarray  # (M,) float32, microfacet roughness
-    eta: np.ndarray  # (M, 3) float32, conductor index of refraction
-    k: np.ndarray  # (M, 3) float32, conductor absorption
-
-    @classmethod
-    def from_materials(cls, materials: list[Material]) -> MaterialTable:
-        """Pack materials into arrays; a negative or non-finite emission raises `ValueError`."""
-        for m in materials:
-            e = np.asarray(m.emission, np.float64)
-            if e.shape != (3,) or not np.all(np.isfinite(e)) or np.any(e < 0):
-                raise ValueError(
-                    f"material '{m.name}': emission must be 3 finite numbers >= 0, got {m.emission!r}"
-                )
-
-        def col(attr: str, dtype: type, width: int | None = None) -> np.ndarray:
-            values = [getattr(m, attr) for m in materials]
-            shape = (len(materials),) if width is None else (len(materials), width)
-            return np.asarray(values, dtype=dtype).reshape(shape)
-
-        return cls(
-            names=[m.name for m in materials],
-            kind=col("kind", np.int8),
-            reflectance=col("reflectance", np.float32, 3),
-            transmittance=col("transmittance", np.float32, 3),
-            emission=col("emission", np.float32, 3),
-            two_sided_emission=col("two_sided_emission", bool),
-            ior=col("ior", np.float32),
-            roughness=col("roughness", np.float32),
-            alpha=col("alpha", np.float32),
-            eta=col("eta", np.float32, 3),
-            k=col("k", np.float32, 3),
-        )
-
-    def __len__(self) -> int:
-        return len(self.names)
-
-    def material(self, i: int) -> Material:
-        """The `Material` record of id `i` (for inspection and tests)."""
-        return Material(
-            name=self.names[i],
-            kind=BSDFKind(int(self.kind[i])),
-            reflectance=tuple(map(float, self.reflectance[i])),
-            transmittance=tuple(map(float, self.transmittance[i])),
-            emission=tuple(map(float, self.emission[i])),
-            two_sided_emission=bool(self.two_sided_emission[i]),
-            ior=float(self.ior[i]),
-            roughness=float(self.roughness[i]),
-            alpha=float(self.alpha[i]),
-            eta=tuple(map(float, self.eta[i])),
-            k=tuple(map(float, self.k[i])),
-        )
-
-    def is_emissive(self) -> np.ndarray:
-        """(M,) bool: materials that emit light."""
-        return np.any(self.emission > 0, axis=1)
+__all__ = ["BSDFKind", "CameraInfo", "Light", "LightKind", "Material", "MaterialTable", "Scene"]
 
 
 class LightKind(enum.IntEnum):
+    """Light kinds: the CS184 format's five (spec 4), and two this renderer adds."""
+
     AREA = 0
     POINT = 1
     DIRECTIONAL = 2
@@ -156,13 +64,38 @@ class Light:
     direction_cs184: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        what = f"light '{self.name}'"
+        self.kind = _kind(LightKind, self.kind, what)
         color = np.asarray(self.color, np.float32).reshape(-1)
         if color.shape != (3,):
-            raise ValueError(f"light '{self.name}': color must be 3 numbers (RGB), got {self.color!r}")
+            raise ValueError(f"{what}: color must be 3 numbers (RGB), got {self.color!r}")
         if not np.all(np.isfinite(color)) or np.any(color < 0):
             got = tuple(color.tolist())
-            raise ValueError(f"light '{self.name}': color must be finite and >= 0, got {got}")
+            raise ValueError(f"{what}: color must be finite and >= 0, got {got}")
         self.color = color
+        for f in ("position", "direction", "dim_x", "dim_y", "direction_cs184"):
+            v = getattr(self, f)
+            if v is None and f == "direction_cs184":
+                continue
+            try:
+                a = np.asarray(v, np.float32).reshape(-1)
+            except (TypeError, ValueError):
+                a = np.zeros(0, np.float32)
+            if a.shape != (3,) or not np.all(np.isfinite(a)):
+                raise ValueError(f"{what}: {f} must be 3 finite numbers (x, y, z), got {v!r}")
+            setattr(self, f, a)
+        if self.kind in (LightKind.DIRECTIONAL, LightKind.SPOT, LightKind.AREA):
+            n = float(np.linalg.norm(self.direction))
+            if n == 0:
+                raise ValueError(f"{what}: direction must not be (0, 0, 0)")
+            if abs(n - 1) > 1e-5:  # unit as documented; loaded lights are unit already, bits kept
+                self.direction = (self.direction / n).astype(np.float32)
+        if self.kind == LightKind.AREA and not self.area > 0:
+            raise ValueError(f"{what}: an area light needs edge vectors dim_x, dim_y of non-zero length")
+        att = tuple(float(x) for x in self.attenuation)
+        if len(att) != 3 or not all(np.isfinite(att)) or min(att) < 0:
+            raise ValueError(f"{what}: attenuation must be 3 finite numbers >= 0, got {self.attenuation!r}")
+        self.attenuation = att
 
     def copy_with(self, **changes) -> Light:
         return dataclasses.replace(self, **changes)
@@ -184,6 +117,21 @@ class CameraInfo:
 
     `matrix` is the camera node's world matrix (entry matrix T included); the CS184 framing rule
     (section 3) uses only `c_dir` and the scene bounding box, `--camera file` uses `matrix`.
+
+    Parameters
+    ----------
+    hfov, vfov : float
+        Fields of view in degrees (COLLADA ``xfov``, ``yfov``).
+    znear, zfar : float
+        Clip distances along the camera ray (scene units).
+    matrix : (4, 4) array
+        Camera-to-world; the camera looks down its local -Z with +Y up.
+    name : str
+        The camera node's name.
+    view_dir : (3,) array, optional
+        The framing direction (from the scene toward the camera) for cameras made in code
+        (`SceneBuilder.set_camera`, plain meshes); files leave it None and CS184's rule derives it
+        from `matrix`.
     """
 
     hfov: float = 50.0  # degrees
@@ -192,10 +140,14 @@ class CameraInfo:
     zfar: float = 1000.0
     matrix: np.ndarray = field(default_factory=lambda: np.eye(4))
     name: str = ""
+    view_dir: np.ndarray | None = None
 
     @property
     def c_dir(self) -> np.ndarray:
-        """CS184's view direction quirk: ``normalize((M @ [0, 0, -1, 1]).xyz)`` (w = 1)."""
+        """CS184's view direction quirk: ``normalize((M @ [0, 0, -1, 1]).xyz)`` (w = 1), or
+        `view_dir` when set."""
+        if self.view_dir is not None:
+            return np.asarray(self.view_dir, np.float64)
         v = (self.matrix @ np.array([0.0, 0.0, -1.0, 1.0]))[:3]
         n = np.linalg.norm(v)
         return v / n if n > 0 else np.array([0.0, 0.0, 1.0])
@@ -207,7 +159,8 @@ class CameraInfo:
 
 @dataclass
 class Scene:
-    """A whole scene as arrays. Build it with a loader (`load_scene`) or `Scene.from_parts`.
+    """A whole scene as arrays. Build it with a loader (`load_scene`, `load_mesh`) or in code
+    with a `scene.builder.SceneBuilder` (``gp.SceneBuilder()``).
 
     Triangles of every mesh share one table: `vertices` (V, 3) float32 world positions, `faces`
     (F, 3) int32, per-vertex shading `normals` (V, 3) float32, and `face_material` (F,) int32.
@@ -256,6 +209,9 @@ class Scene:
         allp = np.concatenate(pts)
         return allp.min(axis=0), allp.max(axis=0)
 
+    def __repr__(self) -> str:
+        return f"<Scene {self.summary()}>"
+
     def replace(self, **changes) -> Scene:
         """A shallow copy with some fields replaced (scenes are treated as immutable)."""
         return dataclasses.replace(self, **changes)
@@ -288,6 +244,8 @@ class Scene:
                 )
         if self.camera is not None:
             add(np.asarray(self.camera.matrix, np.float64))
+            if self.camera.view_dir is not None:
+                add(np.asarray(self.camera.view_dir, np.float64))
             add(
                 np.asarray(
                     [self.camera.hfov, self.camera.vfov, self.camera.znear, self.camera.zfar], np.float64

@@ -50,50 +50,55 @@ def _light(ctx: _Context, light_el: ET.Element, world: np.ndarray, node_name: st
     axis_n = np.linalg.norm(axis)
     axis = axis / axis_n if axis_n > 0 else np.array([0.0, 0.0, -1.0])
 
-    if typ == "area":
-        dim_x = (m3 @ np.array([-1.0, 0.0, 0.0])).astype(np.float32)  # local up x dir = (0,1,0)x(0,0,-1)
-        dim_y = (m3 @ np.array([0.0, 1.0, 0.0])).astype(np.float32)
-        light = Light(
-            LightKind.AREA,
-            color,
-            lid,
-            position=position,
-            direction=axis.astype(np.float32),
-            dim_x=dim_x,
-            dim_y=dim_y,
-        )
-        if not light.area > 0:
-            raise ctx.error(f"area light '{lid}' has zero area (degenerate node transform)")
-    elif typ == "point":
-        light = Light(LightKind.POINT, color, lid, position=position, attenuation=attenuation())
-    elif typ == "directional":
-        # CS184 quirk: w = 1 mixes in the node translation (section 4.2). Keep both directions;
-        # the mode picks one. Both point from the shading point toward the light.
-        cs = (world @ np.array([0.0, 0.0, -1.0, 1.0]))[:3]
-        cs_n = np.linalg.norm(cs)
-        cs = cs / cs_n if cs_n > 0 else -axis
-        light = Light(
-            LightKind.DIRECTIONAL,
-            color,
-            lid,
-            direction=(-axis).astype(np.float32),
-            direction_cs184=cs.astype(np.float32),
-        )
-    elif typ == "ambient":
-        light = Light(LightKind.AMBIENT, color, lid)
-    else:  # spot
-        light = Light(
-            LightKind.SPOT,
-            color,
-            lid,
-            position=position,
-            direction=axis.astype(np.float32),
-            attenuation=attenuation(),
-            falloff_angle=_float(ctx, _child(typ_el, "falloff_angle"), f"<falloff_angle> of light '{lid}'"),
-            falloff_exponent=_float(
-                ctx, _child(typ_el, "falloff_exponent"), f"<falloff_exponent> of light '{lid}'"
-            ),
-        )
+    try:  # a value `Light` refuses (e.g. a non-finite transform) names this file
+        if typ == "area":
+            dim_x = (m3 @ np.array([-1.0, 0.0, 0.0])).astype(np.float32)  # local up x dir = (0,1,0)x(0,0,-1)
+            dim_y = (m3 @ np.array([0.0, 1.0, 0.0])).astype(np.float32)
+            if not float(np.linalg.norm(dim_x) * np.linalg.norm(dim_y)) > 0:
+                raise ctx.error(f"area light '{lid}' has zero area (degenerate node transform)")
+            light = Light(
+                LightKind.AREA,
+                color,
+                lid,
+                position=position,
+                direction=axis.astype(np.float32),
+                dim_x=dim_x,
+                dim_y=dim_y,
+            )
+        elif typ == "point":
+            light = Light(LightKind.POINT, color, lid, position=position, attenuation=attenuation())
+        elif typ == "directional":
+            # CS184 quirk: w = 1 mixes in the node translation (section 4.2). Keep both directions;
+            # the mode picks one. Both point from the shading point toward the light.
+            cs = (world @ np.array([0.0, 0.0, -1.0, 1.0]))[:3]
+            cs_n = np.linalg.norm(cs)
+            cs = cs / cs_n if cs_n > 0 else -axis
+            light = Light(
+                LightKind.DIRECTIONAL,
+                color,
+                lid,
+                direction=(-axis).astype(np.float32),
+                direction_cs184=cs.astype(np.float32),
+            )
+        elif typ == "ambient":
+            light = Light(LightKind.AMBIENT, color, lid)
+        else:  # spot
+            light = Light(
+                LightKind.SPOT,
+                color,
+                lid,
+                position=position,
+                direction=axis.astype(np.float32),
+                attenuation=attenuation(),
+                falloff_angle=_float(
+                    ctx, _child(typ_el, "falloff_angle"), f"<falloff_angle> of light '{lid}'"
+                ),
+                falloff_exponent=_float(
+                    ctx, _child(typ_el, "falloff_exponent"), f"<falloff_exponent> of light '{lid}'"
+                ),
+            )
+    except ValueError as e:
+        raise ctx.error(str(e)) from None
     ctx.lights.append(light)
 
 

@@ -22,6 +22,13 @@ from .parse import (
 
 
 def _effect_material(ctx: _Context, effect: ET.Element, name: str) -> Material:
+    try:  # a value `Material` refuses names this file
+        return _effect_material_checked(ctx, effect, name)
+    except ValueError as e:
+        raise ctx.error(str(e)) from None
+
+
+def _effect_material_checked(ctx: _Context, effect: ET.Element, name: str) -> Material:
     cgl = _cgl_technique(effect)
     chosen: Material | None = None
     if cgl is not None:
