@@ -201,7 +201,12 @@ def test_resume_refuses_another_scene_and_lists_every_mismatch(tmp_path, capsys)
     out = str(tmp_path / "o.exr")
     args = ["-q", "--resume", ck, "-s", "4", "-m", "3", "--seed", "9", "-r", "16", "12", "-f", out]
     cli_refuses(
-        tmp_path, capsys, args + [str(SCENES / "cbox_mesh.dae")], "scene (content hash", "max_depth", "seed"
+        tmp_path,
+        capsys,
+        args + [str(SCENES / "cbox_mesh.dae")],
+        "another scene (content hash",
+        "-m 2 (not 3)",
+        "--seed 1",
     )
 
 

@@ -19,9 +19,12 @@ import numpy as np
 
 from .errors import SceneError
 
-#: Version 2 added the scene's content hash.
-CHECKPOINT_VERSION = 2
-AOV_CHANNELS = {"albedo": 3, "normal": 3, "depth": 1, "spp": 1}
+#: Version 2 added the scene's content hash; 3 the coverage sum (normal and depth are averaged
+#: over the samples that hit) and the camera among the settings.
+CHECKPOINT_VERSION = 3
+AOV_CHANNELS = {"albedo": 3, "normal": 3, "depth": 1, "coverage": 1, "spp": 1}  # see driver.aovs
+#: AOVs averaged over the samples that hit (their sums are divided by the coverage sum).
+PER_HIT = ("normal", "depth")
 MAX_PIXELS = 65536 * 65536  # the largest -r allows
 
 # (name, dtype kind, trailing shape after (H, W)); kinds: f float, i/u integer, b bool

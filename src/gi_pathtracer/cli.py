@@ -143,9 +143,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     a(
         "--camera",
-        choices=("cs184", "file"),
+        choices=("cs184", "file", "fit"),
         default="cs184",
-        help="cs184 framing rules, or the COLLADA camera as written [cs184]",
+        help="cs184: CS184's framing (a smaller -r crops it); fit: the same placement showing the whole "
+        "800x600 framing at any -r; file: the scene's camera as written [cs184]",
     )
     a("--seed", type=_int("--seed", 0), default=0, help="random seed [0]")
     a(
@@ -185,6 +186,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="render on a local Dask cluster of N worker processes",
     )
+    a(
+        "--export-mitsuba",
+        metavar="XML",
+        help="write the scene as a Mitsuba 3 XML file (its physical interpretation, meshes beside it) "
+        "with this view, -s and -m, instead of rendering",
+    )
     a("--scheduler", metavar="ADDRESS", help="render on an existing Dask cluster (e.g. tcp://host:8786)")
     a("-q", "--quiet", action="store_true", help="no summary line")
     a("--version", action="version", version=f"gi-render (gi_pathtracer) {__version__}")
@@ -200,6 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of `gi-render` and `python -m gi_pathtracer`; returns the exit status."""
     stop, received = _install_signal_handlers()  # before the heavy imports: Ctrl-C never shows a traceback
     args = build_parser().parse_args(argv)
+    from .cli_jobs import explicit_flags, export_mitsuba, merge_checkpoints, resumed_settings
     from .driver.result import save
     from .driver.settings import RenderSettings
     from .errors import SceneError, SceneWarning
@@ -210,7 +218,17 @@ def main(argv: list[str] | None = None) -> int:
     from .scene import load_scene
 
     if args.merge:
-        return _merge(args)
+        return merge_checkpoints(args)
+    resume = None
+    if args.resume:
+        try:
+            resume = Film.load(args.resume)
+        except SceneError as e:
+            return _fail(str(e))
+        if not args.scene:  # the checkpoint knows its scene file
+            args.scene = resume.meta.get("scene_path")
+            if not args.scene:
+                return _fail(f"{args.resume}: the checkpoint does not record its scene file: give it")
     if not args.scene:
         return _fail("the scene file is missing (gi-render [options] scene.dae)")
     try:
@@ -229,7 +247,6 @@ def main(argv: list[str] | None = None) -> int:
             from .lights.environment import EnvironmentMap
 
             envmap = EnvironmentMap.load(args.envmap)  # a bad map fails before the scene loads
-        resume = Film.load(args.resume) if args.resume else None
         settings = RenderSettings(
             spp=args.spp,
             light_samples=args.light_samples,
@@ -269,6 +286,17 @@ def main(argv: list[str] | None = None) -> int:
             if issubclass(w.category, SceneWarning):
                 sys.stderr.write(f"gi-render: warning: {w.message}\n")
 
+        if resume is not None:  # the checkpoint's settings, with the flags that may change
+            settings = resumed_settings(
+                resume, settings, explicit_flags(argv, build_parser), args.resume, scene.content_hash()
+            )
+            mode = settings.mode
+            if settings.aovs and not output.lower().endswith(".exr"):
+                return _fail(
+                    f"the checkpoint has AOVs ({', '.join(settings.aovs)}): resume into an .exr output"
+                )
+        if args.export_mitsuba:
+            return export_mitsuba(args, scene, settings)
         if stop.is_set():
             return _interrupted_early(received)
         _note_thread_cap(args)
@@ -347,40 +375,6 @@ def _install_signal_handlers():
         signal.signal(signal.SIGINT, handler)
         signal.signal(signal.SIGTERM, handler)
     return stop, received
-
-
-def _merge(args) -> int:
-    """Merge checkpoints of independent runs (e.g. different --seed) into one image."""
-    from .driver.result import RenderResult, save
-    from .driver.settings import RenderSettings
-    from .errors import SceneError
-    from .film import Film, merge
-    from .output import check_output_path
-
-    try:
-        output = args.output or "merged.png"
-        check_output_path(output)
-        films = [Film.load(p) for p in args.merge]
-        film = merge(films, check=True)
-        meta = film.meta.get("settings", {})
-        region = tuple(meta["region"]) if meta.get("region") else None
-        settings = RenderSettings(
-            resolution=(film.width, film.height),
-            region=region,
-            spp=max(1, int(film.count.max())),
-            aovs=tuple(meta.get("aovs", ())),
-            adaptive=(1, 0.0),
-        )
-        result = RenderResult(film.image(), film.counts(), settings, film=film, aovs=film.aovs())
-        written = save(result, output, tonemap=args.tonemap)
-    except (SceneError, ValueError) as e:
-        return _fail(str(e))
-    if not args.quiet:
-        print(
-            f"gi-render: merged {len(args.merge)} checkpoints ({int(film.count.sum())} samples) "
-            f"-> {', '.join(written)}"
-        )
-    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

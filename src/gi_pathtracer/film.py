@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checkpoint import AOV_CHANNELS, CHECKPOINT_VERSION, mismatches, read_checkpoint
+from .checkpoint import AOV_CHANNELS, CHECKPOINT_VERSION, PER_HIT, mismatches, read_checkpoint
 from .errors import SceneError
 from .output import atomic_path
 
@@ -61,19 +61,41 @@ class Film:
         return self.count[::-1].astype(np.int32)
 
     def aovs(self) -> dict[str, np.ndarray]:
+        """The requested AOV images, top row first, float32 (definitions: `driver.aovs`):
+        albedo and coverage averaged over all samples, normal and depth over the samples that
+        hit (NaN and +inf where none did)."""
+        requested = self.meta.get("aovs", list(self.aov_sums))
+        n = self.count[..., None].astype(np.float64)
+        hits = self.aov_sums.get("coverage")
         out = {}
-        n = self.count[..., None]
-        for name, s in self.aov_sums.items():
-            mean = np.divide(s, n, out=np.zeros_like(s), where=n > 0)[::-1].astype(np.float32)
-            out[name] = mean[..., 0] if mean.shape[2] == 1 else mean
-        if "spp" in self.meta.get("aovs", []):
+        for name in requested:
+            s = self.aov_sums.get(name)
+            if s is None:
+                continue
+            if name in PER_HIT and hits is not None:
+                fill = np.nan if name == "normal" else np.inf
+                mean = np.divide(s, hits, out=np.full_like(s, fill), where=hits > 0)
+            else:
+                mean = np.divide(s, n, out=np.zeros_like(s), where=n > 0)
+            img = mean[::-1].astype(np.float32)
+            out[name] = img[..., 0] if img.shape[2] == 1 else img
+        if "spp" in requested:
             out["spp"] = self.counts().astype(np.float32)
         return out
 
     # -- combining ---------------------------------------------------------------------------
     def merge(self, other: Film) -> Film:
-        """Add another film's samples (independent runs, e.g. different seeds): exact, weighted by
-        sample counts. Both must have the same size and AOVs."""
+        """A new film holding both films' samples (independent runs, e.g. different seeds).
+
+        Neither film changes. Refused (`ValueError`, every reason listed) for films of other
+        sizes, AOVs, scenes or settings, or of the same seed (not independent samples: so
+        ``f.merge(f)`` is refused). See `merge` for many films.
+        """
+        return merge([self, other], check=True)
+
+    def add_samples(self, other: Film) -> Film:
+        """Add another film's samples to this one, **in place** (exact, weighted by sample
+        counts); returns self. Only size and AOVs are checked: `merge` is the checked way."""
         if (other.width, other.height) != (self.width, self.height):
             raise ValueError(
                 f"cannot merge a {other.width}x{other.height} film into a {self.width}x{self.height} one"
@@ -88,6 +110,13 @@ class Film:
         for k in self.aov_sums:
             self.aov_sums[k] += other.aov_sums[k]
         return self
+
+    def __repr__(self) -> str:
+        n = self.count
+        spp = f"{int(n.min())}-{int(n.max())}" if n.min() != n.max() else f"{int(n.max())}"
+        aovs = f", AOVs {', '.join(self.aov_sums)}" if self.aov_sums else ""
+        seed = self.meta.get("settings", {}).get("seed")
+        return f"<Film {self.width}x{self.height}, {spp} spp, {int(n.sum())} samples{aovs}, seed {seed}>"
 
     # -- checkpoints -------------------------------------------------------------------------
     def save(self, path: str | os.PathLike) -> str:
@@ -125,20 +154,37 @@ class Film:
 
 
 def merge(films: list[Film], check: bool = False) -> Film:
-    """Merge independent runs into a new film (see `Film.merge`).
+    """Merge independent runs into a new film; the films given do not change.
 
-    With `check`, checkpoints that do not belong together are refused with every reason: another
-    scene, another setting that changes the estimator (all but the seed), or the same seed twice
-    (those samples are not independent).
+    Parameters
+    ----------
+    films : list of Film
+        Checkpoints (`load_checkpoint`) or `RenderResult.film` of runs with different seeds.
+    check : bool
+        Refuse films that do not belong together, with every reason at once: another size,
+        scene or setting that changes the estimator (all but the seed), the same seed twice or
+        the same film twice (those samples are not independent).
+
+    Returns
+    -------
+    Film
+        Sums and counts added (exact up to float64 rounding); its `image()` is the merged mean.
     """
     if not films:
         raise ValueError("nothing to merge")
     if check:
-        reasons = []
+        reasons = [
+            f"film {i} is {f.width}x{f.height}, film 1 {films[0].width}x{films[0].height}"
+            for i, f in enumerate(films[1:], start=2)
+            if (f.width, f.height) != (films[0].width, films[0].height)
+        ]
         for i, f in enumerate(films[1:], start=2):
             diff = mismatches(films[0].meta, f.meta, ignore=("seed",))
             if diff:
                 reasons.append(f"checkpoint {i} differs from checkpoint 1 in " + ", ".join(diff))
+        ids = [id(f) for f in films]
+        if len(set(ids)) < len(ids):
+            reasons.append("the same film is given twice (its samples would count double)")
         seeds = [f.meta.get("settings", {}).get("seed") for f in films]
         dup = sorted({s for s in seeds if s is not None and seeds.count(s) > 1})
         if dup:
@@ -152,6 +198,28 @@ def merge(films: list[Film], check: bool = False) -> Film:
         out.add_aov(k)
     out.converged[...] = True
     for f in films:
-        out.merge(f)
+        out.add_samples(f)
     out.meta = dict(films[0].meta, merged=len(films))
     return out
+
+
+def load_checkpoint(path: str | os.PathLike) -> Film:
+    """Read a checkpoint (a ``--checkpoint`` / ``checkpoint=`` file).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.npz`` file.
+
+    Returns
+    -------
+    Film
+        Its sums, counts and ``meta`` (settings, scene hash); resume it with
+        ``render(scene, RenderSettings.from_checkpoint(film, spp=N), resume=film)``.
+
+    Raises
+    ------
+    SceneError
+        One line naming the file for a missing, damaged or foreign file.
+    """
+    return Film.load(path)

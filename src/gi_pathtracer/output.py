@@ -110,13 +110,20 @@ def remove_stale_temporaries(path: str, older_than: float = 2.0) -> int:
     return removed
 
 
-def _write_atomic(path: str, fmt: str, pixels: np.ndarray, oiio_type, channel_names: tuple[str, ...]) -> None:
+def _write_atomic(
+    path: str, fmt: str, pixels: np.ndarray, oiio_type, channel_names: tuple[str, ...], window=None
+) -> None:
     import OpenImageIO as oiio
 
     h, w, c = pixels.shape
     with atomic_path(path) as tmp:
         spec = oiio.ImageSpec(w, h, c, oiio_type)
         spec.channelnames = channel_names
+        if "A" in channel_names:
+            spec.alpha_channel = channel_names.index("A")
+        if window is not None:  # a -p cell: its place (data window) in the whole frame (display window)
+            spec.x, spec.y = window[0], window[1]
+            spec.full_x, spec.full_y, spec.full_width, spec.full_height = 0, 0, window[2], window[3]
         out = oiio.ImageOutput.create(fmt)
         if out is None or not out.open(tmp, spec):
             raise OutputError(
@@ -134,6 +141,7 @@ def write_image(
     rgb: np.ndarray,
     tonemap: str = "cs184",
     extra: dict[str, np.ndarray] | None = None,
+    window: tuple[int, int, int, int] | None = None,
 ) -> str:
     """Write a linear HxWx3 image (top row first).
 
@@ -142,7 +150,12 @@ def write_image(
     path : output file; its extension picks the format.
     rgb : (H, W, 3) linear radiance.
     tonemap : "cs184" or "srgb", for 8-bit formats.
-    extra : for EXR, additional named channels ``{"albedo": (H, W, 3), "depth": (H, W), ...}``.
+    extra : for EXR, additional named channels ``{"albedo": (H, W, 3), "depth": (H, W), ...}``;
+        ``coverage`` is written as the alpha channel ``A``, the others as ``name.R/G/B``,
+        ``normal.X/Y/Z`` and ``name.Y``.
+    window : (x, y, full_width, full_height), optional
+        For EXR, where the image sits in a larger frame (x, y of its top-left pixel from the
+        frame's top-left): the file's data window, with the frame as display window.
     """
     p = check_output_path(path)
     ext = os.path.splitext(p)[1].lower()
@@ -166,12 +179,22 @@ def write_image(
             if a.ndim == 2:
                 a = a[..., None]
             planes.append(a)
+            if name == "coverage":
+                names.append("A")
+                continue
             if a.shape[2] == 1:
                 suffixes = ("Y",)
             else:
                 suffixes = ("X", "Y", "Z") if name == "normal" else ("R", "G", "B")
             names += [f"{name}.{s}" for s in suffixes]
-    _write_atomic(p, HDR_FORMATS[ext], np.concatenate(planes, axis=2), oiio.FLOAT, tuple(names))
+    _write_atomic(
+        p,
+        HDR_FORMATS[ext],
+        np.concatenate(planes, axis=2),
+        oiio.FLOAT,
+        tuple(names),
+        window=window if ext == ".exr" else None,
+    )
     return p
 
 

@@ -9,8 +9,10 @@ with AVX-512 than with AVX2 (differences of about 1e-6). So there is one golden 
 instruction-set family, ``tests/data/golden-<platform_key()>.npz``: the AVX-512 file holds the
 images rendered at commit bf91d55 (before the architecture step), the AVX2 one the same
 configurations rendered on an AVX2 machine at 6b543e4, whose images the AVX-512 file had
-checked bit for bit. Regenerate a file only for a deliberate change of the images, on a machine
-of its family::
+checked bit for bit. The AOVs of ``cs184_lens_region_aovs`` were redefined later (normal and
+depth averaged over the samples that hit, a coverage channel, albedo for every BSDF): the AVX2
+file holds the new ones, the AVX-512 file only that configuration's image and counts.
+Regenerate a file only for a deliberate change of the images, on a machine of its family::
 
     python -m support.golden --write   (from tests/)
 """
@@ -60,7 +62,7 @@ CONFIGS: dict[str, tuple[str, dict]] = {
             lens_radius=0.05,
             focal_distance=4.5,
             region=(8, 4, 24, 20),
-            aovs=("albedo", "normal", "depth"),
+            aovs=("albedo", "normal", "depth", "coverage"),
         ),
     ),
     "physical_mis": ("cbox_spheres.dae", dict(spp=8, max_depth=5, mode="physical", mis=True)),

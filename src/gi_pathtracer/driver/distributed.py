@@ -92,7 +92,7 @@ def render_distributed(
         raise ValueError(f"--workers must be >= 1, got {workers!r}")
     local = TileRenderer(scene, settings)  # validates the scene here, and gives the tile list
     tiles = local.tiles()
-    film = start_film(settings, resume, scene.content_hash())
+    film = start_film(settings, resume, scene.content_hash(), scene.source)
     stop = stop or threading.Event()
     cluster = None
     t0 = time.perf_counter()

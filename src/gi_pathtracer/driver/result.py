@@ -10,6 +10,7 @@ import numpy as np
 from ..checkpoint import mismatches
 from ..errors import SceneError
 from ..film import Film, merge
+from .aovs import traced_aovs
 from .settings import RenderSettings
 
 
@@ -45,6 +46,19 @@ class RenderResult:
     film: Film | None = None  # the sums behind the image (for checkpoints and merging)
     aovs: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (H, W[, 3]) float32
     interrupted: bool = False  # stopped early (Ctrl-C, SIGTERM, stop event)
+
+    def __repr__(self) -> str:
+        s = self.settings
+        w, h = s.resolution
+        n = self.counts
+        spp = f"{int(n.max())} spp" if n.min() == n.max() else f"{float(n.mean()):.1f} spp (adaptive)"
+        region = f", region {s.region}" if s.region else ""
+        aovs = f", AOVs {', '.join(self.aovs)}" if self.aovs else ""
+        stop = ", interrupted" if self.interrupted else ""
+        return (
+            f"<RenderResult {w}x{h}{region}, {s.mode} mode, m={s.max_depth}, {spp}, "
+            f"mean {float(self.region_image.mean()):.4g}{aovs}, {self.stats.seconds:.2f} s{stop}>"
+        )
 
     @property
     def region_image(self) -> np.ndarray:
@@ -82,7 +96,9 @@ def crop(img: np.ndarray, region: tuple[int, int, int, int] | None) -> np.ndarra
     return img[h - (y + dy) : h - y, x : x + dx]
 
 
-def start_film(s: RenderSettings, resume: Film | None, scene_hash: str | None = None) -> Film:
+def start_film(
+    s: RenderSettings, resume: Film | None, scene_hash: str | None = None, scene_path: str | None = None
+) -> Film:
     """The film a render adds its samples to: empty, or a copy of the checkpoint `resume`.
 
     A checkpoint of another scene (`Scene.content_hash`) or rendered with other settings is
@@ -90,6 +106,8 @@ def start_film(s: RenderSettings, resume: Film | None, scene_hash: str | None = 
     """
     w, h = s.resolution
     meta = {"settings": s.resume_key(), "spp": s.spp, "aovs": list(s.aovs), "scene": scene_hash}
+    if scene_path and os.path.isfile(scene_path):  # lets `gi-render --resume run.npz` find the scene
+        meta["scene_path"] = os.path.abspath(scene_path)
     if resume is None:
         film = Film(w, h)
     else:
@@ -98,10 +116,14 @@ def start_film(s: RenderSettings, resume: Film | None, scene_hash: str | None = 
             diff.insert(0, f"size ({resume.width}x{resume.height} vs {w}x{h})")
         if diff:
             raise SceneError("cannot resume: the checkpoint differs in " + ", ".join(diff))
+        if s.spp < resume.meta.get("spp", 0):
+            raise SceneError(
+                f"cannot resume: -s {s.spp} is below the checkpoint's -s {resume.meta['spp']} "
+                "(a resume may only raise -s)"
+            )
         film = merge([resume])  # a copy: the caller's checkpoint stays as it was
-    for a in s.aovs:
-        if a != "spp":
-            film.add_aov(a)
+    for a in traced_aovs(s.aovs):
+        film.add_aov(a)
     film.meta = meta
     return film
 
@@ -122,13 +144,36 @@ def finish(
 def save(
     result: RenderResult, path: str | os.PathLike, tonemap: str = "cs184", rate: bool | None = None
 ) -> list[str]:
-    """Write a render to `path` (format by extension; AOVs go into EXR files as extra channels)
-    and, for adaptive renders, CS184's sample-rate image ``<name>_rate.png``. Returns the paths."""
+    """Write a render to `path` and, for adaptive renders, CS184's sample-rate image.
+
+    Parameters
+    ----------
+    result : RenderResult
+        From `render`.
+    path : str or path-like
+        The image file; its extension picks the format (``.png``, ``.exr``, ``.hdr``, ``.tif``,
+        ...). AOVs go into EXR files as extra channels (coverage as alpha ``A``); a ``-p`` region's
+        EXR records its place in the frame (data and display windows).
+    tonemap : {"cs184", "srgb"}
+        The 8-bit conversion for PNG and other 8-bit formats.
+    rate : bool, optional
+        Write ``<name>_rate.png`` (CS184's sample-rate image); default: when adaptive sampling ran.
+
+    Returns
+    -------
+    list of str
+        The files written. The file appears complete or not at all (temporary file + rename).
+    """
     from ..output import rate_path, write_image, write_rate_image
 
     p = os.fspath(path)
     extra = {k: crop(v, result.settings.region) for k, v in result.aovs.items()}
-    written = [write_image(p, result.region_image, tonemap=tonemap, extra=extra or None)]
+    window = None
+    if result.settings.region is not None:  # EXR: the cell's data window inside the whole frame
+        x, y, dx, dy = result.settings.region
+        w, h = result.settings.resolution
+        window = (x, h - (y + dy), w, h)
+    written = [write_image(p, result.region_image, tonemap=tonemap, extra=extra or None, window=window)]
     if rate is None:
         rate = result.settings.adaptive_on
     if rate:

@@ -16,6 +16,7 @@ from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
 from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE
 
+CAMERAS = ("cs184", "file", "fit")
 MAX_SPP = PIXEL_STRIDE  # a path id keeps the sample index below PIXEL_STRIDE
 
 # Settings that must match for a checkpoint to be resumed (spp, threads, batch may change).
@@ -36,12 +37,99 @@ RESUME_KEYS = (
     "adaptive",
     "aovs",
     "envmap",
+    "envmap_digest",
+    "camera",
+    "camera_settings",
+    "camera_settings_digest",
 )
+#: The gi-render flag of each recorded setting (for messages about checkpoints).
+FLAGS = {
+    "resolution": "-r",
+    "max_depth": "-m",
+    "light_samples": "-l",
+    "accumulate": "-o",
+    "hemisphere": "-H",
+    "mode": "--mode",
+    "rr": "--rr",
+    "mis": "--mis",
+    "seed": "--seed",
+    "integrator": "--integrator",
+    "lens_radius": "-b",
+    "focal_distance": "-d",
+    "region": "-p",
+    "adaptive": "-a",
+    "aovs": "--aov",
+    "envmap": "-e",
+    "envmap_digest": "-e (file content)",
+    "camera": "--camera",
+    "camera_settings": "-c",
+    "camera_settings_digest": "-c (file content)",
+}
 
 
 @dataclass
 class RenderSettings:
-    """All knobs of a render; CLI flags map one to one (see ``gi-render --help``)."""
+    """All knobs of a render; CLI flags map one to one (see ``gi-render --help``).
+
+    Pass them to `render` as keywords (``render(scene, spp=16, max_depth=5)``) or as a
+    `RenderSettings` object; `validate` checks every value and names the one that is wrong.
+
+    Attributes
+    ----------
+    spp : int, default 1
+        ``-s``: camera rays per pixel; the maximum when adaptive sampling stops pixels early.
+    light_samples : int, default 1
+        ``-l``: shadow rays per area light at each shading point (CS184's ``ns_area_light``);
+        with ``hemisphere`` the hemisphere sample count is ``light_samples`` x the light count.
+    max_depth : int, default 1
+        ``-m``: bounces; 0 renders emission only, 1 adds direct light.
+    accumulate : bool, default True
+        ``-o 1`` sums the light of bounces 0..m; ``-o 0`` (False) keeps only bounce m's.
+    hemisphere : bool, default False
+        ``-H``: uniform hemisphere sampling for direct light instead of light sampling.
+    mode : {"cs184", "physical"}, default "cs184"
+        CS184's estimator with its quirks, or the physically consistent one (README table).
+    rr : float in (0, 1], "auto" or "cs184", default 0.7
+        Russian roulette: a fixed continuation probability, the throughput-based rule, or the
+        course's rule. Any choice leaves the expectation unchanged.
+    mis : bool, default False
+        Multiple importance sampling of lights and BSDFs (physical mode, light sampling only).
+    resolution : (int, int), default (800, 600)
+        ``-r W H`` in pixels.
+    seed : int, default 0
+        Random seed; the same seed and settings give the same bits on any thread count.
+    threads : int, default 0
+        ``-t``: worker threads; 0 uses every usable core.
+    integrator : "wavefront", "recursive" or an integrator class, default "wavefront"
+        The vectorized wavefront, or the readable recursive reference (small images).
+    camera : "cs184", "fit", "file" or Camera, default "cs184"
+        CS184's framing (a smaller ``-r`` crops the 800 x 600 view), the same placement with the
+        whole framing at any ``-r``, the scene's camera as written, or a `Camera` of your own
+        (e.g. `Camera.look_at`; its size must equal ``resolution``).
+    camera_settings : str, optional
+        ``-c``: a CS184 camera settings file (only with ``camera="cs184"``).
+    lens_radius : float, default 0
+        ``-b``: thin-lens aperture radius in scene units; 0 is a pinhole.
+    focal_distance : float, default 4.7
+        ``-d``: distance of the plane in focus, in scene units along the view axis.
+    region : (x, y, dx, dy), optional
+        ``-p``: render only this cell, in pixels, ``y`` counted from the bottom row.
+    adaptive : (int, float), default (32, 0.05)
+        ``-a BATCH TOL``: CS184's adaptive sampling, testing each pixel every ``BATCH`` samples
+        for a 95 % confidence half-width below ``TOL`` x its mean illuminance; ``TOL`` 0 or a
+        ``BATCH`` above ``spp`` turns it off.
+    batch : int, default 0
+        Camera paths per wavefront batch (memory, not results); 0 picks about 2^20 rays.
+    aovs : str or sequence of str, default ()
+        Extra outputs: any of "albedo", "normal", "depth", "coverage", "spp" (see
+        `driver.aovs` for their definitions and units); "depth,normal" works too.
+    envmap : str or EnvironmentMap, optional
+        ``-e``: a lat-long OpenEXR/HDR map of radiance at infinity (+Y up, README convention).
+    checkpoint : str, optional
+        ``.npz`` path where the film is saved every ``checkpoint_every`` seconds and at the end.
+    checkpoint_every : float, default 60
+        Seconds between checkpoints.
+    """
 
     spp: int = 1  # -s: camera rays per pixel (the maximum when adaptive stopping triggers)
     light_samples: int = 1  # -l
@@ -105,7 +193,9 @@ class RenderSettings:
                 need_int(f"region {name} (-p)", v, 1)
             if x + dx > w or y + dy > h:
                 raise ValueError(f"region (-p) {x} {y} {dx} {dy} does not fit in the {w}x{h} frame")
-        self.aovs = tuple(self.aovs)
+        if isinstance(self.aovs, str):  # "depth" or "albedo,normal": names, not letters
+            self.aovs = tuple(a for a in self.aovs.replace(",", " ").split())
+        self.aovs = tuple(dict.fromkeys(self.aovs))
         for a in self.aovs:
             if a not in AOV_CHANNELS:
                 raise ValueError(f"unknown AOV '{a}' (choose from {', '.join(AOV_CHANNELS)})")
@@ -119,12 +209,20 @@ class RenderSettings:
 
     def _validate_camera(self, w: int, h: int) -> None:
         if isinstance(self.camera, Camera):
+            if (self.lens_radius, self.focal_distance) != (0.0, 4.7):
+                raise ValueError(
+                    "lens_radius/focal_distance (-b/-d) do not apply to a Camera object: give them to "
+                    "Camera.look_at(..., lens_radius=..., focal_distance=...)"
+                )
             if (self.camera.width, self.camera.height) != (w, h):
                 raise ValueError(
                     f"the camera is {self.camera.width}x{self.camera.height} but the resolution is {w}x{h}"
                 )
-        elif self.camera not in ("cs184", "file"):
-            raise ValueError(f"camera must be 'cs184', 'file' or a Camera, got {self.camera!r}")
+        elif self.camera not in CAMERAS:
+            raise ValueError(f"camera must be one of {', '.join(CAMERAS)} or a Camera, got {self.camera!r}")
+        if self.camera_settings is not None and self.camera != "cs184":
+            what = "a Camera object" if isinstance(self.camera, Camera) else f"--camera {self.camera}"
+            raise ValueError(f"-c {self.camera_settings} and {what} both give the camera: use one of them")
         if not (math.isfinite(self.lens_radius) and self.lens_radius >= 0):
             raise ValueError(f"lens radius (-b) must be >= 0, got {self.lens_radius!r}")
         if not (math.isfinite(self.focal_distance) and self.focal_distance > 0):
@@ -137,16 +235,85 @@ class RenderSettings:
         return tol > 0 and b <= self.spp
 
     def resume_key(self) -> dict:
-        """The settings a checkpoint records (JSON-friendly)."""
+        """The settings a checkpoint records (JSON-friendly): every one that changes the
+        estimator, with files (environment map, camera settings) by path and content digest."""
         out = {}
         for k in RESUME_KEYS:
+            if k.endswith("_digest"):
+                continue
             v = getattr(self, k)
-            if k == "envmap" and v is not None and not isinstance(v, str):
-                v = v.name
-            if k == "integrator" and isinstance(v, type):
+            if k == "envmap" and v is not None:
+                out["envmap_digest"] = _digest(v if isinstance(v, str) else v.name, v)
+                v = os.path.abspath(v if isinstance(v, str) else v.name)
+            elif k == "camera_settings" and v is not None:
+                out["camera_settings_digest"] = _digest(v)
+                v = os.path.abspath(v)
+            elif k == "integrator" and isinstance(v, type):
                 v = f"{v.__module__}.{v.__qualname__}"
+            elif k == "camera" and isinstance(v, Camera):
+                v = {f: np.asarray(getattr(v, f)).tolist() for f in Camera.__dataclass_fields__}
             out[k] = list(v) if isinstance(v, tuple) else v
         return out
+
+    @classmethod
+    def from_checkpoint(cls, source, **changes) -> RenderSettings:
+        """The settings a checkpoint was rendered with, to resume it (``--resume``).
+
+        Parameters
+        ----------
+        source : Film or str
+            A loaded checkpoint (`Film.load`) or its path.
+        **changes
+            Settings that do not change the estimator: ``spp`` (at least the checkpoint's),
+            ``threads``, ``batch``, ``checkpoint``, ``checkpoint_every``. Default spp: the
+            checkpoint's own (finishing an interrupted render).
+
+        Raises
+        ------
+        ValueError
+            A change to a setting the checkpoint fixes, or an spp below its own.
+        """
+        from ..film import Film
+
+        film = source if isinstance(source, Film) else Film.load(source)
+        meta = film.meta.get("settings", {})
+        fixed = sorted(set(changes) & set(RESUME_KEYS))
+        if fixed:
+            flags = ", ".join(f"{k} ({FLAGS[k]})" for k in fixed)
+            raise ValueError(f"a checkpoint fixes {flags}: they cannot change on resume")
+        spp = changes.pop("spp", film.meta.get("spp", 1))
+        if spp < film.meta.get("spp", 1):
+            raise ValueError(
+                f"-s {spp} is below the checkpoint's -s {film.meta.get('spp')}: a resume may only raise -s"
+            )
+        values = {k: v for k, v in meta.items() if k in RESUME_KEYS and not k.endswith("_digest")}
+        for k in ("resolution", "region", "adaptive", "aovs"):
+            if values.get(k) is not None:
+                values[k] = tuple(values[k])
+        if isinstance(values.get("camera"), dict):
+            cam = values["camera"]
+            values["camera"] = Camera(
+                **{k: np.asarray(v) if isinstance(v, list) else v for k, v in cam.items()}
+            )
+        if isinstance(values.get("integrator"), str) and "." in values["integrator"]:
+            raise ValueError(
+                f"the checkpoint was rendered with the integrator class {values['integrator']}: "
+                "pass that class as integrator= in Python"
+            )
+        return cls(**values, spp=spp, **changes).validate()
+
+
+def _digest(path: str, envmap=None) -> str:
+    """A short content digest of a settings file (or of an in-memory environment map's pixels)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    if os.path.isfile(path):
+        with open(path, "rb") as fh:
+            h.update(fh.read())
+    elif envmap is not None and not isinstance(envmap, str):
+        h.update(np.ascontiguousarray(envmap.image).tobytes())
+    return h.hexdigest()[:16]
 
 
 def integrator_class(integrator: str | type) -> type:

@@ -32,11 +32,11 @@ def render_threads(
     """Render `scene` with validated settings `s` on ``s.threads`` threads (0: all cores), at
     most as many as the usable cores (`cores.worker_threads`)."""
     tiler = TileRenderer(scene, s)
-    film = start_film(s, resume, scene.content_hash())
+    film = start_film(s, resume, scene.content_hash(), scene.source)
     stop = stop or threading.Event()
     tiles = tiler.tiles()
 
-    def run_tile(tile) -> None:
+    def run_tile(tile) -> bool:
         py, px = tiler.pixels(tile)
         with film.lock:
             state = TileState.from_film(film, py, px)
@@ -48,6 +48,7 @@ def render_threads(
                 st.to_film(film, py, px)
 
         tiler.render_tile(tile, state, stop, on_pass=write_back)
+        return tiler.is_complete(state)  # False when `stop` cut it short
 
     t0 = time.perf_counter()
     threads = worker_threads(s.threads)  # never more than the usable cores (see cores.py)
@@ -59,8 +60,8 @@ def render_threads(
             while pending:
                 finished, pending = wait(pending, timeout=tracker.timeout(), return_when=FIRST_COMPLETED)
                 for f in finished:
-                    f.result()  # re-raise a worker's exception here
-                    tracker.tile_done()
+                    if f.result():  # re-raises a worker's exception here
+                        tracker.tile_done()  # progress counts only tiles that finished
                 tracker.maybe_checkpoint()
         except BaseException:
             stop.set()  # let the workers finish their pass, then propagate (Ctrl-C in Python)

@@ -27,7 +27,7 @@ from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
 from ..sampling import Purpose, illum, path_ids, stream_key
 from ..scene.model import Light, LightKind, Scene
-from .aovs import first_hit_aovs
+from .aovs import first_hit_aovs, traced_aovs
 from .settings import RenderSettings, integrator_class
 
 TILE = 32  # the smallest tile side
@@ -90,6 +90,8 @@ def make_camera(scene: Scene, s: RenderSettings) -> Camera:
         return Camera.from_settings_file(s.camera_settings, w, h, **lens)
     if s.camera == "file":
         return Camera.literal(scene, w, h, **lens)
+    if s.camera == "fit":
+        return Camera.fit(scene, w, h, **lens)
     return Camera.cs184(scene, w, h, **lens)
 
 
@@ -175,7 +177,7 @@ class TileRenderer:
         w, h = s.resolution
         self.tile = tile_shape(s.region[2:] if s.region else (w, h), self.pass_size, self.batch)
         self.jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
-        self.aov_names = [a for a in s.aovs if a != "spp"]
+        self.aov_names = traced_aovs(s.aovs)
         self.discarded = 0
         self._lock = threading.Lock()
 
@@ -214,6 +216,10 @@ class TileRenderer:
                 self.discarded += int(bad.sum())
         extra = first_hit_aovs(ctx, o, d, self.aov_names) if self.aov_names else {}
         return L, extra
+
+    def is_complete(self, state: TileState) -> bool:
+        """Every pixel of the tile has its spp samples or was stopped by adaptive sampling."""
+        return bool(np.all(state.converged | (state.count >= self.settings.spp)))
 
     def render_tile(
         self, tile, state: TileState, stop: threading.Event | None = None, on_pass=None

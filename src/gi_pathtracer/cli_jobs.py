@@ -1,0 +1,110 @@
+"""gi-render's jobs besides rendering a scene: ``--merge`` of checkpoints, the settings of a
+``--resume`` (taken from the checkpoint, every contradicting flag listed at once) and
+``--export-mitsuba``. `cli.main` calls them; errors are one line, as everywhere in gi-render."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+
+def _fail(msg: str) -> int:
+    sys.stderr.write(f"gi-render: error: {msg}\n")
+    return 2
+
+
+def export_mitsuba(args, scene, settings) -> int:
+    from .driver.tiles import make_camera, with_environment
+    from .interop.mitsuba_xml import write_xml
+
+    if settings.envmap:
+        scene = with_environment(scene, settings.envmap)
+    written = write_xml(
+        scene,
+        args.export_mitsuba,
+        make_camera(scene, settings),
+        settings.max_depth,
+        settings.spp,
+        settings.seed,
+    )
+    if settings.mode != "physical":
+        sys.stderr.write(
+            "gi-render: note: Mitsuba has no CS184 quirks: the XML is the --physical interpretation\n"
+        )
+    if not args.quiet:
+        print(f"gi-render: wrote {written[0]} and {len(written) - 1} files in {os.path.dirname(written[-1])}")
+    return 0
+
+
+def explicit_flags(argv: list[str] | None, build_parser) -> set[str]:
+    """The destinations of the options given on the command line (not left at a default)."""
+    p = build_parser()
+    for action in p._actions:
+        action.default = argparse.SUPPRESS
+    return set(vars(p.parse_args(argv)))
+
+
+def resumed_settings(resume, asked, explicit: set[str], path: str, scene_hash: str | None = None):
+    """The checkpoint's settings for ``--resume``; every flag given that contradicts them is
+    listed in one error (`ValueError`)."""
+    from .driver.settings import FLAGS, RenderSettings
+
+    stored = resume.meta.get("settings", {})
+    given = asked.resume_key()
+    dests = {"aovs": "aov", "mode": "mode"}
+    wrong = []
+    if scene_hash and resume.meta.get("scene") not in (None, scene_hash):
+        wrong.append(f"another scene (content hash {resume.meta['scene']}, not {scene_hash})")
+    for key, value in sorted(stored.items()):
+        dest = dests.get(key, key)
+        named = dest in explicit or (key == "mode" and "physical" in explicit)
+        if named and key in given and given[key] != value:
+            wrong.append(f"{FLAGS.get(key, key)} {_shown(value)} (not {_shown(given[key])})")
+    if wrong:
+        raise ValueError(
+            f"cannot resume {path}: it was rendered with {', '.join(wrong)}; a resume takes its settings "
+            "from the checkpoint (give only -s, -t, --batch and output options)"
+        )
+    changes = {k: getattr(asked, k) for k in ("threads", "batch", "checkpoint", "checkpoint_every")}
+    if "spp" in explicit:
+        changes["spp"] = asked.spp
+    return RenderSettings.from_checkpoint(resume, **changes)
+
+
+def _shown(v) -> str:
+    return " ".join(map(str, v)) if isinstance(v, list) else str(v)
+
+
+def merge_checkpoints(args) -> int:
+    """Merge checkpoints of independent runs (e.g. different --seed) into one image."""
+    from .driver.result import RenderResult, save
+    from .driver.settings import RenderSettings
+    from .errors import SceneError
+    from .film import Film, merge
+    from .output import check_output_path
+
+    try:
+        output = args.output or "merged.png"
+        check_output_path(output)
+        films = [Film.load(p) for p in args.merge]
+        film = merge(films, check=True)
+        meta = film.meta.get("settings", {})
+        region = tuple(meta["region"]) if meta.get("region") else None
+        settings = RenderSettings(
+            resolution=(film.width, film.height),
+            region=region,
+            spp=max(1, int(film.count.max())),
+            aovs=tuple(meta.get("aovs", ())),
+            adaptive=(1, 0.0),
+        )
+        result = RenderResult(film.image(), film.counts(), settings, film=film, aovs=film.aovs())
+        written = save(result, output, tonemap=args.tonemap)
+    except (SceneError, ValueError) as e:
+        return _fail(str(e))
+    if not args.quiet:
+        print(
+            f"gi-render: merged {len(args.merge)} checkpoints ({int(film.count.sum())} samples) "
+            f"-> {', '.join(written)}"
+        )
+    return 0
