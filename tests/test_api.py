@@ -361,3 +361,40 @@ def test_json_meta_of_a_checkpoint_is_readable(cbox, tmp_path):
         meta = json.loads(str(z["meta"]))
     assert meta["settings"]["camera"] == "cs184" and meta["scene"] == cbox.content_hash()
     assert isinstance(Film.load(ck), Film)
+
+
+def test_the_readme_example_of_a_scene_from_code_runs(tmp_path, monkeypatch):
+    """The README's "A scene from code" block, verbatim: builds, renders, writes its EXR."""
+    from support.paths import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    block = text.split("### A scene from code, rendered, with its AOVs", 1)[1].split("```python\n", 1)[1]
+    code = block.split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    r = namespace["r"]
+    assert (tmp_path / "glass.exr").exists() and r.image.shape == (240, 320, 3)
+    assert np.isinf(r.aovs["depth"]).any() and (r.aovs["coverage"] == 1).any()
+
+
+def test_cli_resume_needs_only_the_checkpoint_and_continues_exactly(tmp_path):
+    import OpenImageIO as oiio
+
+    from gi_pathtracer.cli import main
+
+    from support.paths import SCENES
+
+    scene = str(SCENES / "cbox_spheres.dae")
+    flags = ["-q", "-m", "3", "-l", "2", "-r", "32", "24", "--seed", "4", "-a", "4", "0.05"]
+    ck, half, resumed, whole = (
+        str(tmp_path / n) for n in ("run.npz", "half.exr", "resumed.exr", "whole.exr")
+    )
+    assert main(flags + ["-s", "8", "--checkpoint", ck, "-f", half, scene]) == 0
+    assert main(["-q", "--resume", ck, "-s", "16", "-t", "1", "-f", resumed]) == 0  # no scene, no flags
+    assert main(flags + ["-s", "16", "-f", whole, scene]) == 0
+
+    def pixels(p):
+        return oiio.ImageBuf(p).get_pixels(oiio.FLOAT)
+
+    assert np.array_equal(pixels(resumed), pixels(whole))
