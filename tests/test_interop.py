@@ -108,24 +108,14 @@ def test_exported_xml_with_an_environment_map_and_glass(tmp_path):
 
 def test_gi_render_export_mitsuba_writes_a_loadable_scene(tmp_path, capsys):
     from gi_pathtracer.cli import main
+    from gi_pathtracer.output import write_image
 
-    xml = tmp_path / "cbox.xml"
-    rc = main(
-        [
-            "-s",
-            "4",
-            "-m",
-            "2",
-            "-r",
-            "32",
-            "24",
-            "--physical",
-            "--export-mitsuba",
-            str(xml),
-            str(SCENES / "cbox_spheres.dae"),
-        ]
-    )
+    xml, sky = tmp_path / "cbox.xml", tmp_path / "sky.exr"
+    write_image(sky, np.full((8, 16, 3), 0.3, np.float32))
+    scene = str(SCENES / "cbox_spheres.dae")
+    rc = main(["-s", "4", "-m", "2", "-r", "32", "24", "-e", str(sky), "--export-mitsuba", str(xml), scene])
     assert rc == 0 and xml.exists() and "wrote" in capsys.readouterr().out
+    assert 'type="envmap"' in xml.read_text()  # -e is exported, not dropped
     mi.set_variant("scalar_rgb")
     img = np.asarray(mi.render(mi.load_file(str(xml)), spp=4))
     assert img.shape == (24, 32, 3) and img.mean() > 0.05

@@ -15,11 +15,9 @@ def _fail(msg: str) -> int:
 
 
 def export_mitsuba(args, scene, settings) -> int:
-    from .driver.tiles import make_camera, with_environment
+    from .driver.tiles import make_camera
     from .interop.mitsuba_xml import write_xml
 
-    if settings.envmap:
-        scene = with_environment(scene, settings.envmap)
     written = write_xml(
         scene,
         args.export_mitsuba,
@@ -27,6 +25,7 @@ def export_mitsuba(args, scene, settings) -> int:
         settings.max_depth,
         settings.spp,
         settings.seed,
+        envmap=settings.envmap,
     )
     if settings.mode != "physical":
         sys.stderr.write(

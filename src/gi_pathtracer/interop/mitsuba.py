@@ -248,11 +248,22 @@ def scene_dict(scene: Scene, camera: Camera, max_depth: int, spp: int, folder: s
 
 
 def render(
-    scene: Scene, camera: Camera, max_depth: int, spp: int, seed: int = 0, variant: str = "scalar_rgb"
+    scene: Scene,
+    camera: Camera,
+    max_depth: int,
+    spp: int,
+    seed: int = 0,
+    variant: str = "scalar_rgb",
+    envmap=None,
 ) -> np.ndarray:
-    """Render with Mitsuba 3; returns (H, W, 3) float32 linear radiance, top row first."""
+    """Render with Mitsuba 3 (`envmap`: a path or `EnvironmentMap` to add, as ``envmap=`` does
+    for our render); returns (H, W, 3) float32 linear radiance, top row first."""
     import mitsuba as mi
 
+    if envmap is not None:
+        from ..driver.tiles import with_environment
+
+        scene = with_environment(scene, envmap)
     if mi.variant() != variant:
         mi.set_variant(variant)
     with tempfile.TemporaryDirectory() as folder:

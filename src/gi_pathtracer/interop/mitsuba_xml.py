@@ -33,6 +33,7 @@ def write_xml(
     spp: int,
     seed: int = 0,
     refraction: str = "plugin",
+    envmap=None,
 ) -> list[str]:
     """Write `scene` (its physical-mode interpretation) as a Mitsuba 3 XML scene.
 
@@ -51,12 +52,18 @@ def write_xml(
         CS184's pure refraction as the ``gi_refraction`` plugin (exact; register it with
         `interop.mitsuba.register_plugins` before loading) or Mitsuba's dielectric with zero
         reflectance (opens anywhere; loses the Fresnel-reflected light).
+    envmap : str or EnvironmentMap, optional
+        An environment map to add (what ``-e`` / ``envmap=`` adds to a render).
 
     Returns
     -------
     list of str
         The files written, the XML first.
     """
+    if envmap is not None:
+        from ..driver.tiles import with_environment
+
+        scene = with_environment(scene, envmap)
     p = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(p))
     if not os.path.isdir(folder):
