@@ -35,9 +35,11 @@ _PUBLIC = {
     "Film": "film",
     "merge": "film",
     "load_checkpoint": "film",
+    "FigureSet": "figures",
 }
-#: Subpackages that are part of the API: ``gp.check(image, scene, ...)`` (gi-check in Python).
-_SUBPACKAGES = ("check",)
+#: Callable subpackages of the API: ``gp.check(image, scene, ...)`` (gi-check in Python) and
+#: ``gp.figures(scenes, out, ...)`` (gi-figures).
+_SUBPACKAGES = ("check", "figures")
 
 __all__ = ["__version__", *_PUBLIC, *_SUBPACKAGES]
 

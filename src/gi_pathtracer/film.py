@@ -44,6 +44,15 @@ class Film:
         self.converged = np.zeros((h, w), bool)
         self.lock = threading.Lock()
 
+    def __getstate__(self) -> dict:  # picklable (Dask results): the lock is per process
+        state = dict(self.__dict__)
+        state.pop("lock", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.lock = threading.Lock()
+
     def add_aov(self, name: str) -> None:
         if name not in AOV_CHANNELS:
             raise ValueError(f"unknown AOV '{name}' (choose from {', '.join(AOV_CHANNELS)})")
