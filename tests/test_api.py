@@ -398,3 +398,20 @@ def test_cli_resume_needs_only_the_checkpoint_and_continues_exactly(tmp_path):
         return oiio.ImageBuf(p).get_pixels(oiio.FLOAT)
 
     assert np.array_equal(pixels(resumed), pixels(whole))
+
+
+def test_every_public_method_of_the_public_classes_has_a_docstring():
+    import inspect
+
+    missing = []
+    for name in gp.__all__:
+        obj = getattr(gp, name)
+        if not inspect.isclass(obj):
+            continue
+        for attr, member in inspect.getmembers(obj):
+            fn = member.fget if isinstance(member, property) else member
+            if attr.startswith("_") or not (inspect.isfunction(fn) or inspect.ismethod(fn)):
+                continue
+            if not (fn.__doc__ or "").strip():
+                missing.append(f"{name}.{attr}")
+    assert not missing, missing

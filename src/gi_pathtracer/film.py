@@ -54,6 +54,7 @@ class Film:
         self.lock = threading.Lock()
 
     def add_aov(self, name: str) -> None:
+        """Start summing AOV `name` (``spp`` needs no sum: it is the counts)."""
         if name not in AOV_CHANNELS:
             raise ValueError(f"unknown AOV '{name}' (choose from {', '.join(AOV_CHANNELS)})")
         if name != "spp" and name not in self.aov_sums:
@@ -67,6 +68,7 @@ class Film:
         return mean[::-1].astype(np.float32)
 
     def counts(self) -> np.ndarray:
+        """(H, W) int32 samples per pixel, top row first."""
         return self.count[::-1].astype(np.int32)
 
     def aovs(self) -> dict[str, np.ndarray]:

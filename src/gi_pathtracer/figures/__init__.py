@@ -46,6 +46,7 @@ class FigureSet:
 
     @property
     def index(self) -> str:
+        """Path of the set's ``index.html``."""
         return os.path.join(self.out, "index.html")
 
     def __repr__(self) -> str:

@@ -98,6 +98,7 @@ class Light:
         self.attenuation = att
 
     def copy_with(self, **changes) -> Light:
+        """A copy with some fields replaced (validated again)."""
         return dataclasses.replace(self, **changes)
 
     @property
@@ -154,6 +155,7 @@ class CameraInfo:
 
     @property
     def position(self) -> np.ndarray:
+        """(3,) the camera's world position (the matrix's translation)."""
         return (self.matrix @ np.array([0.0, 0.0, 0.0, 1.0]))[:3]
 
 
@@ -185,10 +187,12 @@ class Scene:
 
     @property
     def n_triangles(self) -> int:
+        """Number of triangles (all meshes)."""
         return int(self.faces.shape[0])
 
     @property
     def n_spheres(self) -> int:
+        """Number of analytic spheres."""
         return int(self.sphere_radius.shape[0])
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -254,6 +258,7 @@ class Scene:
         return h.hexdigest()[:16]
 
     def summary(self) -> str:
+        """One line: source, triangle, sphere and material counts, light kinds (the repr)."""
         kinds = [LightKind(light.kind).name.lower() for light in self.lights]
         return (
             f"{self.source}: {self.n_triangles} triangles, {self.n_spheres} spheres, "
