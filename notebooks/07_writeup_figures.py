@@ -37,6 +37,19 @@ ROOT = ROOT.parent if ROOT.name == "notebooks" else ROOT
 course = ROOT.parent / "shared" / "scenes" / "cs184" / "CBbunny.dae"  # present in the course checkout and CI
 scene = course if course.exists() else ROOT / "scenes" / "CBspheres_lambertian.dae"
 out = pathlib.Path(tempfile.mkdtemp(prefix="figures-"))
+
+# %% [markdown]
+# First a single render, watched as it refines: `display=True` shows the image after each round of
+# samples (8, 16, 32, 64 spp) with a progress bar; interrupting the kernel keeps the samples taken.
+
+# %%
+live = gp.render(gp.load_scene(scene), spp=64, max_depth=3, resolution=(160, 120), adaptive=(8, 0.05), display=True)
+print(live)
+
+# %% [markdown]
+# Now the whole draft set:
+
+# %%
 figs = gp.figures(str(scene), out, quality="draft", estimate=print)
 print(figs)
 

@@ -97,3 +97,21 @@ def test_check_calibration_runs_every_part(tmp_path):
     assert res["false_alarms"]["checks"] == 2 * res["false_alarms"]["images"] > 0
     assert res["timing"]["differs_cached_verdict"] == "differs"
     assert "false alarms:" in run.stdout and "power" in run.stdout and "time at" in run.stdout
+
+
+def test_denoise_benchmark_reports_equal_time_rmse(tmp_path):
+    pytest.importorskip("pyoidn", reason="the 'denoise' extra (pyoidn) is not installed")
+    out = tmp_path / "den.json"
+    run = subprocess.run(
+        [sys.executable, "-m", "benchmarks.denoise", "--quick", "--json", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    res = json.loads(out.read_text())
+    assert len(res["equal_time"]) == 2 and "480x360" in res["oidn_seconds"]
+    for r in res["equal_time"]:
+        assert r["raw_spp_equal_time"] >= r["denoised_spp"] and r["rmse_denoised"] > 0 and r["rmse_raw"] > 0
+    assert "OIDN time" in run.stdout

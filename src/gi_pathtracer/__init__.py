@@ -36,6 +36,7 @@ _PUBLIC = {
     "merge": "film",
     "load_checkpoint": "film",
     "FigureSet": "figures",
+    "denoise": "denoising",
 }
 #: Callable subpackages of the API: ``gp.check(image, scene, ...)`` (gi-check in Python) and
 #: ``gp.figures(scenes, out, ...)`` (gi-figures).

@@ -8,6 +8,7 @@ creating an output file.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import signal
 import sys
@@ -187,6 +188,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="render on a local Dask cluster of N worker processes",
     )
     a(
+        "--denoise",
+        action="store_true",
+        help="also write a denoised image, <output>_denoised.<ext> (Open Image Denoise on the albedo and "
+        "normal AOVs; the 'denoise' extra); -f stays the unbiased render",
+    )
+    a(
         "--export-mitsuba",
         metavar="XML",
         help="write the scene as a Mitsuba 3 XML file (its physical interpretation, meshes beside it) "
@@ -207,7 +214,15 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of `gi-render` and `python -m gi_pathtracer`; returns the exit status."""
     stop, received = _install_signal_handlers()  # before the heavy imports: Ctrl-C never shows a traceback
     args = build_parser().parse_args(argv)
-    from .cli_jobs import explicit_flags, export_mitsuba, merge_checkpoints, resumed_settings
+    from .cli_jobs import (
+        explicit_flags,
+        export_mitsuba,
+        interrupted_early,
+        light_the_scene,
+        merge_checkpoints,
+        note_thread_cap,
+        resumed_settings,
+    )
     from .driver.result import save
     from .driver.settings import RenderSettings
     from .errors import SceneError, SceneWarning
@@ -274,6 +289,11 @@ def main(argv: list[str] | None = None) -> int:
         ).validate()
         if settings.aovs and not output.lower().endswith(".exr"):
             return _fail("--aov needs an .exr output")
+        if args.denoise:  # the denoiser's inputs, traced in the camera pass (not written to a PNG)
+            from .denoising import DENOISE_AOVS, _pyoidn
+
+            _pyoidn()  # a clear error before the render if the extra is missing
+            settings.aovs = tuple(dict.fromkeys(settings.aovs + DENOISE_AOVS))
         if args.workers and args.scheduler:
             return _fail(
                 "--workers starts a local cluster; --scheduler uses an existing one: give one of them"
@@ -285,6 +305,7 @@ def main(argv: list[str] | None = None) -> int:
         for w in caught:
             if issubclass(w.category, SceneWarning):
                 sys.stderr.write(f"gi-render: warning: {w.message}\n")
+        scene = light_the_scene(args.scene, scene, settings)
 
         if resume is not None:  # the checkpoint's settings, with the flags that may change
             settings = resumed_settings(
@@ -298,10 +319,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.export_mitsuba:
             return export_mitsuba(args, scene, settings)
         if stop.is_set():
-            return _interrupted_early(received)
-        _note_thread_cap(args)
+            return interrupted_early(received)
+        note_thread_cap(args)
         bar = terminal_progress_bar(args.quiet)
         try:
+            warnings.simplefilter("ignore", SceneWarning)  # said once above, in gi-render's words
             result = render(
                 scene,
                 settings,
@@ -315,8 +337,15 @@ def main(argv: list[str] | None = None) -> int:
             if bar:
                 bar.close()
         if result.interrupted and int(result.counts.sum()) == 0:
-            return _interrupted_early(received)
-        written = save(result, output, tonemap=args.tonemap)
+            return interrupted_early(received)
+        asked = [a for a in args.aov.split(",") if a]  # --denoise's own AOVs are inputs, not outputs
+        shown = dataclasses.replace(result, aovs={k: v for k, v in result.aovs.items() if k in asked})
+        written = save(shown if args.denoise else result, output, tonemap=args.tonemap)
+        if args.denoise:
+            from .denoising import denoise, denoised_path
+            from .output import write_image
+
+            written.append(write_image(denoised_path(output), denoise(result), tonemap=args.tonemap))
     except (SceneError, ValueError) as e:
         return _fail(str(e))
     w, h = settings.resolution
@@ -339,24 +368,6 @@ def main(argv: list[str] | None = None) -> int:
             f"[{mode}]: {result.stats.line()} -> {', '.join(written)}"
         )
     return 0
-
-
-def _note_thread_cap(args) -> None:
-    """Say once that -t asks for more threads than there are cores (more would only be slower)."""
-    from .driver.cores import worker_threads
-
-    used = worker_threads(args.threads)
-    if args.threads > used and not (args.workers or args.scheduler):
-        sys.stderr.write(f"gi-render: -t {args.threads}: using {used} threads, the cores available\n")
-
-
-def _interrupted_early(received: list[int]) -> int:
-    signum = received[0] if received else signal.SIGINT
-    sys.stderr.write(
-        f"gi-render: interrupted by {signal.Signals(signum).name} before any sample was taken; "
-        "nothing written\n"
-    )
-    return 128 + int(signum)
 
 
 def _install_signal_handlers():

@@ -1,11 +1,13 @@
-"""gi-render's jobs besides rendering a scene: ``--merge`` of checkpoints, the settings of a
-``--resume`` (taken from the checkpoint, every contradicting flag listed at once) and
-``--export-mitsuba``. `cli.main` calls them; errors are one line, as everywhere in gi-render."""
+"""gi-render's jobs besides rendering a scene -- ``--merge`` of checkpoints, the settings of a
+``--resume`` (taken from the checkpoint, every contradicting flag listed at once),
+``--export-mitsuba`` -- and its notes on stderr (default lights, a black scene, the thread cap).
+`cli.main` calls them; errors are one line, as everywhere in gi-render."""
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 
 
@@ -107,3 +109,39 @@ def merge_checkpoints(args) -> int:
             f"-> {', '.join(written)}"
         )
     return 0
+
+
+def light_the_scene(path: str, scene, settings):
+    """A plain mesh without lights gets the default sky and key light (one note on stderr); any
+    other scene without light or environment map gets a warning that the image will be black."""
+    from .scene import MESH_EXTENSIONS
+    from .scene.default_lights import default_lights, describe
+
+    if scene.lights or settings.envmap or scene.materials.is_emissive().any():
+        return scene
+    name = os.path.basename(path)
+    if os.path.splitext(path)[1].lower() in MESH_EXTENSIONS:
+        sys.stderr.write(f"gi-render: {name} has no light: {describe()}\n")
+        return scene.replace(lights=default_lights(scene))
+    sys.stderr.write(
+        f"gi-render: warning: {name} has no light and no environment map (-e): the image will be black\n"
+    )
+    return scene
+
+
+def note_thread_cap(args) -> None:
+    """Say once that -t asks for more threads than there are cores (more would only be slower)."""
+    from .driver.cores import worker_threads
+
+    used = worker_threads(args.threads)
+    if args.threads > used and not (args.workers or args.scheduler):
+        sys.stderr.write(f"gi-render: -t {args.threads}: using {used} threads, the cores available\n")
+
+
+def interrupted_early(received: list[int]) -> int:
+    signum = received[0] if received else signal.SIGINT
+    sys.stderr.write(
+        f"gi-render: interrupted by {signal.Signals(signum).name} before any sample was taken; "
+        "nothing written\n"
+    )
+    return 128 + int(signum)

@@ -8,11 +8,13 @@ are bit-identical. See `driver/__init__.py` for the layers behind this call.
 from __future__ import annotations
 
 import threading
+import warnings
 from collections.abc import Callable
 from dataclasses import fields
 
 from .driver.result import RenderResult, save
 from .driver.settings import RenderSettings
+from .errors import SceneWarning
 from .film import Film
 from .scene.model import Scene
 
@@ -27,6 +29,7 @@ def render(
     resume: Film | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
+    display: bool = False,
     **kwargs,
 ) -> RenderResult:
     """Render `scene`.
@@ -49,6 +52,10 @@ def render(
         Render on Dask instead of local threads: `workers` starts a `distributed.LocalCluster` of
         that many single-threaded worker processes, `scheduler` connects to an existing Dask
         scheduler (``"tcp://host:8786"``). The image is bit-identical to a local render.
+    display : bool
+        In Jupyter: show the image refining round by round with a progress bar; the kernel's
+        interrupt stops the render and returns the samples taken (`driver.live`). The image is
+        bit-identical to a render without display.
 
     Returns
     -------
@@ -61,12 +68,27 @@ def render(
     """
     base = {f.name: getattr(settings, f.name) for f in fields(RenderSettings)} if settings else {}
     s = RenderSettings(**{**base, **kwargs}).validate()
+    if not scene.lights and s.envmap is None and not scene.materials.is_emissive().any():
+        warnings.warn(
+            f"{scene.source}: no light, no emissive surface and no environment map: the image will be black",
+            SceneWarning,
+            stacklevel=2,
+        )
     if workers is not None or scheduler is not None:
         from .driver.distributed import render_distributed  # Dask is an optional extra
 
-        return render_distributed(
-            scene, s, scheduler=scheduler, workers=workers, progress=progress, stop=stop, resume=resume
-        )
-    from .driver.threads import render_threads
+        def once(scene, s, resume):
+            return render_distributed(
+                scene, s, scheduler=scheduler, workers=workers, progress=progress, stop=stop, resume=resume
+            )
+    else:
+        from .driver.threads import render_threads
 
-    return render_threads(scene, s, progress=progress, stop=stop, resume=resume)
+        def once(scene, s, resume):
+            return render_threads(scene, s, progress=progress, stop=stop, resume=resume)
+
+    if display:
+        from .driver.live import render_live
+
+        return render_live(scene, s, once, resume)
+    return once(scene, s, resume)

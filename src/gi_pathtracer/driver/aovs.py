@@ -59,10 +59,15 @@ def bsdf_albedo(materials: MaterialTable) -> np.ndarray:
     return out.astype(np.float32)
 
 
-def first_hit_aovs(ctx: Context, o: np.ndarray, d: np.ndarray, names: list[str]) -> dict[str, np.ndarray]:
+def first_hit_aovs(
+    ctx: Context, o: np.ndarray, d: np.ndarray, names: list[str], hits=None
+) -> dict[str, np.ndarray]:
     """Per-sample AOV values of the camera rays (o, d): misses give 0, which the film's
-    averages turn into the documented background values."""
-    hits = ctx.accel.intersect(o, d, ctx.znear, ctx.zfar)
+    averages turn into the documented background values. `hits` are the rays' intersections
+    when the integrator already traced them (the wavefront's camera pass); otherwise they are
+    traced here."""
+    if hits is None:
+        hits = ctx.accel.intersect(o, d, ctx.znear, ctx.zfar)
     out = {}
     if "albedo" in names:
         a = np.zeros((len(o), 3), np.float32)

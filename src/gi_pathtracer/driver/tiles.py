@@ -22,7 +22,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..film import AOV_CHANNELS, Film
-from ..integrators import Context, make_context
+from ..integrators import Context, WavefrontIntegrator, make_context
 from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
 from ..sampling import Purpose, illum, path_ids, stream_key
@@ -208,13 +208,16 @@ class TileRenderer:
             jitter = ctx.sampler.uniform(pid, stream_key(0, Purpose.PIXEL), 2)
         lens_u = ctx.sampler.uniform(pid, stream_key(0, Purpose.LENS), 2) if camera.lens_radius > 0 else None
         o, d = camera.generate_rays(px, py, jitter, lens_u)
-        L = self.integrator.Li(o, d, pid)
+        first = {} if self.aov_names and isinstance(self.integrator, WavefrontIntegrator) else None
+        L = self.integrator.Li(o, d, pid) if first is None else self.integrator.Li(o, d, pid, first_hit=first)
         bad = ~np.all(np.isfinite(L) & (L >= 0), axis=1)
         if np.any(bad):  # a guard of last resort: never let one sample poison a pixel's sum
             L[bad] = 0
             with self._lock:
                 self.discarded += int(bad.sum())
-        extra = first_hit_aovs(ctx, o, d, self.aov_names) if self.aov_names else {}
+        extra = (
+            first_hit_aovs(ctx, o, d, self.aov_names, (first or {}).get("isect")) if self.aov_names else {}
+        )
         return L, extra
 
     def is_complete(self, state: TileState) -> bool:

@@ -63,13 +63,19 @@ class WavefrontIntegrator:
         self.ctx = ctx
         self.max_ray_depth = ctx.max_ray_depth
 
-    def Li(self, origins: np.ndarray, dirs: np.ndarray, path_ids: np.ndarray) -> np.ndarray:
-        """Radiance of each camera ray, (N, 3) float32: `est_radiance_global_illumination`."""
+    def Li(
+        self, origins: np.ndarray, dirs: np.ndarray, path_ids: np.ndarray, first_hit: dict | None = None
+    ) -> np.ndarray:
+        """Radiance of each camera ray, (N, 3) float32: `est_radiance_global_illumination`.
+        `first_hit`, when given, receives the camera rays' intersections (``"isect"``), from
+        which the AOVs are read without tracing the camera rays again."""
         ctx = self.ctx
         m = self.max_ray_depth
         n = origins.shape[0]
         L = np.zeros((3, n), np.float32)  # per channel: adding rows at indices is then three fast 1-D ops
         isect = ctx.accel.intersect(origins, dirs, ctx.znear, ctx.zfar)
+        if first_hit is not None:
+            first_hit["isect"] = isect
         miss = ~isect.hit
         if np.any(miss) and (ctx.accumulate_bounces or m == 0):  # the sky seen directly: zero bounces
             add_rows(L, np.nonzero(miss)[0], ctx.lights.camera_background(take(dirs, miss)))

@@ -97,6 +97,27 @@ class Light:
             raise ValueError(f"{what}: attenuation must be 3 finite numbers >= 0, got {self.attenuation!r}")
         self.attenuation = att
 
+    def __repr__(self) -> str:
+        def v(a) -> str:
+            return "(" + ", ".join(f"{float(x):.3g}" for x in a) + ")"
+
+        kind = LightKind(self.kind)
+        what = "intensity" if kind in (LightKind.POINT, LightKind.SPOT) else "radiance"
+        if kind == LightKind.DIRECTIONAL:
+            what = "irradiance"
+        parts = [f"<Light {kind.name.lower()} {self.name!r} {what} {v(self.color)}"]
+        if kind in (LightKind.AREA, LightKind.POINT, LightKind.SPOT):
+            parts.append(f"at {v(self.position)}")
+        if kind in (LightKind.AREA, LightKind.SPOT, LightKind.DIRECTIONAL):
+            parts.append(f"{'toward' if kind == LightKind.DIRECTIONAL else 'facing'} {v(self.direction)}")
+        if kind == LightKind.AREA:
+            parts.append(f"{np.linalg.norm(self.dim_x):.3g} x {np.linalg.norm(self.dim_y):.3g}")
+        if kind == LightKind.MESH:
+            n_t = 0 if self.triangles is None else len(self.triangles)
+            n_s = 0 if self.spheres is None else len(self.spheres)
+            parts.append(f"{n_t} triangles, {n_s} spheres")
+        return " ".join(parts) + ">"
+
     def copy_with(self, **changes) -> Light:
         """A copy with some fields replaced (validated again)."""
         return dataclasses.replace(self, **changes)
