@@ -80,7 +80,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="small images and reference (a smoke run)")
     ap.add_argument("--json", help="write the results here")
     a = ap.parse_args()
-    w, h, spp, ref_spp = (80, 60, 4, 64) if a.quick else (240, 180, 8, 2048)
+    w, h, spp, ref_spp = (80, 60, 4, 64) if a.quick else (160, 120, 8, 1024)
     rows = [equal_time(s, w, h, spp, ref_spp) for s in SCENES]
     sizes = [(480, 360)] + ([] if a.quick else [(3840, 2160)])
     oidn = {f"{sw}x{sh}": round(denoiser_time(sw, sh, 1 if a.quick else 3), 3) for sw, sh in sizes}
