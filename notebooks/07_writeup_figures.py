@@ -43,7 +43,8 @@ out = pathlib.Path(tempfile.mkdtemp(prefix="figures-"))
 # samples (8, 16, 32, 64 spp) with a progress bar; interrupting the kernel keeps the samples taken.
 
 # %%
-live = gp.render(gp.load_scene(scene), spp=64, max_depth=3, resolution=(160, 120), adaptive=(8, 0.05), display=True)
+settings = dict(spp=64, max_depth=3, resolution=(160, 120), adaptive=(8, 0.05))
+live = gp.render(gp.load_scene(scene), **settings, display=True)
 print(live)
 
 # %% [markdown]
