@@ -25,6 +25,16 @@ def rmse(a, b) -> float:
     return float(np.sqrt(np.mean((np.asarray(a, np.float64) - b) ** 2)))
 
 
+def rmse_display(a, b) -> float:
+    """RMSE of the displayed values (CS184's tone map, before 8-bit rounding): the lamp's HDR edge
+    pixels, which a blur moves by tens of units, no longer outweigh the whole image."""
+
+    def shown(x):
+        return np.clip((np.maximum(np.asarray(x, np.float64), 0) * np.sqrt(2.0)) ** (1 / 2.2), 0, 1)
+
+    return rmse(shown(a), shown(b))
+
+
 def equal_time(scene_file: str, w: int, h: int, spp: int, ref_spp: int, seed: int = 1) -> dict:
     import gi_pathtracer as gp
 
@@ -55,6 +65,9 @@ def equal_time(scene_file: str, w: int, h: int, spp: int, ref_spp: int, seed: in
         "rmse_raw": rmse(raw.image, ref),
         "rmse_noisy_input": rmse(noisy.image, ref),
         "gain": rmse(raw.image, ref) / max(rmse(den, ref), 1e-12),
+        "display_rmse_denoised": rmse_display(den, ref),
+        "display_rmse_raw": rmse_display(raw.image, ref),
+        "display_gain": rmse_display(raw.image, ref) / max(rmse_display(den, ref), 1e-12),
     }
 
 
@@ -84,12 +97,24 @@ def main() -> None:
     rows = [equal_time(s, w, h, spp, ref_spp) for s in SCENES]
     sizes = [(480, 360)] + ([] if a.quick else [(3840, 2160)])
     oidn = {f"{sw}x{sh}": round(denoiser_time(sw, sh, 1 if a.quick else 3), 3) for sw, sh in sizes}
-    head = ("scene", "den spp", "time s", "RMSE den", "raw spp", "RMSE raw", "gain")
+    head = (
+        "scene",
+        "den spp",
+        "time s",
+        "RMSE den",
+        "raw spp",
+        "RMSE raw",
+        "gain",
+        "disp den",
+        "disp raw",
+        "disp gain",
+    )
     print(f"{head[0]:28} " + " ".join(f"{x:>9}" for x in head[1:]))
     for r in rows:
         print(
             f"{r['scene']:28} {r['denoised_spp']:9d} {r['denoised_seconds']:9.2f} {r['rmse_denoised']:9.4f} "
-            f"{r['raw_spp_equal_time']:9d} {r['rmse_raw']:9.4f} {r['gain']:9.2f}"
+            f"{r['raw_spp_equal_time']:9d} {r['rmse_raw']:9.4f} {r['gain']:9.2f} "
+            f"{r['display_rmse_denoised']:9.4f} {r['display_rmse_raw']:9.4f} {r['display_gain']:9.2f}"
         )
     print("OIDN time (albedo + normal, 2 cores):", ", ".join(f"{k}: {v:.3f} s" for k, v in oidn.items()))
     if a.json:

@@ -85,9 +85,11 @@ def test_a_plain_mesh_without_lights_is_lit_by_default(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "ball.obj has no light: added a sky" in err and err.count("\n") == 1
     img = oiio.ImageBuf(str(out)).get_pixels(oiio.FLOAT)
-    assert img.mean() > 0.05 and img.max() < 1.0  # lit, shaded, not clipped
-    centre, edge = img[18, 24].mean(), img[18, 12:36].min()
-    assert centre > edge  # shaded, not flat
+    ball = img[img.sum(axis=2) > 0]
+    assert 0.05 < len(ball) / (48 * 36) < 0.8  # the whole ball framed (--camera fit), not a crop
+    assert 0.1 < ball.mean() and np.percentile(ball, 99) < 1.0  # lit, not clipped
+    lit, shadowed = np.percentile(ball.mean(axis=1), [90, 10])
+    assert lit > 2 * shadowed  # shaded by the key light, not flat
 
 
 def test_a_dae_without_light_warns_that_it_will_be_black(tmp_path, capsys):

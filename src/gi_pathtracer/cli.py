@@ -218,6 +218,7 @@ def main(argv: list[str] | None = None) -> int:
         explicit_flags,
         export_mitsuba,
         interrupted_early,
+        is_plain_mesh,
         light_the_scene,
         merge_checkpoints,
         note_thread_cap,
@@ -306,6 +307,8 @@ def main(argv: list[str] | None = None) -> int:
             if issubclass(w.category, SceneWarning):
                 sys.stderr.write(f"gi-render: warning: {w.message}\n")
         scene = light_the_scene(args.scene, scene, settings)
+        if is_plain_mesh(args.scene) and "camera" not in explicit_flags(argv, build_parser):
+            settings.camera = "fit"  # no course image to match: show the whole object at any -r
 
         if resume is not None:  # the checkpoint's settings, with the flags that may change
             settings = resumed_settings(

@@ -111,16 +111,22 @@ def merge_checkpoints(args) -> int:
     return 0
 
 
+def is_plain_mesh(path: str) -> bool:
+    """A mesh file (OBJ, PLY, STL, glTF, OFF), not a CS184 scene."""
+    from .scene import MESH_EXTENSIONS
+
+    return os.path.splitext(path)[1].lower() in MESH_EXTENSIONS
+
+
 def light_the_scene(path: str, scene, settings):
     """A plain mesh without lights gets the default sky and key light (one note on stderr); any
     other scene without light or environment map gets a warning that the image will be black."""
-    from .scene import MESH_EXTENSIONS
     from .scene.default_lights import default_lights, describe
 
     if scene.lights or settings.envmap or scene.materials.is_emissive().any():
         return scene
     name = os.path.basename(path)
-    if os.path.splitext(path)[1].lower() in MESH_EXTENSIONS:
+    if is_plain_mesh(path):
         sys.stderr.write(f"gi-render: {name} has no light: {describe()}\n")
         return scene.replace(lights=default_lights(scene))
     sys.stderr.write(
