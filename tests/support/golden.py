@@ -4,10 +4,12 @@
 every RR rule, delta and microfacet BSDFs, point and environment lights, thin lens, adaptive
 stopping, AOVs, a -p region, the recursive integrator).
 
-Bits depend on the CPU: NumPy's float32 ``sin``/``exp``/``log`` and Embree take other code paths
-with AVX-512 than with AVX2 (differences of about 1e-6). So there is one golden file per
-instruction-set family, ``tests/data/golden-<platform_key()>.npz``: the AVX-512 file holds the
-images rendered at commit bf91d55 (before the architecture step), the AVX2 one the same
+Bits depend on the CPU: the very same commit renders differently (by about 1e-6) on this AVX2
+machine and on the machine the first goldens were made on; NumPy's float32 ``sin``/``exp``/``log``
+and Embree dispatch on the instruction set (that machine's CPU was not recorded: we take it for
+AVX-512, the likeliest reading). So there is one golden file per instruction-set family,
+``tests/data/golden-<platform_key()>.npz``: the AVX-512 file holds the images rendered at commit
+bf91d55 (before the architecture step), the AVX2 one the same
 configurations rendered on an AVX2 machine at 6b543e4, whose images the AVX-512 file had
 checked bit for bit. The AOVs of ``cs184_lens_region_aovs`` were redefined later (normal and
 depth averaged over the samples that hit, a coverage channel, albedo for every BSDF): the AVX2
