@@ -16,6 +16,7 @@ import threading
 import warnings
 
 from . import __version__
+from .cli_common import OneLineParser, fail
 
 EPILOG = """\
 examples:
@@ -26,12 +27,6 @@ examples:
 Defaults follow CS184: -s 1 -l 1 -t all cores (CS184: 1) -m 1 -r 800 600 -a 32 0.05 -d 4.7.
 Adaptive sampling is on as in CS184; '-a B 0' or a batch B larger than -s turns it off.
 """
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
-        sys.stderr.write(f"gi-render: error: {message} (see gi-render --help)\n")
-        raise SystemExit(2)
 
 
 def _int(name: str, lo: int):
@@ -65,7 +60,7 @@ def _float(name: str, lo: float | None = None, strict: bool = False):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = OneLineParser(
         prog="gi-render",
         description="Render a CS184 COLLADA scene (or a mesh) with global illumination.",
         epilog=EPILOG,
@@ -206,8 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _fail(msg: str) -> int:
-    sys.stderr.write(f"gi-render: error: {msg}\n")
-    return 2
+    return fail("gi-render", msg)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -307,13 +301,12 @@ def main(argv: list[str] | None = None) -> int:
             if issubclass(w.category, SceneWarning):
                 sys.stderr.write(f"gi-render: warning: {w.message}\n")
         scene = light_the_scene(args.scene, scene, settings)
-        if is_plain_mesh(args.scene) and "camera" not in explicit_flags(argv, build_parser):
+        explicit = explicit_flags(argv, build_parser)
+        if is_plain_mesh(args.scene) and "camera" not in explicit:
             settings.camera = "fit"  # no course image to match: show the whole object at any -r
 
         if resume is not None:  # the checkpoint's settings, with the flags that may change
-            settings = resumed_settings(
-                resume, settings, explicit_flags(argv, build_parser), args.resume, scene.content_hash()
-            )
+            settings = resumed_settings(resume, settings, explicit, args.resume, scene.content_hash())
             mode = settings.mode
             if settings.aovs and not output.lower().endswith(".exr"):
                 return _fail(

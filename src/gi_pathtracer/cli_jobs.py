@@ -10,10 +10,11 @@ import os
 import signal
 import sys
 
+from .cli_common import fail
+
 
 def _fail(msg: str) -> int:
-    sys.stderr.write(f"gi-render: error: {msg}\n")
-    return 2
+    return fail("gi-render", msg)
 
 
 def export_mitsuba(args, scene, settings) -> int:
@@ -123,7 +124,7 @@ def light_the_scene(path: str, scene, settings):
     other scene without light or environment map gets a warning that the image will be black."""
     from .scene.default_lights import default_lights, describe
 
-    if scene.lights or settings.envmap or scene.materials.is_emissive().any():
+    if scene.emits_light() or settings.envmap:
         return scene
     name = os.path.basename(path)
     if is_plain_mesh(path):

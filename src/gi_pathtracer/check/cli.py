@@ -15,6 +15,7 @@ import time
 
 from .. import __version__
 from ..cli import _float, _install_signal_handlers, _int
+from ..cli_common import OneLineParser, fail
 
 EPILOG = """\
 examples:
@@ -28,14 +29,8 @@ settings takes seconds.
 """
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:
-        sys.stderr.write(f"gi-check: error: {message} (see gi-check --help)\n")
-        raise SystemExit(2)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = OneLineParser(
         prog="gi-check",
         description="Check a CS184 pathtracer render against a reference with the same settings.",
         epilog=EPILOG,
@@ -104,8 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _fail(msg: str) -> int:
-    sys.stderr.write(f"gi-check: error: {msg}\n")
-    return 2
+    return fail("gi-check", msg)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -11,15 +11,11 @@ import signal
 import sys
 import threading
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:
-        sys.stderr.write(f"gi-figures: error: {message} (see gi-figures --help)\n")
-        raise SystemExit(2)
+from ..cli_common import OneLineParser, fail
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = OneLineParser(
         prog="gi-figures",
         description="Render every figure of the CS184 3-1 write-up (Parts 3-5) as one labelled set, "
         "with an index.html page.",
@@ -106,8 +102,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _fail(msg: str) -> int:
-    sys.stderr.write(f"gi-figures: error: {msg}\n")
-    return 2
+    return fail("gi-figures", msg)
 
 
 if __name__ == "__main__":  # pragma: no cover
