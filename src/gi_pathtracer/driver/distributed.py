@@ -29,6 +29,7 @@ from __future__ import annotations
 import threading
 import time
 import uuid
+from contextlib import contextmanager
 
 from ..film import Film
 from ..scene.model import Scene
@@ -84,18 +85,79 @@ def render_distributed(
 
     Returns the same `RenderResult` as the local backend (`threads.render_threads`), bit-identical.
     """
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise ValueError("distributed rendering needs Dask: pip install 'gi_pathtracer[dask]'") from None
-    if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
-        raise ValueError(f"--workers must be >= 1, got {workers!r}")
+    _need_dask(workers)  # before the scene is prepared: the cheap mistakes first
     local = TileRenderer(scene, settings)  # validates the scene here, and gives the tile list
     tiles = local.tiles()
     film = start_film(settings, resume, scene.content_hash(), scene.source)
     stop = stop or threading.Event()
-    cluster = None
     t0 = time.perf_counter()
+    with dask_client(workers, scheduler) as client:
+        return _render_on(client, local, tiles, film, scene, settings, progress, stop, resume, t0)
+
+
+def _render_on(client, local, tiles, film, scene, settings, progress, stop, resume, t0) -> RenderResult:
+    """The tiles as Dask tasks on `client`, written to `film` as they complete."""
+    from dask.distributed import as_completed
+
+    rays = discarded = 0
+    tracker = TileTracker(film, settings, len(tiles), progress)
+    key = uuid.uuid4().hex
+    scene_f = client.scatter(scene, broadcast=True)
+    futures = []
+    for tile in tiles:
+        py, px = local.pixels(tile)
+        futures.append(
+            client.submit(
+                _render_tile_task,
+                key,
+                scene_f,
+                settings,
+                tile,
+                TileState.from_film(film, py, px),
+                pure=False,
+                retries=2,
+            )
+        )
+    pending = as_completed(futures)
+    for fut in pending:
+        tile, state, n_rays = fut.result()
+        py, px = local.pixels(tile)
+        state.to_film(film, py, px)
+        rays += n_rays
+        discarded += state.discarded
+        tracker.tile_done()
+        tracker.maybe_checkpoint()
+        if stop.is_set():
+            for f in futures:
+                f.cancel()
+            break
+    stats = RenderStats(seconds=time.perf_counter() - t0, rays=rays, discarded=discarded)
+    return finish(film, settings, resume, stats, stop.is_set())
+
+
+def _need_dask(workers) -> None:
+    try:
+        import dask.distributed  # noqa: F401  (only whether it is there)
+    except ImportError:
+        raise ValueError("distributed rendering needs Dask: pip install 'gi_pathtracer[dask]'") from None
+    if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
+        raise ValueError(f"--workers must be >= 1, got {workers!r}")
+
+
+@contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None):
+    """A Dask client for `scheduler` (an address), or for a new LocalCluster of `workers`
+    single-threaded worker processes (with `worker_environ`); closed, with its cluster, on exit.
+
+    Raises
+    ------
+    ValueError
+        Dask is not installed, `workers` is not >= 1, or the scheduler cannot be reached.
+    """
+    _need_dask(workers)
+    from dask.distributed import Client, LocalCluster
+
+    cluster = None
     if scheduler is None:
         import dask
 
@@ -113,45 +175,12 @@ def render_distributed(
             client = Client(scheduler, timeout=10)
         except (OSError, TimeoutError) as e:
             raise ValueError(f"cannot reach the Dask scheduler at {scheduler} ({e})") from None
-    rays = discarded = 0
-    tracker = TileTracker(film, settings, len(tiles), progress)
     try:
-        key = uuid.uuid4().hex
-        scene_f = client.scatter(scene, broadcast=True)
-        futures = []
-        for tile in tiles:
-            py, px = local.pixels(tile)
-            futures.append(
-                client.submit(
-                    _render_tile_task,
-                    key,
-                    scene_f,
-                    settings,
-                    tile,
-                    TileState.from_film(film, py, px),
-                    pure=False,
-                    retries=2,
-                )
-            )
-        pending = as_completed(futures)
-        for fut in pending:
-            tile, state, n_rays = fut.result()
-            py, px = local.pixels(tile)
-            state.to_film(film, py, px)
-            rays += n_rays
-            discarded += state.discarded
-            tracker.tile_done()
-            tracker.maybe_checkpoint()
-            if stop.is_set():
-                for f in futures:
-                    f.cancel()
-                break
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    stats = RenderStats(seconds=time.perf_counter() - t0, rays=rays, discarded=discarded)
-    return finish(film, settings, resume, stats, stop.is_set())
 
 
 def worker_pids(client) -> dict[str, int]:
@@ -161,4 +190,4 @@ def worker_pids(client) -> dict[str, int]:
     return client.run(os.getpid)
 
 
-__all__ = ["render_distributed", "worker_environ", "worker_pids"]
+__all__ = ["dask_client", "render_distributed", "worker_environ", "worker_pids"]

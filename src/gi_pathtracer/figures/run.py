@@ -10,6 +10,7 @@ checkpoint travels with the task).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import threading
@@ -136,7 +137,7 @@ def render_local(
             return
         ck = os.path.join(partial, f"{fig.key}.npz")
         resume = _checkpoint(ck)
-        s_ck = RenderSettings(**{**_fields(s), "checkpoint": ck, "checkpoint_every": CHECKPOINT_EVERY})
+        s_ck = dataclasses.replace(s, checkpoint=ck, checkpoint_every=CHECKPOINT_EVERY)
 
         def tile_progress(done, total, fig=fig):
             if on_progress:
@@ -162,12 +163,6 @@ def _checkpoint(path: str) -> Film | None:
         return None
 
 
-def _fields(s: RenderSettings) -> dict:
-    import dataclasses
-
-    return {f.name: getattr(s, f.name) for f in dataclasses.fields(RenderSettings)}
-
-
 def _render_task(scene, settings: RenderSettings, resume: Film | None):
     """A Dask task: one whole figure on one single-threaded worker."""
     from ..renderer import render
@@ -187,57 +182,38 @@ def render_dask(
     stop: threading.Event | None = None,
 ) -> None:
     """Render the figures as one Dask work queue (each figure a task, largest first)."""
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise ValueError("--workers/--scheduler need Dask: pip install 'gi_pathtracer[dask]'") from None
-    from ..driver.distributed import worker_environ
+    from ..driver.distributed import dask_client
 
-    cluster = None
-    if scheduler is None:
-        import dask
+    with dask_client((workers or 1) if scheduler is None else workers, scheduler) as client:
+        _run_queue(client, todo, scenes, out, on_progress, stop)
 
-        with dask.config.set(worker_environ()):
-            cluster = LocalCluster(
-                n_workers=int(workers or 1),
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=50,
-            )
-        client = Client(cluster)
-    else:
-        try:
-            client = Client(scheduler, timeout=10)
-        except (OSError, TimeoutError) as e:
-            raise ValueError(f"cannot reach the Dask scheduler at {scheduler} ({e})") from None
-    try:
-        scene_f = {path: client.scatter(sc, broadcast=True) for path, sc in scenes.items()}
-        futures = {}
-        for fig, s in sorted(todo, key=lambda fs: -cost(fs[1])):
-            one = RenderSettings(**{**_fields(s), "threads": 1})
-            resume = _checkpoint(os.path.join(out, ".partial", f"{fig.key}.npz"))
-            fut = client.submit(_render_task, scene_f[fig.scene], one, resume, pure=False, retries=1)
-            futures[fut] = (fig, s)
-        for fut in as_completed(list(futures)):
-            fig, s = futures[fut]
-            result, seconds = fut.result()
-            write_figure(
-                fig, s, result, out, seconds, resumed=bool(result.stats.camera_samples < result.counts.sum())
-            )
-            ck = os.path.join(out, ".partial", f"{fig.key}.npz")
-            if os.path.exists(ck):
-                os.remove(ck)
-            if on_progress:
-                on_progress(fig, 1.0)
-            if stop is not None and stop.is_set():
-                for f in futures:
-                    f.cancel()
-                break
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+
+def _run_queue(client, todo, scenes: dict, out: str, on_progress, stop) -> None:
+    """Submit every figure, largest first; write each as it completes."""
+    from dask.distributed import as_completed
+
+    scene_f = {path: client.scatter(sc, broadcast=True) for path, sc in scenes.items()}
+    futures = {}
+    for fig, s in sorted(todo, key=lambda fs: -cost(fs[1])):
+        one = dataclasses.replace(s, threads=1)
+        resume = _checkpoint(os.path.join(out, ".partial", f"{fig.key}.npz"))
+        fut = client.submit(_render_task, scene_f[fig.scene], one, resume, pure=False, retries=1)
+        futures[fut] = (fig, s)
+    for fut in as_completed(list(futures)):
+        fig, s = futures[fut]
+        result, seconds = fut.result()
+        write_figure(
+            fig, s, result, out, seconds, resumed=bool(result.stats.camera_samples < result.counts.sum())
+        )
+        ck = os.path.join(out, ".partial", f"{fig.key}.npz")
+        if os.path.exists(ck):
+            os.remove(ck)
+        if on_progress:
+            on_progress(fig, 1.0)
+        if stop is not None and stop.is_set():
+            for f in futures:
+                f.cancel()
+            break
 
 
 __all__ = ["cost", "figure_settings", "is_done", "render_dask", "render_local", "write_derived"]
