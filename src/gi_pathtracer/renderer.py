@@ -68,7 +68,7 @@ def render(
     """
     base = {f.name: getattr(settings, f.name) for f in fields(RenderSettings)} if settings else {}
     s = RenderSettings(**{**base, **kwargs}).validate()
-    if not scene.lights and s.envmap is None and not scene.materials.is_emissive().any():
+    if not scene.emits_light() and s.envmap is None:
         warnings.warn(
             f"{scene.source}: no light, no emissive surface and no environment map: the image will be black",
             SceneWarning,

@@ -8,6 +8,7 @@ out. The images are bit-identical whichever way they are rendered.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 import threading
@@ -179,7 +180,7 @@ def _estimate_line(figs, todo, total_cost, scene, res, threads, workers, schedul
         Figure("pilot", "", "", "", "", dict(spp=pilot_spp, light_samples=4, max_depth=5)), res, 0, threads
     )
     t0 = time.perf_counter()
-    render(scene, pilot.__class__(**{**pilot.__dict__, "spp": 1}))  # what every image pays to start
+    render(scene, dataclasses.replace(pilot, spp=1))  # what every image pays to start
     setup = time.perf_counter() - t0
     t0 = time.perf_counter()
     render(scene, pilot)

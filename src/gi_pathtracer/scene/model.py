@@ -216,6 +216,10 @@ class Scene:
         """Number of analytic spheres."""
         return int(self.sphere_radius.shape[0])
 
+    def emits_light(self) -> bool:
+        """The scene has a light or an emissive material (an environment map is a setting)."""
+        return bool(self.lights) or bool(self.materials.is_emissive().any())
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Axis-aligned bounding box of all objects (meshes and spheres, lights excluded).
 
