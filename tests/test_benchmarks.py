@@ -82,17 +82,22 @@ def test_quality_and_scaling_figures(report):
     assert t8["threads_used"] == sc["cores"] and sc["t8_over_tcores"] > 0
 
 
-def test_check_calibration_runs_every_part(tmp_path):
-    out = tmp_path / "cal.json"
+def run_quick(module: str, tmp_path):
+    """Run a benchmark module's --quick mode; its completed process and its JSON."""
+    out = tmp_path / "out.json"
     run = subprocess.run(
-        [sys.executable, "-m", "benchmarks.check_calibration", "--quick", "--json", str(out)],
+        [sys.executable, "-m", module, "--quick", "--json", str(out)],
         cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=600,
     )
     assert run.returncode == 0, run.stderr[-2000:]
-    res = json.loads(out.read_text())
+    return run, json.loads(out.read_text())
+
+
+def test_check_calibration_runs_every_part(tmp_path):
+    run, res = run_quick("benchmarks.check_calibration", tmp_path)
     assert {"false_alarms", "power_small", "timing"} <= set(res)
     assert res["false_alarms"]["checks"] == 2 * res["false_alarms"]["images"] > 0
     assert res["timing"]["differs_cached_verdict"] == "differs"
@@ -101,16 +106,7 @@ def test_check_calibration_runs_every_part(tmp_path):
 
 def test_denoise_benchmark_reports_equal_time_rmse(tmp_path):
     pytest.importorskip("pyoidn", reason="the 'denoise' extra (pyoidn) is not installed")
-    out = tmp_path / "den.json"
-    run = subprocess.run(
-        [sys.executable, "-m", "benchmarks.denoise", "--quick", "--json", str(out)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert run.returncode == 0, run.stderr[-2000:]
-    res = json.loads(out.read_text())
+    run, res = run_quick("benchmarks.denoise", tmp_path)
     assert len(res["equal_time"]) == 2 and "480x360" in res["oidn_seconds"]
     for r in res["equal_time"]:
         assert r["raw_spp_equal_time"] >= r["denoised_spp"] and r["rmse_denoised"] > 0 and r["rmse_raw"] > 0

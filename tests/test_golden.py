@@ -37,7 +37,8 @@ def test_render_is_bit_identical_to_the_golden_image(golden, name):
             same = np.array_equal(value, ref, equal_nan=True)
         else:
             same = np.allclose(value, ref, rtol=1e-5, atol=1e-6, equal_nan=True)
-        diff = np.abs(np.nan_to_num(value.astype(np.float64) - ref.astype(np.float64)))
+        with np.errstate(invalid="ignore"):  # inf - inf where both depths are "no hit"
+            diff = np.abs(np.nan_to_num(value.astype(np.float64) - ref.astype(np.float64)))
         assert same, (
             f"{key}: {int((diff > 0).sum())} values differ, the largest by {diff.max():.3g} "
             "(a deliberate change of the images regenerates the file: python -m support.golden --write)"

@@ -12,6 +12,7 @@ from gi_pathtracer import stats
 from gi_pathtracer.camera import Camera
 
 from support.paths import SCENES
+from support.stats import assert_images_agree, physical_renders
 
 mi = pytest.importorskip("mitsuba")
 
@@ -44,31 +45,7 @@ def xml_renders(path: str, reps: int, spp: int) -> np.ndarray:
 
 
 def ours(scene, cam, m, reps, spp) -> np.ndarray:
-    return np.array(
-        [
-            gp.render(
-                scene,
-                spp=spp,
-                max_depth=m,
-                mode="physical",
-                adaptive=(spp, 0.0),
-                seed=300 + r,
-                resolution=(cam.width, cam.height),
-                threads=1,
-                camera=cam,
-            ).image
-            for r in range(reps)
-        ],
-        np.float64,
-    )
-
-
-def agree(name, mine, theirs, block=8):
-    res = stats.welch(name, stats.blocks(mine, block), stats.blocks(theirs, block))
-    whole = stats.welch(name + " (image mean)", mine.mean(axis=(1, 2)), theirs.mean(axis=(1, 2)))
-    print(res, whole, sep="\n")
-    assert res.passed, str(res)
-    assert whole.passed and whole.min_bias <= 0.02, str(whole)
+    return physical_renders(scene, cam, m, reps, spp, 300)
 
 
 def test_exported_xml_with_refraction_and_ambient_renders_like_physical_mode(tmp_path):
@@ -79,7 +56,9 @@ def test_exported_xml_with_refraction_and_ambient_renders_like_physical_mode(tmp
     files = write_xml(scene, tmp_path / "scene.xml", cam, max_depth=4, spp=16)
     text = open(files[0]).read()
     assert 'type="gi_refraction"' in text and 'type="envmap"' in text and "scene_assets/" in text
-    agree("XML: refraction + ambient + point", ours(scene, cam, 4, 16, 16), xml_renders(files[0], 16, 16))
+    assert_images_agree(
+        "XML: refraction + ambient + point", ours(scene, cam, 4, 16, 16), xml_renders(files[0], 16, 16)
+    )
 
 
 def test_exported_xml_with_an_environment_map_and_glass(tmp_path):
@@ -103,7 +82,9 @@ def test_exported_xml_with_an_environment_map_and_glass(tmp_path):
     scene = with_environment(b.build(), EnvironmentMap(img, "bands"))
     cam = Camera.look_at((0, 1.0, 3.5), (0, 0.6, 0), fov=50, resolution=(48, 36))
     files = write_xml(scene, tmp_path / "env.xml", cam, max_depth=3, spp=16)
-    agree("XML: envmap + mirror/glass", ours(scene, cam, 3, 16, 16), xml_renders(files[0], 16, 16), block=12)
+    assert_images_agree(
+        "XML: envmap + mirror/glass", ours(scene, cam, 3, 16, 16), xml_renders(files[0], 16, 16), block=12
+    )
 
 
 def test_gi_render_export_mitsuba_writes_a_loadable_scene(tmp_path, capsys):

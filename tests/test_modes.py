@@ -6,10 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import gi_pathtracer as gp
 from gi_pathtracer.camera import Camera
 
-from support.stats import mean_se, path_samples, z_scores
+from support.stats import assert_images_agree, mean_se, path_samples, physical_renders, z_scores
 
 N_WAVEFRONT = 24000
 
@@ -54,28 +53,10 @@ def against_mitsuba(
     `only_bounce`, the difference of independent m and m - 1 renders), compared block by block,
     and as a whole (the image mean, or that of `rows`), which must detect a 2 % bias."""
     pytest.importorskip("mitsuba")
-    from gi_pathtracer import stats
     from gi_pathtracer.interop import mitsuba as gm
 
     cam = camera or view(scene)
-    mine = np.array(
-        [
-            gp.render(
-                scene,
-                spp=spp,
-                max_depth=m,
-                mode="physical",
-                adaptive=(spp, 0.0),
-                seed=500 + r,
-                resolution=(cam.width, cam.height),
-                threads=1,
-                camera=cam,
-                accumulate=not only_bounce,
-                **ours,
-            ).image
-            for r in range(reps)
-        ]
-    )
+    mine = physical_renders(scene, cam, m, reps, spp, 500, accumulate=not only_bounce, **ours)
     theirs = np.array(
         [gm.render(scene, cam, max_depth=m, spp=spp, seed=600 + r) for r in range(reps)], np.float64
     )
@@ -83,14 +64,7 @@ def against_mitsuba(
         theirs = theirs - np.array(
             [gm.render(scene, cam, max_depth=m - 1, spp=spp, seed=700 + r) for r in range(reps)], np.float64
         )
-    res = stats.welch(name, stats.blocks(mine, block), stats.blocks(theirs, block))
-    region = slice(None) if rows is None else rows
-    whole = stats.welch(
-        name + " (image mean)", mine[:, region].mean(axis=(1, 2)), theirs[:, region].mean(axis=(1, 2))
-    )
-    print(res, whole, sep="\n")
-    assert res.passed, str(res)
-    assert whole.passed and whole.min_bias <= 0.02, str(whole)
+    assert_images_agree(name, mine, theirs, block, rows)
 
 
 def test_hemisphere_sampling_agrees_with_mitsuba(cbox):

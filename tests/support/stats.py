@@ -47,3 +47,43 @@ def assert_z(result: stats.Result, what: str, max_bias: float = 0.1) -> None:
     assert np.all(np.isfinite(result.z)), f"{what}: z not finite ({result.z})"
     assert result.passed, str(result)
     assert result.min_bias <= max_bias, f"{what}: too weak a test, {result}"
+
+
+def physical_renders(scene, cam, m: int, reps: int, spp: int, seed0: int, **settings) -> np.ndarray:
+    """`reps` independent physical-mode renders of `cam`'s view (seeds seed0, seed0 + 1, ...),
+    without adaptive stopping, on one thread: (reps, H, W, 3) float64 replicates for a
+    comparison with a peer renderer."""
+    import gi_pathtracer as gp
+
+    return np.array(
+        [
+            gp.render(
+                scene,
+                spp=spp,
+                max_depth=m,
+                mode="physical",
+                adaptive=(spp, 0.0),
+                seed=seed0 + r,
+                resolution=(cam.width, cam.height),
+                threads=1,
+                camera=cam,
+                **settings,
+            ).image
+            for r in range(reps)
+        ],
+        np.float64,
+    )
+
+
+def assert_images_agree(name: str, mine: np.ndarray, theirs: np.ndarray, block: int = 8, rows=None) -> None:
+    """Replicates of two renderers agree block by block (Welch t on block means, Sidak over the
+    blocks: `stats.welch`) and as a whole (the image mean, or that of `rows`), which must have
+    the power to detect a 2 % bias."""
+    res = stats.welch(name, stats.blocks(mine, block), stats.blocks(theirs, block))
+    region = slice(None) if rows is None else rows
+    whole = stats.welch(
+        name + " (image mean)", mine[:, region].mean(axis=(1, 2)), theirs[:, region].mean(axis=(1, 2))
+    )
+    print(res, whole, sep="\n")
+    assert res.passed, str(res)
+    assert whole.passed and whole.min_bias <= 0.02, str(whole)
