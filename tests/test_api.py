@@ -363,16 +363,17 @@ def test_json_meta_of_a_checkpoint_is_readable(cbox, tmp_path):
     assert isinstance(Film.load(ck), Film)
 
 
-def test_the_readme_example_of_a_scene_from_code_runs(tmp_path, monkeypatch):
-    """The README's "A scene from code" block, verbatim: builds, renders, writes its EXR."""
+def test_the_documented_example_of_a_scene_from_code_runs(tmp_path, monkeypatch):
+    """The "A scene from code" block of the documentation (docs/api.md), verbatim: builds, renders,
+    writes its EXR."""
     from support.paths import ROOT
 
-    text = (ROOT / "README.md").read_text()
-    block = text.split("### A scene from code, rendered, with its AOVs", 1)[1].split("```python\n", 1)[1]
+    text = (ROOT / "docs" / "api.md").read_text()
+    block = text.split("## A scene from code, rendered, with its AOVs", 1)[1].split("```python\n", 1)[1]
     code = block.split("```", 1)[0]
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)
+    exec(compile(code, "docs/api.md", "exec"), namespace)
     r = namespace["r"]
     assert (tmp_path / "glass.exr").exists() and r.image.shape == (240, 320, 3)
     assert np.isinf(r.aovs["depth"]).any() and (r.aovs["coverage"] == 1).any()

@@ -124,7 +124,7 @@ class RenderSettings:
         Extra outputs: any of "albedo", "normal", "depth", "coverage", "spp" (see
         `driver.aovs` for their definitions and units); "depth,normal" works too.
     envmap : str or EnvironmentMap, optional
-        ``-e``: a lat-long OpenEXR/HDR map of radiance at infinity (+Y up, README convention).
+        ``-e``: a lat-long OpenEXR/HDR map of radiance at infinity (+Y up; the convention in docs/api.md).
     checkpoint : str, optional
         ``.npz`` path where the film is saved every ``checkpoint_every`` seconds and at the end.
     checkpoint_every : float, default 60

@@ -32,7 +32,7 @@ from .settings import RenderSettings, integrator_class
 
 TILE = 32  # the smallest tile side
 MAX_TILE = 256
-RAYS_PER_BATCH = 1 << 20  # auto batch: rays per bounce of one batch (measured: benchmarks, README)
+RAYS_PER_BATCH = 1 << 20  # auto batch: rays per bounce of one batch (measured: docs/benchmarks.md)
 
 
 def blas_single_threaded():

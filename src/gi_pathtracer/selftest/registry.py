@@ -1,5 +1,5 @@
 """The self-test's registry of checks: each an independent ground truth for one row of the
-configuration table (README, "The unbiasedness suite")."""
+configuration table (docs/statistics.md, "The unbiasedness suite")."""
 
 from __future__ import annotations
 
