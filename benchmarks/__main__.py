@@ -85,11 +85,14 @@ def main() -> None:
             r = mitsuba(variant, SCENE, [spp], 480, 360, 5, seed=1)
             res[f"mitsuba_{variant}"] = r if "error" in r else r["runs"][0]
     if "quality" not in skip:
-        res["quality"] = (
-            equal_quality(80, 60, spp=(2, 8), ref_spp=256, fit_spp=8, repeats=2)
-            if a.quick
-            else equal_quality()
-        )
+        if a.quick:
+            samplers = ("independent", "ldsampler")
+            res["quality"] = equal_quality(
+                48, 36, spp=(4, 16), ref_spp=64, target_spp=16, mitsuba_samplers=samplers
+            )
+        else:
+            res["quality"] = equal_quality(160, 120)
+            res["quality_480"] = equal_quality(480, 360, ref_spp=2048)
     if "scaling" not in skip:
         res["scaling"] = scaling((96, 72), 1, (2_000, 20_000), quick=True) if a.quick else scaling()
     res["targets"] = targets(res)
@@ -115,9 +118,9 @@ def targets(res: dict) -> list[dict]:
     full = res.get("scale") == 1.0
     out = [
         {
-            "target": "seed command <= 62 s" + ("" if full else " (scaled: not the full command)"),
+            "target": "seed command <= 30 s" + ("" if full else " (scaled: not the full command)"),
             "value": seed_s,
-            "met": (seed_s <= 62 * res["scale"]) if seed_s is not None else None,
+            "met": (seed_s <= 30 * res["scale"]) if seed_s is not None else None,
         },
         {
             "target": ">= 60 % of thread time inside embreex (seed command)",
@@ -125,9 +128,9 @@ def targets(res: dict) -> list[dict]:
             "met": (get("ours_l16", "embree_share") or 0) >= 0.6 if get("ours_l16") else None,
         },
         {
-            "target": "1 -> 2 thread speedup >= 1.7",
+            "target": "1 -> 2 thread speedup >= 1.8",
             "value": get("scaling", "speedup_1_to_2_threads"),
-            "met": (get("scaling", "speedup_1_to_2_threads") or 0) >= 1.7
+            "met": (get("scaling", "speedup_1_to_2_threads") or 0) >= 1.8
             if get("scaling", "speedup_1_to_2_threads")
             else None,
         },
@@ -137,16 +140,21 @@ def targets(res: dict) -> list[dict]:
             "met": get("scaling", "t8_over_tcores") <= 1.05 if get("scaling", "t8_over_tcores") else None,
         },
     ]
-    for variant, bound in (("llvm_ad_rgb", 2.0), ("scalar_rgb", 1.0)):
-        ratio = get("quality", variant, "time_ratio_ours_over_mitsuba")
-        cmp = "within 2x of" if bound == 2.0 else "faster than"
-        out.append(
-            {
-                "target": f"time to equal RMSE {cmp} Mitsuba {variant}",
-                "value": ratio,
-                "met": (ratio <= bound if bound == 2.0 else ratio < bound) if ratio is not None else None,
-            }
-        )
+    for key in ("quality", "quality_480"):
+        q = res.get(key)
+        if not q:
+            continue
+        view = "x".join(map(str, q["resolution"]))
+        for variant, bound in (("scalar_rgb", 0.5), ("llvm_ad_rgb", 2.0)):
+            best = q.get(f"best_{variant}")
+            out.append(
+                {
+                    "target": f"time to equal RMSE <= {bound}x Mitsuba {variant} ({view}, against its best "
+                    f"sampler{': ' + best['sampler'] if best else ''})",
+                    "value": best["ratio"] if best else None,
+                    "met": best["ratio"] <= bound if best else None,
+                }
+            )
     for part in ("resolution", "spp"):
         m = get("scaling", f"{part}_marginal_us_per_path") or []
         ratio = m[-1] / m[0] if len(m) >= 2 and m[0] > 0 else None
@@ -192,18 +200,24 @@ def report(res: dict) -> None:
         r = res.get(f"mitsuba_{variant}")
         if r is not None:
             rows.append((f"mitsuba {variant} -s {res['spp']}: seconds", r.get("seconds", r.get("error"))))
-    q = res.get("quality")
-    if q:
-        for who in ("ours", "scalar_rgb", "llvm_ad_rgb"):
-            r = q.get(who, {})
-            for p in r.get("points", []):
-                rows.append(
-                    (f"quality {who} {p['spp']} spp: seconds / RMSE", f"{p['seconds']:.2f} / {p['rmse']:.4f}")
-                )
-            if "time_ratio_ours_over_mitsuba" in r:
-                rows.append((f"time to equal RMSE, ours / {who}", r["time_ratio_ours_over_mitsuba"]))
-            if "error" in r:
-                rows.append((f"quality {who}", r["error"]))
+    for key in ("quality", "quality_480"):
+        q = res.get(key)
+        if not q:
+            continue
+        view = "x".join(map(str, q["resolution"]))
+        if "error" in q:
+            rows.append((f"quality {view}", q["error"]))
+            continue
+        for who, pts in q["curves"].items():
+            line = "  ".join(f"{p['spp']}: {p['seconds']:.2f} s {p['rmse']:.4f}" for p in pts)
+            rows.append((f"quality {view} {who} (spp: s RMSE)", line))
+        rows.append((f"quality {view} target RMSE ({q['target']['from']})", q["target"]["rmse"]))
+        for who, tt in q["time_to_target"].items():
+            rows.append((f"quality {view} {who}: s to target", tt["seconds"]))
+        for who, ratio in q["ratios"].items():
+            rows.append((f"quality {view} time ratio ours / {who}", ratio))
+        for who, why in q.get("errors", {}).items():
+            rows.append((f"quality {view} {who}", why))
     sc = res.get("scaling")
     if sc:
         for part in ("resolution", "spp", "threads", "triangles"):

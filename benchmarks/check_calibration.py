@@ -43,6 +43,7 @@ def _student(gp, scene, seed, rr, spp, size, light_samples, adaptive, normals=Fa
         seed=seed,
         rr=rr,
         threads=2,
+        sampler="independent",  # a student's image: the course renderer's independent samples
         aovs=("normal",) if normals else (),
     )
     return r.image, (r.aovs.get("normal") if normals else None)
@@ -151,7 +152,7 @@ def timing(gp, scene, size, light_samples) -> dict:
     from gi_pathtracer.output import cs184_tonemap
 
     kw = dict(spp=64, light_samples=light_samples, max_depth=5, resolution=size)
-    good = cs184_tonemap(gp.render(scene, seed=8, threads=2, **kw).image)
+    good = cs184_tonemap(gp.render(scene, seed=8, threads=2, sampler="independent", **kw).image)
     bad = cs184_tonemap(render_mistake(scene, BY_NAME["no-bsdf-pdf"], seed=9, threads=2, **kw))
     out = {"size": list(size), "light_samples": light_samples}
     os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="gi-check-bench-")

@@ -11,6 +11,8 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 SCENE = os.path.join(ROOT, "scenes", "CBspheres_lambertian.dae")
+#: The CS184 course scenes, where a checkout has them beside it (CI does; a pip user does not).
+SHARED_SCENES = os.path.join(os.path.dirname(ROOT), "shared", "scenes", "cs184")
 
 
 def camera(scene, width: int, height: int):

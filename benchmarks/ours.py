@@ -4,7 +4,7 @@ The time split profiles a single-threaded render of every 4th tile with pyinstru
 profiler) and charges each sample to the gi_pathtracer module nearest the top of its stack:
 
 * intersection: ``accel.py`` (Embree calls, the analytic spheres, ray set-up);
-* sampling: ``sampling.py``, ``lights/``, ``camera.py`` (random numbers, warps, light samples);
+* sampling: ``sampling.py``, ``sobol.py``, ``lights/``, ``camera.py`` (random numbers, warps, light samples);
 * shading: ``bsdfs/``, ``integrators/common.py``, ``modes.py`` (BSDFs, emission, frames);
 * bookkeeping: ``integrators/wavefront.py``, ``driver/``, ``film.py`` (the path loop's
   masks and compaction, accumulation, tiles).
@@ -22,7 +22,7 @@ import numpy as np
 
 CATEGORIES = (
     ("intersection", ("accel.py",)),
-    ("sampling", ("sampling.py", f"lights{os.sep}", "camera.py")),
+    ("sampling", ("sampling.py", "sobol.py", f"lights{os.sep}", "camera.py")),
     ("shading", (f"bsdfs{os.sep}", f"integrators{os.sep}common.py", "modes.py")),
     (
         "bookkeeping",

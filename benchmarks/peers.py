@@ -40,14 +40,17 @@ def mitsuba(
     max_depth: int,
     seed: int,
     save: str | None = None,
+    sampler: str = "independent",
 ) -> dict:
-    """Time Mitsuba renders of `scene_path` at each of `spp` in a subprocess (see `main`)."""
+    """Time Mitsuba renders of `scene_path` at each of `spp` in a subprocess (see `main`), with
+    Mitsuba's sampler `sampler` (``independent``, ``ldsampler``, ``multijitter``, ...)."""
     env, why = mitsuba_env(variant)
     if why:
         return {"error": why}
     args = [variant, scene_path, ",".join(map(str, spp)), str(width), str(height), str(max_depth), str(seed)]
     if save:
         args += ["--save", save]
+    args += ["--sampler", sampler]
     return run_json("peers", args, env=env)
 
 
@@ -61,6 +64,7 @@ def main() -> None:
     ap.add_argument("max_depth", type=int)
     ap.add_argument("seed", type=int)
     ap.add_argument("--save", help="write the images to this .npz (key run<i> for the i-th spp)")
+    ap.add_argument("--sampler", default="independent", help="Mitsuba's sampler plugin [independent]")
     a = ap.parse_args()
     import tempfile
 
@@ -74,11 +78,14 @@ def main() -> None:
     mi.set_variant(a.variant)
     scene = gp.load_scene(a.scene)
     cam = camera(scene, a.width, a.height)
-    out: dict = {"variant": a.variant, "runs": []}
+    out: dict = {"variant": a.variant, "sampler": a.sampler, "runs": []}
     images = {}
     with tempfile.TemporaryDirectory() as folder:
         for i, spp in enumerate(int(x) for x in a.spp.split(",")):
-            ms = mi.load_dict(gm.scene_dict(scene, cam, a.max_depth, spp, folder, a.seed + i))
+            d = gm.scene_dict(scene, cam, a.max_depth, spp, folder, a.seed + i)
+            d["sensor"]["sampler"]["type"] = a.sampler
+            ms = mi.load_dict(d)
+            spp = ms.sensors()[0].sampler().sample_count()  # what the sampler rounded it to
             t = time.perf_counter()
             img = mi.render(ms, spp=spp, seed=a.seed + i)
             img = np.asarray(img, np.float32)[..., :3]  # forces evaluation (Dr.Jit is lazy)

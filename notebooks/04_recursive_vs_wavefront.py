@@ -71,18 +71,30 @@ print(
 )
 
 # %% [markdown]
-# **Convergence.** Monte Carlo error falls as 1/sqrt(samples): on a log-log plot the RMSE against a
-# reference has slope -1/2.
+# **Convergence.** Monte Carlo error falls as 1/sqrt(samples): with independent samples
+# (`sampler="independent"`, the course renderer's kind) the RMSE against a reference has slope -1/2
+# on a log-log plot. The default sampler, Owen-scrambled Sobol' points, stratifies each pixel's
+# samples in every dimension it uses: the same expectation (the image is unbiased), but an error
+# that falls faster, here with a slope near -2/3 and at each spp about a third of the RMSE.
 
 # %%
 ref = render(max_depth=3, spp=1024, light_samples=2, seed=100).image
 spps = [2, 4, 8, 16, 32, 64]
-err = [np.sqrt(np.mean((render(max_depth=3, spp=s, light_samples=2, seed=s).image - ref) ** 2)) for s in spps]
-slope = np.polyfit(np.log(spps), np.log(err), 1)[0]
-plt.loglog(spps, err, "o-", label=f"measured, slope {slope:.2f}")
-plt.loglog(spps, err[0] * (np.array(spps) / spps[0]) ** -0.5, "--", label="slope -1/2")
+slopes = {}
+for sampler in ("independent", "sobol"):
+    err = [
+        np.sqrt(
+            np.mean((render(max_depth=3, spp=s, light_samples=2, seed=s, sampler=sampler).image - ref) ** 2)
+        )
+        for s in spps
+    ]
+    slopes[sampler] = np.polyfit(np.log(spps), np.log(err), 1)[0]
+    plt.loglog(spps, err, "o-", label=f"{sampler}: slope {slopes[sampler]:.2f}")
+    if sampler == "independent":
+        plt.loglog(spps, err[0] * (np.array(spps) / spps[0]) ** -0.5, "--", label="slope -1/2")
 plt.xlabel("samples per pixel")
 plt.ylabel("RMSE")
 plt.legend()
 plt.show()
-assert -0.65 < slope < -0.35
+assert -0.65 < slopes["independent"] < -0.35
+assert slopes["sobol"] < slopes["independent"] - 0.08  # stratified: faster than 1/sqrt(spp)

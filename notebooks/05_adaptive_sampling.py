@@ -71,4 +71,6 @@ assert rmse(adapt.image) < 2 * rmse(fixed.image), "... without losing much accur
 # Flat, converged regions (the lamp, the black outside of the box, smooth walls) stop after the first batch;
 # the noisy regions (penumbrae, the spheres' shadowed sides) get all the samples. The stopping rule looks at
 # the samples it stops on, so it is very slightly biased; the image mean stays within its statistical error
-# (tests/test_production.py checks it).
+# (tests/test_production.py checks it). With the default sampler (Owen-scrambled Sobol' points) the rule is
+# conservative: `sigma / sqrt(n)` is the error of *independent* samples, and a pixel's stratified samples
+# have less, so pixels run longer than their error needs (`sampler="independent"` shows the course's case).

@@ -40,9 +40,10 @@ settings = dict(spp=64, light_samples=2, max_depth=3, resolution=(W, H))
 
 
 def student(mistake=None, seed=5, **extra):
-    """A student's render: their own seed and roulette constant (0.7), the course's flags; with
-    `mistake`, the image a student making it gets (`render_mistake`)."""
-    kw = dict(camera=view, seed=seed, rr=0.7, **{**settings, **extra})
+    """A student's render: their own seed and roulette constant (0.7), the course's flags and
+    the course renderer's independent samples; with `mistake`, the image a student making it
+    gets (`render_mistake`)."""
+    kw = dict(camera=view, seed=seed, rr=0.7, sampler="independent", **{**settings, **extra})
     return render_mistake(scene, mistake, **kw) if mistake else gp.render(scene, **kw).image
 
 

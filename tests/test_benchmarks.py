@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 pytestmark = pytest.mark.bench  # a smoke test of the benchmark suite, not a correctness test
@@ -70,9 +71,11 @@ def test_peers_run_or_say_why_not(report):
 
 def test_quality_and_scaling_figures(report):
     q, sc = report[0]["quality"], report[0]["scaling"]
-    pts = q["ours"]["points"]
-    assert pts[-1]["rmse"] < pts[0]["rmse"]  # more samples, less error
-    assert q["scalar_rgb"]["time_ratio_ours_over_mitsuba"] > 0
+    for who in ("ours sobol", "ours independent", "scalar_rgb independent", "scalar_rgb ldsampler"):
+        pts = q["curves"][who]
+        assert pts[-1]["rmse"] < pts[0]["rmse"], who  # more samples, less error
+        assert q["time_to_target"][who]["seconds"] > 0
+    assert q["ratios"]["scalar_rgb independent"] > 0 and q["best_scalar_rgb"]["ratio"] > 0
     for part in ("resolution", "spp", "threads", "triangles"):
         assert sc[part] and all(p["seconds"] > 0 and p["peak_MiB"] > 0 for p in sc[part]), part
     assert sc["triangles"][-1]["triangles"] > sc["triangles"][0]["triangles"]
@@ -111,3 +114,14 @@ def test_denoise_benchmark_reports_equal_time_rmse(tmp_path):
     for r in res["equal_time"]:
         assert r["raw_spp_equal_time"] >= r["denoised_spp"] and r["rmse_denoised"] > 0 and r["rmse_raw"] > 0
     assert "OIDN time" in run.stdout
+
+
+def test_sampler_benchmark_reports_both_samplers_per_scene(tmp_path):
+    run, res = run_quick("benchmarks.samplers", tmp_path)
+    measured = {k: r for k, r in res.items() if "rows" in r}
+    assert len(measured) >= 4  # the two project scenes (the bunny needs ../shared) x two settings
+    for r in measured.values():
+        for row in r["rows"]:
+            assert row["independent"]["seconds"] > 0 and row["sobol"]["seconds"] > 0
+            assert np.isfinite(row["independent"]["mse"]) and "equal_time_ratio" in row
+    assert "equal-time gain" in run.stdout

@@ -48,8 +48,16 @@ def view(cbox):
 
 def student(scene, cam, seed, integrator="wavefront", png=True, mistake=None, **settings):
     """A student's image: our render (or one making `mistake`) with the student's seed and
-    roulette constant 0.7."""
-    kw = {**STUDENT, "rr": 0.7, "camera": cam, "seed": seed, "threads": 2, **settings}
+    roulette constant 0.7, from independent samples as the course renderer draws them."""
+    kw = {
+        **STUDENT,
+        "rr": 0.7,
+        "camera": cam,
+        "seed": seed,
+        "threads": 2,
+        "sampler": "independent",
+        **settings,
+    }
     if mistake is not None:
         img = render_mistake(scene, mistake, **kw)
     else:
@@ -173,7 +181,16 @@ def gi_check(*args, cwd=None):
 
 def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
     # CS184's own -r 160 120 framing (a crop), -s 16, adaptive on by default
-    img = gp.render(cbox, resolution=(160, 120), spp=16, light_samples=2, max_depth=3, seed=7, rr=0.6)
+    img = gp.render(
+        cbox,
+        resolution=(160, 120),
+        spp=16,
+        light_samples=2,
+        max_depth=3,
+        seed=7,
+        rr=0.6,
+        sampler="independent",
+    )
     gp.save(img, str(tmp_path / "student.png"))
     flags = ["-t", 8, "-s", 16, "-l", 2, "-m", 3, "-r", 160, 120, "-f", "student.png"]
     r = gi_check(
@@ -191,7 +208,13 @@ def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
 
 def test_cli_differs_and_names_the_mistake(tmp_path, cbox, view):
     img = gp.render(
-        cbox, resolution=(160, 120), spp=16, max_depth=3, seed=8, integrator=BY_NAME["direct-only"].integrator
+        cbox,
+        resolution=(160, 120),
+        spp=16,
+        max_depth=3,
+        seed=8,
+        integrator=BY_NAME["direct-only"].integrator,
+        sampler="independent",  # a student's image: the course renderer's independent samples
     )
     gp.save(img, str(tmp_path / "s.exr"))
     out = tmp_path / "c.json"
@@ -239,7 +262,7 @@ def test_python_api_is_gp_check(cbox, view):
 def test_a_cell_rendered_with_p_is_checked_as_that_cell(cbox):
     region = (40, 30, 48, 36)  # -p X Y DX DY, Y from the bottom
     kw = dict(spp=16, light_samples=2, max_depth=2, resolution=(160, 120), region=region)
-    cell = gp.render(cbox, seed=31, rr=0.6, **kw).region_image
+    cell = gp.render(cbox, seed=31, rr=0.6, sampler="independent", **kw).region_image
     assert cell.shape == (36, 48, 3)
     assert check(cs184_tonemap(cell), cbox, **kw).verdict == "match"
     wrong = render_mistake(cbox, BY_NAME["direct-only"], seed=32, **kw)

@@ -11,19 +11,29 @@ from support.golden import CONFIGS, GOLDEN, GOLDEN_DIR, render_config
 
 
 @pytest.fixture(scope="module")
-def golden():
-    """This platform's golden images, and whether they are its own (bit-exact) or another
-    family's (then only float32 rounding may differ: 1e-5 relative)."""
-    path, exact = GOLDEN, True
-    if not path.exists():  # a CPU family without a file of its own: the nearest check there is
-        path, exact = sorted(GOLDEN_DIR.glob("golden-*.npz"))[0], False
-    with np.load(path) as z:
-        return {k: z[k] for k in z.files}, exact
+def golden_files():
+    """Every golden file's images, this platform's first."""
+    paths = sorted(GOLDEN_DIR.glob("golden-*.npz"), key=lambda p: p != GOLDEN)
+    out = {}
+    for path in paths:
+        with np.load(path) as z:
+            out[path] = {k: z[k] for k in z.files}
+    return out
+
+
+def golden_for(files: dict, name: str) -> tuple[dict, bool]:
+    """The golden images of configuration `name`, and whether they are this platform's own
+    (bit-exact) or another family's (a CPU family without a file, or a configuration added
+    after its file was made: then only float32 rounding may differ, 1e-5 relative)."""
+    for path, images in files.items():
+        if f"{name}/image" in images:
+            return images, path == GOLDEN
+    raise AssertionError(f"no golden file has {name}: python -m support.golden --write {name}")
 
 
 @pytest.mark.parametrize("name", list(CONFIGS))
-def test_render_is_bit_identical_to_the_golden_image(golden, name):
-    ref_images, exact = golden
+def test_render_is_bit_identical_to_the_golden_image(golden_files, name):
+    ref_images, exact = golden_for(golden_files, name)
     got = render_config(name)
     assert set(ref_images) >= {f"{name}/image", f"{name}/counts"}
     # AOV images are compared where the file has them (their definition changed after the

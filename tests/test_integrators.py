@@ -30,18 +30,26 @@ BELOW_LAMP = tuple(a.ravel() for a in np.mgrid[0:480, 0:260])
 # the two integrators are one estimator
 
 
-SETTINGS = [
-    dict(max_ray_depth=m, direct_hemisphere_sample=h, accumulate_bounces=o, mode=mode)
-    for m in (0, 1, 2, 5)
-    for h in (False, True)
-    for o in (True, False)
-    for mode in ("cs184", "physical")
-] + [
-    dict(max_ray_depth=5, ns_area_light=3, mode="cs184"),
-    dict(max_ray_depth=3, ns_area_light=2, mode="physical", accumulate_bounces=False, rr="auto"),
-    dict(max_ray_depth=5, mode="cs184", rr="cs184"),
-    dict(max_ray_depth=5, mode="physical", rr=0.3, forced_first_bounce=False),
-]
+SETTINGS = (
+    [
+        dict(max_ray_depth=m, direct_hemisphere_sample=h, accumulate_bounces=o, mode=mode)
+        for m in (0, 1, 2, 5)
+        for h in (False, True)
+        for o in (True, False)
+        for mode in ("cs184", "physical")
+    ]
+    + [
+        dict(max_ray_depth=5, ns_area_light=3, mode="cs184"),
+        dict(max_ray_depth=3, ns_area_light=2, mode="physical", accumulate_bounces=False, rr="auto"),
+        dict(max_ray_depth=5, mode="cs184", rr="cs184"),
+        dict(max_ray_depth=5, mode="physical", rr=0.3, forced_first_bounce=False),
+    ]
+    + [  # the Sobol' sampler: its light and hemisphere sets are drawn as sets by both walks
+        dict(max_ray_depth=5, ns_area_light=4, mode="cs184", sampler="sobol"),
+        dict(max_ray_depth=3, ns_area_light=2, mode="cs184", direct_hemisphere_sample=True, sampler="sobol"),
+        dict(max_ray_depth=5, ns_area_light=3, mode="physical", mis=True, sampler="sobol"),
+    ]
+)
 
 
 def _id(s: dict) -> str:

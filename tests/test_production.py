@@ -21,17 +21,19 @@ from support.paths import SCENES
 SMALL = dict(resolution=(64, 48), max_depth=3, light_samples=2)
 
 
-def test_same_seed_is_bit_identical_for_any_threads_and_batch(cbox, monkeypatch):
+@pytest.mark.parametrize("sampler", ["sobol", "independent"])
+def test_same_seed_is_bit_identical_for_any_threads_and_batch(cbox, monkeypatch, sampler):
     from gi_pathtracer.driver import cores
 
     monkeypatch.setattr(cores, "usable_cores", lambda: 64)  # really run 3 threads on a 2-core machine
-    a = gp.render(cbox, spp=40, seed=7, threads=1, batch=1 << 16, adaptive=(8, 0.05), **SMALL)
-    b = gp.render(cbox, spp=40, seed=7, threads=2, batch=777, adaptive=(8, 0.05), **SMALL)
-    c = gp.render(cbox, spp=40, seed=7, threads=3, batch=333, adaptive=(8, 0.05), **SMALL)
+    kw = dict(spp=40, seed=7, adaptive=(8, 0.05), sampler=sampler, **SMALL)
+    a = gp.render(cbox, threads=1, batch=1 << 16, **kw)
+    b = gp.render(cbox, threads=2, batch=777, **kw)
+    c = gp.render(cbox, threads=3, batch=333, **kw)
     assert np.array_equal(a.image, b.image) and np.array_equal(a.image, c.image)
     assert np.array_equal(a.counts, b.counts) and np.array_equal(a.counts, c.counts)
     assert (a.stats.threads, b.stats.threads, c.stats.threads) == (1, 2, 3)
-    d = gp.render(cbox, spp=40, seed=8, threads=2, adaptive=(8, 0.05), **SMALL)
+    d = gp.render(cbox, threads=2, **{**kw, "seed": 8})
     assert not np.array_equal(a.image, d.image)
 
 

@@ -138,3 +138,25 @@ def test_a_failing_check_fails_the_command(monkeypatch):
     monkeypatch.setattr(selftest, "CHECKS", [bad])
     assert selftest.run(out=lines.append) is False
     assert lines[0].startswith("FAIL")
+
+
+def test_teeth_sobol_points_not_uniform(monkeypatch):
+    from gi_pathtracer import sobol
+
+    real = sobol._to_float
+    monkeypatch.setattr(sobol, "_to_float", lambda r: real(r) ** np.float32(1.02))  # a slight tilt
+    assert failing("sobol_unbiased")
+    assert failing("sobol_points")
+
+
+def test_teeth_sobol_light_set_not_stratified(monkeypatch):
+    """One vertex's -l samples drawn as one point each (the set's indices not strided): no
+    longer nets, which the structure check sees (the estimate itself stays unbiased)."""
+    from gi_pathtracer import sobol
+
+    def unstrided(self, path_id, streams, dims):
+        keys = np.asarray(streams, np.uint64)
+        return self.uniform(np.repeat(path_id, keys.size), np.tile(keys, len(path_id)), dims)
+
+    monkeypatch.setattr(sobol.SobolSampler, "uniform_samples", unstrided)
+    assert failing("sobol_points")

@@ -137,6 +137,10 @@ def _check_arrays(p: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray
 _KIND_NAMES = {"f": "floating point", "iu": "integer", "b": "bool"}
 
 
+#: Settings that checkpoints written before they existed do not record, with the value those had.
+RECORDED_LATER = {"sampler": "independent"}
+
+
 def mismatches(a: dict, b: dict, ignore: tuple[str, ...] = ()) -> list[str]:
     """Every difference between two checkpoints' `meta` records (or a checkpoint's and a new
     render's) that forbids combining their samples: the scene and each recorded setting except
@@ -145,8 +149,10 @@ def mismatches(a: dict, b: dict, ignore: tuple[str, ...] = ()) -> list[str]:
     sa, sb = a.get("scene"), b.get("scene")
     if sa is not None and sb is not None and sa != sb:
         out.append(f"scene (content hash {sa} vs {sb})")
-    for k in sorted(set(a.get("settings", {})) & set(b.get("settings", {}))):
-        va, vb = a["settings"][k], b["settings"][k]
+    set_a = {**RECORDED_LATER, **a.get("settings", {})}
+    set_b = {**RECORDED_LATER, **b.get("settings", {})}
+    for k in sorted(set(a.get("settings", {})) & set(b.get("settings", {})) | set(RECORDED_LATER)):
+        va, vb = set_a[k], set_b[k]
         if k not in ignore and va != vb:
             out.append(f"{k} ({va!r} vs {vb!r})")
     return out

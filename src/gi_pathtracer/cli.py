@@ -146,6 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     a("--seed", type=_int("--seed", 0), default=0, help="random seed [0]")
     a(
+        "--sampler",
+        choices=("sobol", "independent"),
+        default="sobol",
+        help="random numbers: Owen-scrambled Sobol' points (stratified, less noise) or independent [sobol]",
+    )
+    a(
         "--batch",
         type=_int("--batch", 0),
         default=0,
@@ -268,6 +274,7 @@ def main(argv: list[str] | None = None) -> int:
             mis=args.mis,
             resolution=tuple(args.resolution),
             seed=args.seed,
+            sampler=args.sampler,
             threads=args.threads,
             integrator=args.integrator,
             camera=args.camera,

@@ -176,6 +176,21 @@ def against_value(name: str, samples: np.ndarray, expected, alpha: float = FAMIL
     return z_test(name, m - exp, se, exp, alpha, details)
 
 
+def replicates_against_value(name: str, reps: np.ndarray, expected, alpha: float = FAMILY_ALPHA) -> Result:
+    """Do independent replicate estimates (R, ...) -- e.g. the means of R randomized
+    quasi-Monte Carlo runs, whose own samples are not independent -- have mean `expected`?
+    Student's t per trailing element, shown as the equivalent z, Sidak-corrected."""
+    r = np.asarray(reps, np.float64)
+    r = r.reshape(r.shape[0], -1)
+    exp = np.broadcast_to(np.asarray(expected, np.float64), reps.shape[1:]).ravel()
+    tests = [one_sample_t(r[:, c] - exp[c]) for c in range(r.shape[1])]
+    z = np.array([t[3] for t in tests])
+    se = np.array([t[1] for t in tests])
+    thr = z_threshold(alpha, z.size)
+    details = {"mean": r.mean(axis=0), "se": se, "expected": exp, "replicates": r.shape[0]}
+    return Result(name, z, thr, family_p([t[2] for t in tests]), _min_bias(se, exp, thr), z.size, details)
+
+
 def two_sample(name: str, a: np.ndarray, b: np.ndarray, alpha: float = FAMILY_ALPHA) -> Result:
     """Do two independent sample sets (n_a, ...) and (n_b, ...) have the same mean? z per
     trailing element with the SEs of both."""

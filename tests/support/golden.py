@@ -13,7 +13,10 @@ bf91d55 (before the architecture step), the AVX2 one the same
 configurations rendered on an AVX2 machine at 6b543e4, whose images the AVX-512 file had
 checked bit for bit. The AOVs of ``cs184_lens_region_aovs`` were redefined later (normal and
 depth averaged over the samples that hit, a coverage channel, albedo for every BSDF): the AVX2
-file holds the new ones, the AVX-512 file only that configuration's image and counts.
+file holds the new ones, the AVX-512 file only that configuration's image and counts. The
+``sobol_*`` configurations came with the Sobol' sampler and are in the AVX2 file only (a family
+whose file lacks a configuration compares it to another family's at 1e-5); every other
+configuration pins the independent sampler, whose bits did not change.
 Regenerate a file only for a deliberate change of the images, on a machine of its family::
 
     python -m support.golden --write   (from tests/)
@@ -45,7 +48,7 @@ def golden_path(key: str | None = None):
 
 GOLDEN = golden_path()
 
-SMALL = dict(resolution=(48, 36), seed=3, threads=2)
+SMALL = dict(resolution=(48, 36), seed=3, threads=2, sampler="independent")
 CONFIGS: dict[str, tuple[str, dict]] = {
     "cs184_importance": ("cbox_spheres.dae", dict(spp=8, light_samples=4, max_depth=5)),
     "cs184_adaptive": ("cbox_spheres.dae", dict(spp=32, light_samples=1, max_depth=3, adaptive=(8, 0.05))),
@@ -95,6 +98,32 @@ CONFIGS: dict[str, tuple[str, dict]] = {
     "recursive_physical_mis": (
         "cbox_microfacet.dae",
         dict(spp=2, max_depth=4, integrator="recursive", resolution=(12, 9), mode="physical", mis=True),
+    ),
+    # the Sobol' sampler (added later: the AVX2 file only; other families compare at 1e-5)
+    "sobol_cs184_importance": (
+        "cbox_spheres.dae",
+        dict(spp=8, light_samples=4, max_depth=5, sampler="sobol"),
+    ),
+    "sobol_cs184_hemisphere_adaptive": (
+        "cbox_spheres.dae",
+        dict(spp=32, light_samples=2, max_depth=3, hemisphere=True, adaptive=(8, 0.05), sampler="sobol"),
+    ),
+    "sobol_physical_mirror_glass_mis": (
+        "cbox_mirror_glass.dae",
+        dict(spp=8, max_depth=6, mode="physical", mis=True, sampler="sobol"),
+    ),
+    "sobol_recursive_physical_mis": (
+        "cbox_microfacet.dae",
+        dict(
+            spp=2,
+            max_depth=4,
+            integrator="recursive",
+            resolution=(12, 9),
+            mode="physical",
+            mis=True,
+            light_samples=2,
+            sampler="sobol",
+        ),
     ),
 }
 

@@ -141,9 +141,11 @@ def read_student_image(image, width: int, height: int) -> tuple[np.ndarray, bool
 def check_settings(settings: RenderSettings | None = None, **kwargs) -> RenderSettings:
     """The reference's settings: the student's (CS184's defaults for the rest; cs184 mode unless
     they say otherwise), with the course's own roulette rule (least noise; any rule has the same
-    expectation) and our reference seed, never the student's, unless `kwargs` name them."""
+    expectation) and our reference seed, never the student's, unless `kwargs` name them. The
+    sampler is the independent one, as the course renderer's: the statistics and their calibration
+    model a student's image as independent samples."""
     base = {f.name: getattr(settings, f.name) for f in dataclasses.fields(RenderSettings)} if settings else {}
-    merged = {**base, "rr": "cs184", "seed": REFERENCE_SEED, **kwargs}
+    merged = {**base, "rr": "cs184", "seed": REFERENCE_SEED, "sampler": "independent", **kwargs}
     return RenderSettings(**merged).validate()
 
 

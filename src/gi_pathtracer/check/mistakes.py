@@ -302,9 +302,11 @@ BY_NAME = {m.name: m for m in CATALOGUE}
 def render_mistake(scene, mistake: Mistake, **settings) -> np.ndarray:
     """The image (region only with ``region``) a student making `mistake` would get:
     `gi_pathtracer.render` with the variant estimator, or the correct render passed through the
-    mistake's pixel rule. `settings` are `RenderSettings` fields."""
+    mistake's pixel rule. `settings` are `RenderSettings` fields; the sampler defaults to the
+    independent one, as the course renderer's."""
     from ..renderer import render
 
+    settings = {"sampler": "independent", **settings}
     if mistake.pixel_value is not None:
         return mistake.pixel_value(render(scene, **settings))
     return render(scene, integrator=mistake.integrator, **settings).region_image

@@ -9,12 +9,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..camera import Camera
+from ..checkpoint import RECORDED_LATER
 from ..film import AOV_CHANNELS
 from ..integrators import INTEGRATORS
 from ..integrators.common import check_rr
 from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
-from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE
+from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE, SAMPLERS
+from ..sobol import MAX_INDEX
 
 CAMERAS = ("cs184", "file", "fit")
 MAX_SPP = PIXEL_STRIDE  # a path id keeps the sample index below PIXEL_STRIDE
@@ -30,6 +32,7 @@ RESUME_KEYS = (
     "rr",
     "mis",
     "seed",
+    "sampler",
     "integrator",
     "lens_radius",
     "focal_distance",
@@ -53,6 +56,7 @@ FLAGS = {
     "rr": "--rr",
     "mis": "--mis",
     "seed": "--seed",
+    "sampler": "--sampler",
     "integrator": "--integrator",
     "lens_radius": "-b",
     "focal_distance": "-d",
@@ -98,6 +102,10 @@ class RenderSettings:
         ``-r W H`` in pixels.
     seed : int, default 0
         Random seed; the same seed and settings give the same bits on any thread count.
+    sampler : {"sobol", "independent"}, default "sobol"
+        ``--sampler``: Owen-scrambled padded Sobol' points (randomized quasi-Monte Carlo:
+        unbiased, stratified per pixel; `gi_pathtracer.sobol`), or independent uniform numbers
+        (`gi_pathtracer.sampling.Sampler`, the course renderer's kind).
     threads : int, default 0
         ``-t``: worker threads; 0 uses every usable core.
     integrator : "wavefront", "recursive" or an integrator class, default "wavefront"
@@ -141,6 +149,7 @@ class RenderSettings:
     mis: bool = False  # multiple importance sampling (physical mode, light sampling)
     resolution: tuple[int, int] = (800, 600)  # -r W H
     seed: int = 0
+    sampler: str = "sobol"  # or "independent" (--sampler)
     threads: int = 0  # 0 = all cores
     integrator: str | type = "wavefront"  # "recursive", or an integrator class (e.g. a subclass)
     camera: str | Camera = "cs184"  # CS184 framing, "file" (literal COLLADA camera) or a Camera
@@ -163,6 +172,13 @@ class RenderSettings:
         need_int("threads (-t)", self.threads, 0, 4096)
         need_int("batch", self.batch, 0)
         need_int("seed", self.seed, 0)
+        if self.sampler not in SAMPLERS:
+            raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {self.sampler!r}")
+        if self.sampler == "sobol" and self.spp * (1 << (self.light_samples - 1).bit_length()) > MAX_INDEX:
+            raise ValueError(
+                f"--sampler sobol needs spp x l (l rounded up to a power of 2) <= 2^32, got -s {self.spp} "
+                f"-l {self.light_samples}"
+            )
         w, h = self.resolution
         need_int("width (-r)", w, 1, 65536)
         need_int("height (-r)", h, 1, 65536)
@@ -287,6 +303,7 @@ class RenderSettings:
                 f"-s {spp} is below the checkpoint's -s {film.meta.get('spp')}: a resume may only raise -s"
             )
         values = {k: v for k, v in meta.items() if k in RESUME_KEYS and not k.endswith("_digest")}
+        values = {**RECORDED_LATER, **values}  # an older checkpoint: the sampler it was rendered with
         for k in ("resolution", "region", "adaptive", "aovs"):
             if values.get(k) is not None:
                 values[k] = tuple(values[k])

@@ -162,6 +162,7 @@ class TileRenderer:
             scene,
             get_mode(s.mode),
             seed=s.seed,
+            sampler=s.sampler,
             max_ray_depth=s.max_depth,
             ns_area_light=s.light_samples,
             direct_hemisphere_sample=s.hemisphere,

@@ -14,7 +14,7 @@ from .. import bsdfs
 from ..accel import Accel, Hits
 from ..lights import LightSet
 from ..modes import Mode
-from ..sampling import Frame, Sampler, illum
+from ..sampling import Frame, Sampler, illum, make_sampler
 from ..scene.model import Scene
 from ..vec import dot, scale, take
 
@@ -27,7 +27,7 @@ class Context:
     accel: Accel
     lights: LightSet
     mode: Mode
-    sampler: Sampler
+    sampler: Sampler  # or a sobol.SobolSampler: the same interface
     max_ray_depth: int = 1  # -m
     ns_area_light: int = 1  # -l
     direct_hemisphere_sample: bool = False  # -H
@@ -39,10 +39,18 @@ class Context:
     zfar: float = np.inf
 
 
-def make_context(scene: Scene, mode: Mode, seed: int = 0, **settings) -> Context:
-    """Prepare `scene` for `mode` and build the acceleration structure and light set."""
+def make_context(
+    scene: Scene, mode: Mode, seed: int = 0, sampler: str = "independent", **settings
+) -> Context:
+    """Prepare `scene` for `mode` and build the acceleration structure, light set and sampler.
+
+    The sampler defaults to the independent one: callers that treat paths as independent samples
+    (the self-test, the notebooks' path samples) rely on it; renders pass their settings' sampler.
+    """
     prepared = mode.prepare_scene(scene)
-    return Context(prepared, Accel(prepared), LightSet(prepared, mode), mode, Sampler(seed), **settings)
+    return Context(
+        prepared, Accel(prepared), LightSet(prepared, mode), mode, make_sampler(sampler, seed), **settings
+    )
 
 
 def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Frame, np.ndarray, np.ndarray]:

@@ -49,6 +49,14 @@ class RecursiveIntegrator:
             np.array([r.path_id], np.uint64), stream_key(bounce, purpose, index), dims
         )
 
+    def _uniform_set(self, r: Ray, purpose: Purpose, indices: np.ndarray, dims: int = 2) -> np.ndarray:
+        """The n samples one vertex takes of one light (or of the hemisphere), drawn as one set:
+        a low-discrepancy sampler stratifies them among themselves. (n, dims)."""
+        bounce = self.max_ray_depth - r.depth
+        return self.ctx.sampler.uniform_samples(
+            np.array([r.path_id], np.uint64), stream_key(bounce, purpose, indices), dims
+        )
+
     def _intersect(self, r: Ray):
         h = self.ctx.accel.intersect(r.o[None], r.d[None], r.min_t, r.max_t)
         return h if h.hit[0] else None
@@ -97,8 +105,9 @@ class RecursiveIntegrator:
         hit_p = isect.p
         num_samples = ctx.mode.hemisphere_sample_count(len(ctx.lights), ctx.ns_area_light)
         L_out = np.zeros(3, np.float32)
+        u_set = self._uniform_set(r, Purpose.HEMISPHERE, np.arange(num_samples))
         for k in range(num_samples):
-            w_in = uniform_hemisphere(self._uniform(r, Purpose.HEMISPHERE, k))  # local, pdf 1/(2 pi)
+            w_in = uniform_hemisphere(u_set[k : k + 1])  # local, pdf 1/(2 pi)
             wi = frame.to_world(w_in)
             o = ctx.accel.spawn(hit_p, ng, wi)
             light_hit = ctx.accel.intersect(o, wi)
@@ -120,8 +129,10 @@ class RecursiveIntegrator:
             if not ctx.lights.emits(i):
                 continue
             n = ctx.lights.n_samples(i, ctx.ns_area_light)
+            streams = light_sample_index(i, np.arange(n))
+            u_set = self._uniform_set(r, Purpose.LIGHT, streams, ctx.lights.dims(i))
             for k in range(n):
-                u = self._uniform(r, Purpose.LIGHT, light_sample_index(i, k), dims=ctx.lights.dims(i))
+                u = u_set[k : k + 1]
                 Li, wi, dist, pdf = ctx.lights.sample_L(i, hit_p, u)
                 cos_theta = frame.cos_theta(wi)[0]
                 if cos_theta <= 0 or not np.any(Li) or not pdf[0] > 0:

@@ -227,10 +227,9 @@ class WavefrontIntegrator:
         num_samples = ctx.mode.hemisphere_sample_count(len(ctx.lights), ctx.ns_area_light)
         if num_samples == 0:
             return np.zeros((k, 3), np.float32)
-        sample = np.tile(np.arange(num_samples), k)
-        u = ctx.sampler.uniform(
-            np.repeat(sp.path_id, num_samples), stream_key(sp.bounce, Purpose.HEMISPHERE, sample), 2
-        )
+        # the point's num_samples directions: one set (a low-discrepancy sampler stratifies it)
+        stream = stream_key(sp.bounce, Purpose.HEMISPHERE, np.arange(num_samples))
+        u = ctx.sampler.uniform_samples(sp.path_id, stream, 2)
         w_in = uniform_hemisphere(u)
         wi = sp.frame.repeat(num_samples).to_world(w_in)
         origin = ctx.accel.spawn(

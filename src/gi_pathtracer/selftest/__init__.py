@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import time
 
-from . import estimator, lights, materials, samplers  # noqa: F401  (they register their checks)
+from . import estimator, lights, materials, samplers, sobol  # noqa: F401  (they register their checks)
 from .registry import CHECKS, Check, power_ok
 
 __all__ = ["CHECKS", "Check", "run"]

@@ -54,6 +54,20 @@ def physical_strategies(label: str, scene, seed: int, expected) -> list[stats.Re
     ]
 
 
+def area_light_truths(Le: float, h: float, wx: float, wz: float, albedo: float) -> tuple[float, float]:
+    """Outgoing radiance of a diffuse floor point straight below the centre of a wx x wz lamp of
+    radiance Le at height h: physically (four corner rectangles' form factors) and as CS184
+    estimates it (its pdf is dist / (A cos'), spec 4.1: Le int cos cos' / r dA, by quadrature)."""
+    physical = albedo * Le * 4 * rectangle_form_factor(wx / 2, wz / 2, h)
+    k = 2000
+    x = (np.arange(k) + 0.5) / k * wx - wx / 2
+    z = (np.arange(k) + 0.5) / k * wz - wz / 2
+    X, Z = np.meshgrid(x, z)
+    r = np.sqrt(X**2 + Z**2 + h * h)
+    cs184 = albedo / math.pi * Le * np.sum((h / r) * (h / r) / r) * (wx / k) * (wz / k)
+    return physical, float(cs184)
+
+
 @check(
     "area light", "both", "closed form: form factor (physical); quadrature of CS184's dist-weighted integral"
 )
@@ -61,14 +75,7 @@ def area_light():
     Le, h, wx, wz = 10.0, 1.5, 0.6, 0.8
     lamp = ceiling_lamp(Le, h, wx, wz)
     scene = plane_scene(lamp, ALBEDO)
-    physical = ALBEDO * Le * 4 * rectangle_form_factor(wx / 2, wz / 2, h)
-    # CS184's pdf is dist / (A cos') (spec 4.1): its estimate of E is Le int cos cos' / r dA
-    k = 2000
-    x = (np.arange(k) + 0.5) / k * wx - wx / 2
-    z = (np.arange(k) + 0.5) / k * wz - wz / 2
-    X, Z = np.meshgrid(x, z)
-    r = np.sqrt(X**2 + Z**2 + h * h)
-    cs184 = ALBEDO / math.pi * Le * np.sum((h / r) * (h / r) / r) * (wx / k) * (wz / k)
+    physical, cs184 = area_light_truths(Le, h, wx, wz, ALBEDO)
     out = physical_strategies("area light", scene, 10, physical)
     out.append(stats.against_value("area light, cs184, light sampling", along(scene, "cs184", 13), cs184))
     # in cs184 mode an area light is not geometry: -H samples never find it

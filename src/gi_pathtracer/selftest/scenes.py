@@ -129,14 +129,17 @@ def samples_along(
     seed: int,
     mode: str = "cs184",
     integrator: str = "wavefront",
+    path_id: np.ndarray | None = None,
     **settings,
 ) -> np.ndarray:
     """Radiance (n, 3) float64 of n paths along the ray(s) (origins, dirs), each path with its own
-    random numbers; `settings` are `integrators.Context` fields (``max_ray_depth``, ...)."""
+    random numbers (path ids `path_id`, default 0..n-1: samples 0..n-1 of pixel 0); `settings`
+    are `integrators.Context` fields (``max_ray_depth``, ``sampler``, ...)."""
     ctx = make_context(scene, get_mode(mode), seed=seed, **settings)
     o = np.broadcast_to(np.asarray(origins, np.float32), (n, 3)).copy()
     d = np.broadcast_to(np.asarray(dirs, np.float32), (n, 3)).copy()
-    return INTEGRATORS[integrator](ctx).Li(o, d, np.arange(n, dtype=np.uint64)).astype(np.float64)
+    pid = np.arange(n, dtype=np.uint64) if path_id is None else np.asarray(path_id, np.uint64)
+    return INTEGRATORS[integrator](ctx).Li(o, d, pid).astype(np.float64)
 
 
 def sphere_directions(n: int, seed: int) -> np.ndarray:
