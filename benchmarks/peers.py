@@ -76,6 +76,7 @@ def main() -> None:
     from .common import camera
 
     mi.set_variant(a.variant)
+    mi.set_log_level(mi.LogLevel.Error)  # a warning (a sample count rounded) would precede the JSON
     scene = gp.load_scene(a.scene)
     cam = camera(scene, a.width, a.height)
     out: dict = {"variant": a.variant, "sampler": a.sampler, "runs": []}

@@ -101,21 +101,24 @@ def sobol_2d(index: np.ndarray) -> np.ndarray:
     return np.stack([x0, x1], axis=1).astype(np.float64) / MAX_INDEX
 
 
-def _float_tables() -> tuple[np.ndarray, np.ndarray]:
-    """Tables turning a coordinate held bit-reversed into float32: bit k of the reversed number
-    is the binary digit 2^-(k+1), so its low 16 bits (one table of 2^16) and its third byte
-    give the top 24 bits of the coordinate, exactly."""
+def _float_tables() -> np.ndarray:
+    """(3, 256) tables turning a coordinate held bit-reversed into float32: bit k of the reversed
+    number is the binary digit 2^-(k+1), so its three low bytes, looked up and added, give the
+    top 24 bits of the coordinate exactly (tables of 1 KiB each: they stay in L1)."""
     digits = np.array([int(f"{b:08b}"[::-1], 2) for b in range(256)], np.float64) / 256
-    low16 = np.add.outer(digits / 256, digits).ravel().astype(np.float32)  # [byte 1, byte 0]
-    return low16, (digits / 65536).astype(np.float32)
+    return np.stack([digits / 256**k for k in range(3)]).astype(np.float32)
 
 
-_LOW16, _BYTE2 = _float_tables()
+_FLOAT = _float_tables()
 
 
 def _to_float(reversed_value: np.ndarray) -> np.ndarray:
     """float32 in [0, 1) from a coordinate held bit-reversed: its top 24 bits."""
-    return _LOW16[reversed_value & _U32(0xFFFF)] + _BYTE2[(reversed_value >> _U32(16)) & _U32(255)]
+    f = _FLOAT
+    u = f[0][reversed_value & _U32(255)]
+    u += f[1][(reversed_value >> _U32(8)) & _U32(255)]
+    u += f[2][(reversed_value >> _U32(16)) & _U32(255)]
+    return u
 
 
 def _derived_seed(seed: np.ndarray, k: int) -> np.ndarray:
@@ -165,35 +168,50 @@ class SobolSampler:
         hi = (s >> np.uint64(32)).astype(_U32)
         return _fmix32(lo ^ _fmix32(hi ^ self._seed_hash))
 
-    def _points(self, pixel_hash, index, dim_hash, dims: int) -> np.ndarray:
-        index_rev = _reverse_bits(index)
-        out = np.empty((index.shape[0], dims), np.float32)
+    @staticmethod
+    def _points(index_rev: np.ndarray, pair_seed, dims: int) -> np.ndarray:
+        """(M, dims) numbers for the bit-reversed indices `index_rev`; `pair_seed(pair)` gives
+        the (M,) scramble seeds of dimension pair `pair` (0, 2, ...)."""
+        out = np.empty((index_rev.shape[0], dims), np.float32)
         for pair in range(0, dims, 2):  # padding: every further pair is one more dimension
-            seed = _fmix32(pixel_hash ^ (dim_hash + _U32(pair * 0x9E3779B9 & 0xFFFFFFFF)))
-            for k, u in enumerate(_sobol_pair(index_rev, seed, both=pair + 1 < dims)):
+            for k, u in enumerate(_sobol_pair(index_rev, pair_seed(pair), both=pair + 1 < dims)):
                 out[:, pair + k] = u
         return out
+
+    def _pixel_hash(self, pid: np.ndarray) -> np.ndarray:
+        return _fmix32((pid >> np.uint64(24)).astype(_U32) ^ self._seed_hash)
+
+    @staticmethod
+    def _pair_seed(pixel_hash: np.ndarray, dim_hash, pair: int) -> np.ndarray:
+        """The scramble seed of one pixel's dimension pair: a hash of (pixel, stream, pair)."""
+        return _fmix32(pixel_hash ^ (dim_hash + _U32(pair * 0x9E3779B9 & 0xFFFFFFFF)))
 
     def uniform(self, path_id: np.ndarray, stream: int | np.ndarray, dims: int) -> np.ndarray:
         """(N, dims) float32 in [0, 1): the point of each path's camera sample in `stream`'s
         dimension. `stream` is a scalar or an (N,) array of `sampling.stream_key` values."""
         pid = np.asarray(path_id, dtype=np.uint64)
         with np.errstate(over="ignore"):
-            pixel_hash = _fmix32((pid >> np.uint64(24)).astype(_U32) ^ self._seed_hash)
-            index = (pid & _MASK24).astype(_U32)
-            return self._points(pixel_hash, index, self._dimension_hash(stream), dims)
+            pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(stream)
+            index_rev = _reverse_bits((pid & _MASK24).astype(_U32))
+            return self._points(index_rev, lambda pair: self._pair_seed(pixel_hash, dim_hash, pair), dims)
 
     def uniform_samples(self, path_id: np.ndarray, streams: np.ndarray, dims: int) -> np.ndarray:
         """The n samples of `streams` (one light's ``-l`` samples, or ``-H``'s) for k paths as
         one stratified set per vertex: (k n, dims) float32, path-major (row ``j n + s`` is path
-        j's sample s). The set's dimension is its first stream's."""
+        j's sample s). The set's dimension is its first stream's.
+
+        Sample j of camera sample s has index ``s P + j``; its reversal is ``rev(s) >> log2 P``
+        with ``rev(j)`` in the top bits, so only the k camera samples are reversed, and the
+        seeds (one per pixel and dimension) are hashed once per path, not per sample.
+        """
         pid = np.asarray(path_id, dtype=np.uint64)
         keys = np.asarray(streams, dtype=np.uint64)
         n = keys.shape[0]
-        stride = 1 << max(0, n - 1).bit_length()  # P = 2^ceil(log2 n)
+        bits = max(0, n - 1).bit_length()  # P = 2^bits >= n
         with np.errstate(over="ignore"):
-            pixel_hash = np.repeat(_fmix32((pid >> np.uint64(24)).astype(_U32) ^ self._seed_hash), n)
-            sample = (pid & _MASK24).astype(_U32)
-            index = (sample[:, None] * _U32(stride) + np.arange(n, dtype=_U32)[None, :]).ravel()
-            dim_hash = self._dimension_hash(keys[0])
-            return self._points(pixel_hash, index, dim_hash, dims)
+            pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(keys[0])
+            sample_rev = _reverse_bits((pid & _MASK24).astype(_U32)) >> _U32(bits)
+            index_rev = (sample_rev[:, None] | _reverse_bits(np.arange(n, dtype=_U32))[None, :]).ravel()
+            return self._points(
+                index_rev, lambda pair: np.repeat(self._pair_seed(pixel_hash, dim_hash, pair), n), dims
+            )
