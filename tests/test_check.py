@@ -179,18 +179,15 @@ def gi_check(*args, cwd=None):
     )
 
 
+def cli_student(scene, seed: int, **settings):
+    """A student's whole-frame render for the CLI tests: CS184's own -r 160 120 framing (a crop),
+    -s 16 -m 3, adaptive on by default, the course renderer's independent samples."""
+    kw = dict(resolution=(160, 120), spp=16, max_depth=3, seed=seed, sampler="independent")
+    return gp.render(scene, **kw, **settings)
+
+
 def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
-    # CS184's own -r 160 120 framing (a crop), -s 16, adaptive on by default
-    img = gp.render(
-        cbox,
-        resolution=(160, 120),
-        spp=16,
-        light_samples=2,
-        max_depth=3,
-        seed=7,
-        rr=0.6,
-        sampler="independent",
-    )
+    img = cli_student(cbox, 7, light_samples=2, rr=0.6)
     gp.save(img, str(tmp_path / "student.png"))
     flags = ["-t", 8, "-s", 16, "-l", 2, "-m", 3, "-r", 160, 120, "-f", "student.png"]
     r = gi_check(
@@ -207,15 +204,7 @@ def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
 
 
 def test_cli_differs_and_names_the_mistake(tmp_path, cbox, view):
-    img = gp.render(
-        cbox,
-        resolution=(160, 120),
-        spp=16,
-        max_depth=3,
-        seed=8,
-        integrator=BY_NAME["direct-only"].integrator,
-        sampler="independent",  # a student's image: the course renderer's independent samples
-    )
+    img = cli_student(cbox, 8, integrator=BY_NAME["direct-only"].integrator)
     gp.save(img, str(tmp_path / "s.exr"))
     out = tmp_path / "c.json"
     r = gi_check(tmp_path / "s.exr", "-s", 16, "-m", 3, "-r", 160, 120, "--json", out, SCENE)

@@ -151,7 +151,7 @@ def mismatches(a: dict, b: dict, ignore: tuple[str, ...] = ()) -> list[str]:
         out.append(f"scene (content hash {sa} vs {sb})")
     set_a = {**RECORDED_LATER, **a.get("settings", {})}
     set_b = {**RECORDED_LATER, **b.get("settings", {})}
-    for k in sorted(set(a.get("settings", {})) & set(b.get("settings", {})) | set(RECORDED_LATER)):
+    for k in sorted(set(set_a) & set(set_b)):
         va, vb = set_a[k], set_b[k]
         if k not in ignore and va != vb:
             out.append(f"{k} ({va!r} vs {vb!r})")

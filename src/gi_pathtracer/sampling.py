@@ -78,8 +78,6 @@ class Sampler:
         Any integer; different seeds give independent images.
     """
 
-    name = "independent"
-
     def __init__(self, seed: int = 0) -> None:
         self.seed = int(seed)
         self._seed_key = _mix(np.array([(self.seed * 0x632BE59BD9B4E019 + 1) & _M64], dtype=np.uint64))
@@ -114,20 +112,6 @@ def _uniforms(h: np.ndarray, dims: int) -> np.ndarray:
     for k in range(dims):
         out[:, k] = (_mix(h + np.uint64(k + 1) * _GOLDEN) >> _S40).astype(np.float32) * _INV24
     return out
-
-
-def make_sampler(name: str, seed: int = 0):
-    """The sampler `name` ("independent" or "sobol", ``--sampler``) with `seed`."""
-    from .sobol import SobolSampler  # here, so that sobol.py may stay free of this module
-
-    samplers = {"independent": Sampler, "sobol": SobolSampler}
-    if name not in samplers:
-        raise ValueError(f"sampler must be one of {', '.join(samplers)}, got {name!r}")
-    return samplers[name](seed)
-
-
-#: The ``--sampler`` choices.
-SAMPLERS = ("independent", "sobol")
 
 
 # --------------------------------------------------------------------------------------------

@@ -25,9 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .sampling import PIXEL_STRIDE
+
 _U32 = np.uint32
-_MASK24 = np.uint64((1 << 24) - 1)
-_INV24 = np.float32(1.0 / (1 << 24))
+_PIXEL_SHIFT = np.uint64(PIXEL_STRIDE.bit_length() - 1)  # path id = pixel << shift | sample
+_SAMPLE_MASK = np.uint64(PIXEL_STRIDE - 1)
 #: The largest sequence index is ``spp * P``; the points are 32-bit, so it must stay below 2^32.
 MAX_INDEX = 1 << 32
 
@@ -156,8 +158,6 @@ class SobolSampler:
         Any integer; different seeds give independent scramblings (independent images).
     """
 
-    name = "sobol"
-
     def __init__(self, seed: int = 0) -> None:
         self.seed = int(seed)
         self._seed_hash = _fmix32(np.array([(self.seed * 0x9E3779B9 + 0x632BE5AB) & 0xFFFFFFFF], _U32))[0]
@@ -179,7 +179,7 @@ class SobolSampler:
         return out
 
     def _pixel_hash(self, pid: np.ndarray) -> np.ndarray:
-        return _fmix32((pid >> np.uint64(24)).astype(_U32) ^ self._seed_hash)
+        return _fmix32((pid >> _PIXEL_SHIFT).astype(_U32) ^ self._seed_hash)
 
     @staticmethod
     def _pair_seed(pixel_hash: np.ndarray, dim_hash, pair: int) -> np.ndarray:
@@ -192,7 +192,7 @@ class SobolSampler:
         pid = np.asarray(path_id, dtype=np.uint64)
         with np.errstate(over="ignore"):
             pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(stream)
-            index_rev = _reverse_bits((pid & _MASK24).astype(_U32))
+            index_rev = _reverse_bits((pid & _SAMPLE_MASK).astype(_U32))
             return self._points(index_rev, lambda pair: self._pair_seed(pixel_hash, dim_hash, pair), dims)
 
     def uniform_samples(self, path_id: np.ndarray, streams: np.ndarray, dims: int) -> np.ndarray:
@@ -210,7 +210,7 @@ class SobolSampler:
         bits = max(0, n - 1).bit_length()  # P = 2^bits >= n
         with np.errstate(over="ignore"):
             pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(keys[0])
-            sample_rev = _reverse_bits((pid & _MASK24).astype(_U32)) >> _U32(bits)
+            sample_rev = _reverse_bits((pid & _SAMPLE_MASK).astype(_U32)) >> _U32(bits)
             index_rev = (sample_rev[:, None] | _reverse_bits(np.arange(n, dtype=_U32))[None, :]).ravel()
             return self._points(
                 index_rev, lambda pair: np.repeat(self._pair_seed(pixel_hash, dim_hash, pair), n), dims

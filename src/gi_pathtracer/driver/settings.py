@@ -12,10 +12,10 @@ from ..camera import Camera
 from ..checkpoint import RECORDED_LATER
 from ..film import AOV_CHANNELS
 from ..integrators import INTEGRATORS
-from ..integrators.common import check_rr
+from ..integrators.common import check_rr, check_sampler
 from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
-from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE, SAMPLERS
+from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE
 from ..sobol import MAX_INDEX
 
 CAMERAS = ("cs184", "file", "fit")
@@ -172,9 +172,10 @@ class RenderSettings:
         need_int("threads (-t)", self.threads, 0, 4096)
         need_int("batch", self.batch, 0)
         need_int("seed", self.seed, 0)
-        if self.sampler not in SAMPLERS:
-            raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {self.sampler!r}")
-        if self.sampler == "sobol" and self.spp * (1 << (self.light_samples - 1).bit_length()) > MAX_INDEX:
+        if (
+            check_sampler(self.sampler) == "sobol"
+            and self.spp * (1 << (self.light_samples - 1).bit_length()) > MAX_INDEX
+        ):
             raise ValueError(
                 f"--sampler sobol needs spp x l (l rounded up to a power of 2) <= 2^32, got -s {self.spp} "
                 f"-l {self.light_samples}"

@@ -14,8 +14,9 @@ from .. import bsdfs
 from ..accel import Accel, Hits
 from ..lights import LightSet
 from ..modes import Mode
-from ..sampling import Frame, Sampler, illum, make_sampler
+from ..sampling import Frame, Sampler, illum
 from ..scene.model import Scene
+from ..sobol import SobolSampler
 from ..vec import dot, scale, take
 
 
@@ -39,6 +40,17 @@ class Context:
     zfar: float = np.inf
 
 
+#: The ``--sampler`` choices: both draw numbers by (path id, stream key), through one interface.
+SAMPLERS = {"independent": Sampler, "sobol": SobolSampler}
+
+
+def check_sampler(name: str) -> str:
+    """`name` if it is one of `SAMPLERS`; a ValueError naming the choices otherwise."""
+    if name not in SAMPLERS:
+        raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {name!r}")
+    return name
+
+
 def make_context(
     scene: Scene, mode: Mode, seed: int = 0, sampler: str = "independent", **settings
 ) -> Context:
@@ -49,7 +61,12 @@ def make_context(
     """
     prepared = mode.prepare_scene(scene)
     return Context(
-        prepared, Accel(prepared), LightSet(prepared, mode), mode, make_sampler(sampler, seed), **settings
+        prepared,
+        Accel(prepared),
+        LightSet(prepared, mode),
+        mode,
+        SAMPLERS[check_sampler(sampler)](seed),
+        **settings,
     )
 
 

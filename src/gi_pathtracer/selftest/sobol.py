@@ -17,6 +17,7 @@ from ..sobol import SobolSampler, sobol_2d
 from .estimator import furnace_value
 from .lights import area_light_truths
 from .registry import check, exact
+from .samplers import _chi2_joint, _chi2_uniform
 from .scenes import box_enclosure, ceiling_lamp, plane_scene, samples_along, sphere_directions
 
 REPLICATES = 512
@@ -54,8 +55,8 @@ def sobol_points():
         for k in (1, 3, 5, 8):
             pid = path_ids(np.full(1 << k, pixel), np.arange(1 << k))
             u = s.uniform(pid, stream_key(2, Purpose.BSDF), 3).astype(np.float64)
-            pairs = [u[:, :2], np.stack([u[:, 2], u[:, 2]], axis=1)]  # dim 2: a 1D net
-            nets += _is_net(pairs[0], k) + (np.unique(np.floor(u[:, 2] * (1 << k))).size == 1 << k)
+            # dims 0-1 a 2D net, dim 2 (the next pair's first coordinate) a 1D one
+            nets += _is_net(u[:, :2], k) + (np.unique(np.floor(u[:, 2] * (1 << k))).size == 1 << k)
             total += 2
             # one vertex's 4 light samples are a net, and so are all 2^k x 4 of the pixel
             keys = stream_key(1, Purpose.LIGHT, light_sample_index(0, np.arange(4)))
@@ -73,13 +74,10 @@ def sobol_points():
         )
     )
     # across pixels the points are independent uniforms: each dimension, and pairs of dimensions
-    from scipy import stats as st
-
     u = s.uniform(pid, stream_key(1, Purpose.BSDF), 3)
     v = s.uniform(pid, stream_key(1, Purpose.RR), 1)[:, 0]
-    p = [float(st.chisquare(np.histogram(u[:, d], bins=64, range=(0, 1))[0]).pvalue) for d in range(3)]
-    for a, b in ((u[:, 0], u[:, 1]), (u[:, 0], u[:, 2]), (u[:, 1], v)):
-        p.append(float(st.chisquare(np.histogram2d(a, b, bins=16, range=((0, 1), (0, 1)))[0].ravel()).pvalue))
+    p = [_chi2_uniform(u[:, d]) for d in range(3)]
+    p += [_chi2_joint(a, b) for a, b in ((u[:, 0], u[:, 1]), (u[:, 0], u[:, 2]), (u[:, 1], v))]
     out.append(stats.from_p_values("uniform and independent across pixels", p))
     return out
 
