@@ -165,3 +165,35 @@ def test_spawned_rays_do_not_hit_their_own_triangle():
     w /= np.linalg.norm(w, axis=1, keepdims=True)
     h = accel.intersect(accel.spawn(p, ng, w), w)
     assert not np.any(h.prim == f)
+
+
+def test_sphere_cull_of_shadow_rays_is_conservative():
+    """`spheres_near_segments` may keep spheres a ray misses but never drops one it hits: with
+    the cull, `occluded` answers exactly as with every ray tested against every sphere. The rays
+    run from points near p (pushed off by up to epsilon, as `spawn` does) to points of a ball."""
+    scene = random_scene(3, n_tri=20, n_sph=12)
+    accel = Accel(scene)
+    rng = np.random.default_rng(11)
+    k, n = 4000, 8
+    p = rng.uniform(-3, 3, (k, 3)).astype(np.float32)
+    center, radius = np.array([0.3, 2.5, -0.2]), 0.7
+    ends = center + radius * rng.uniform(-1, 1, (k * n, 3)) / np.sqrt(3)  # inside the ball
+    push = accel.epsilon * rng.uniform(-1, 1, (k * n, 3)) / np.sqrt(3)
+    o = (np.repeat(p, n, axis=0) + push).astype(np.float32)
+    d = (ends - o).astype(np.float32)
+    t_max = np.float32(1 - 1e-4)
+    near = accel.spheres_near_segments(p, center, radius)
+    assert near.shape == (12, k)
+    culled = accel.occluded(o, d, t_max, sphere_candidates=np.repeat(near, n, axis=1))
+    plain = accel.occluded(o, d, t_max)
+    np.testing.assert_array_equal(culled, plain)
+    # and it culls: most (point, sphere) pairs are dropped, some sphere blocks some ray
+    assert near.mean() < 0.5 and plain.any()
+    per_ray = np.repeat(near, n, axis=1)
+    hit_any = False
+    for s in range(12):  # each ray that hits sphere s is a candidate for sphere s
+        zeros, ends_t = np.zeros(k * n, np.float32), np.full(k * n, t_max)
+        hits = np.isfinite(accel._sphere_roots(o, d, s, zeros, ends_t))
+        assert np.all(per_ray[s, hits])
+        hit_any |= hits.any()
+    assert hit_any

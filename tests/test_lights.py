@@ -202,3 +202,38 @@ def test_ambient_sky_sampler_follows_its_pdf():
     assert_passes(
         ChiSquareTest(SphericalDomain(30, 60, axis=(0, 1, 0)), sample, emitter.pdf_escaped), "ambient"
     )
+
+
+@pytest.mark.parametrize(
+    "kind, mode", [(LightKind.AREA, "cs184"), (LightKind.AREA, "physical"), (LightKind.MESH, "physical")]
+)
+def test_light_bounds_hold_every_sample(cbox, kind, mode):
+    """`Emitter.bounds` is the ball the sphere cull of shadow rays relies on: every point
+    `sample_L` picks (p + dist wi) lies inside it, and it is not needlessly large."""
+    scene = cbox if kind == LightKind.AREA else emissive_shapes_scene()
+    if kind == LightKind.MESH:
+        ctx = make_context(scene, get_mode(mode))
+        emitter = ctx.lights.emitters[0]
+    else:
+        _, emitter = light_emitter(scene, mode, kind)
+    center, radius = emitter.bounds()
+    n = 20_000
+    rng = np.random.default_rng(5)
+    p = np.broadcast_to(np.float32([0.1, 0.2, 0.3]), (n, 3)).astype(np.float32)
+    _, wi, dist, _ = emitter.sample_L(p, rng.uniform(size=(n, emitter.dims)).astype(np.float32))
+    r = np.linalg.norm(p + wi * dist[:, None] - center, axis=1)
+    assert r.max() <= radius * (1 + 1e-5) + 1e-6
+    assert r.max() >= 0.8 * radius  # samples reach near the ball's edge
+
+
+def test_point_light_bounds_are_its_position_and_lights_at_infinity_have_none(cbox):
+    from gi_pathtracer.lights import EMITTERS
+
+    mode = get_mode("physical")
+    at = np.float32([0.2, 1.0, 0.1])
+    center, radius = EMITTERS[LightKind.POINT](
+        Light(LightKind.POINT, np.ones(3, np.float32), position=at), cbox, mode
+    ).bounds()
+    assert radius == 0 and np.allclose(center, at)
+    for kind in (LightKind.DIRECTIONAL, LightKind.AMBIENT):
+        assert EMITTERS[kind](Light(kind, np.ones(3, np.float32)), cbox, mode).bounds() is None

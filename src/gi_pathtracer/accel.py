@@ -270,8 +270,13 @@ class Accel:
         dirs: np.ndarray,
         t_max: float | np.ndarray = np.inf,
         t_min: float | np.ndarray = 0.0,
+        sphere_candidates: np.ndarray | None = None,
     ) -> np.ndarray:
-        """(N,) bool: does anything lie on the segment ``o + t d``, ``t_min <= t <= t_max``?"""
+        """(N,) bool: does anything lie on the segment ``o + t d``, ``t_min <= t <= t_max``?
+
+        `sphere_candidates` (S, N) bool, if given, says which rays may hit which sphere (a
+        conservative cull such as `spheres_near_segments`); by default every ray is tested.
+        """
         start = time.perf_counter()
         o, d, t_min, t_max = self._rays(origins, dirs, t_min, t_max)
         n = o.shape[0]
@@ -279,7 +284,7 @@ class Accel:
         if self._embree is not None and n:
             blocked |= self._embree_query(o, d, t_min, t_max, query="OCCLUDED") != -1
         if self.sphere_radius.size and n:
-            candidates = self._sphere_candidates(o, d)
+            candidates = self._sphere_candidates(o, d) if sphere_candidates is None else sphere_candidates
             for s in range(self.sphere_radius.size):
                 idx = np.nonzero(candidates[s] & ~blocked)[0]
                 if idx.size == 0:
@@ -294,6 +299,33 @@ class Accel:
                 blocked[idx[np.isfinite(root)]] = True
         self._timed(start)
         return blocked
+
+    def spheres_near_segments(self, p: np.ndarray, center: np.ndarray, radius: float) -> np.ndarray:
+        """(S, K) bool: may sphere s block a shadow ray from (near) p[k] to any point of the ball
+        (center, radius)? A conservative cull, run once per shading point for all its shadow
+        rays toward one light instead of on every ray.
+
+        Such a ray lies within ``radius + epsilon`` of the segment from p to the center (a point
+        a fraction t along it is within ``t radius`` of the same fraction along the central
+        segment, and its origin within epsilon of p), so a sphere farther than its own radius
+        plus that (and a margin for float32 rays) from the central segment cannot block it.
+        """
+        # With w = c - p and a = center - p, the squared distance from c to the point a fraction
+        # t along the segment is |w|^2 - 2 t w.a + t^2 |a|^2, minimal at t = w.a / |a|^2 clamped
+        # to [0, 1]. All dot products come from one float64 matrix product of the points with
+        # the sphere centres and the light's centre (cancellation there is far below the margin).
+        p64 = p.astype(np.float64)
+        center = np.asarray(center, np.float64)
+        c = self.sphere_center  # (S, 3)
+        cp = c @ p64.T  # (S, K): c . p
+        pl = p64 @ center  # (K,): p . center
+        pp = np.einsum("ij,ij->i", p64, p64)
+        ww = (c * c).sum(axis=1)[:, None] - 2 * cp + pp  # |w|^2
+        wa = (c @ center)[:, None] - cp - pl + pp  # w . a
+        aa = np.maximum(center @ center - 2 * pl + pp, 1e-300)  # |a|^2
+        t = np.clip(wa / aa, 0, 1)
+        reach = (self.sphere_radius + radius + 4 * float(self.epsilon))[:, None]
+        return ww - t * (2 * wa - t * aa) <= reach * reach
 
     def _rays(self, origins, dirs, t_min, t_max):
         """float32 contiguous rays and (N,) segment bounds; counts the rays."""
@@ -326,5 +358,5 @@ class Accel:
     def spawn(self, p: np.ndarray, ng: np.ndarray, w: np.ndarray) -> np.ndarray:
         """Origins for rays leaving surface points `p` along `w`: pushed off the surface along
         the geometric normal `ng`, to the side `w` points to."""
-        side = np.where(dot(ng, w) >= 0, self.epsilon, -self.epsilon).astype(np.float32)
+        side = np.where(dot(ng, w) >= 0, self.epsilon, -self.epsilon).astype(np.float32, copy=False)
         return (p + scale(ng, side)).astype(np.float32, copy=False)

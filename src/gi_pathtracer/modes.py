@@ -53,8 +53,8 @@ class Mode:
         c = np.abs(cos_light)
         with np.errstate(divide="ignore", invalid="ignore"):
             if self.physical:
-                return (dist * dist / (area * c)).astype(np.float32)
-            return (dist / (area * c)).astype(np.float32)
+                return (dist * dist / (area * c)).astype(np.float32, copy=False)
+            return (dist / (area * c)).astype(np.float32, copy=False)
 
     def point_light_radiance(self, color: np.ndarray, dist: np.ndarray) -> np.ndarray:
         """Quirk (spec 4.2): CS184 point lights have no 1/dist^2 falloff."""

@@ -23,6 +23,8 @@ it is a function of (seed, pixel, sample index, stream), images are bit-identica
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from .sampling import PIXEL_STRIDE
@@ -85,13 +87,26 @@ def _sobol1_tables() -> np.ndarray:
 _SOBOL1 = _sobol1_tables()
 
 
+def _bytes(x: np.ndarray) -> list[np.ndarray]:
+    """The four bytes of a uint32 array, least significant first, as strided uint8 views.
+
+    Table lookups indexed by these views (`np.take`) cost a third of ``t[(x >> s) & 255]``:
+    no shift or mask passes, and take's indexing loop is faster than fancy indexing's.
+    """
+    b = np.ascontiguousarray(x).view(np.uint8).reshape(-1, 4)
+    order = range(4) if sys.byteorder == "little" else range(3, -1, -1)
+    return [b[:, k] for k in order]
+
+
 def _sobol1_reversed(index: np.ndarray) -> np.ndarray:
     """``rev(C1 index)``: the second Sobol' coordinate of each index, held bit-reversed."""
     t = _SOBOL1
-    y = t[0][index & _U32(255)]
-    y ^= t[1][(index >> _U32(8)) & _U32(255)]
-    y ^= t[2][(index >> _U32(16)) & _U32(255)]
-    return y ^ t[3][index >> _U32(24)]
+    b = _bytes(index)
+    y = np.take(t[0], b[0])
+    y ^= np.take(t[1], b[1])
+    y ^= np.take(t[2], b[2])
+    y ^= np.take(t[3], b[3])
+    return y
 
 
 def sobol_2d(index: np.ndarray) -> np.ndarray:
@@ -117,9 +132,10 @@ _FLOAT = _float_tables()
 def _to_float(reversed_value: np.ndarray) -> np.ndarray:
     """float32 in [0, 1) from a coordinate held bit-reversed: its top 24 bits."""
     f = _FLOAT
-    u = f[0][reversed_value & _U32(255)]
-    u += f[1][(reversed_value >> _U32(8)) & _U32(255)]
-    u += f[2][(reversed_value >> _U32(16)) & _U32(255)]
+    b = _bytes(reversed_value)
+    u = np.take(f[0], b[0])
+    u += np.take(f[1], b[1])
+    u += np.take(f[2], b[2])
     return u
 
 

@@ -181,11 +181,17 @@ def shadow_ray(ctx: Context, p: np.ndarray, ng: np.ndarray, wi: np.ndarray, dist
     o = ctx.accel.spawn(p, ng, wi)
     finite = np.isfinite(dist)
     eps = ctx.accel.epsilon
+    if np.all(finite):  # every sample is a point (area, point, mesh lights): no masks
+        t_max = (1 - eps / dist).astype(np.float32, copy=False)
+        return (
+            o,
+            (p + scale(wi, dist.astype(np.float32, copy=False)) - o).astype(np.float32, copy=False),
+            t_max,
+        )
     with np.errstate(divide="ignore", invalid="ignore"):
         t_max = np.where(finite, 1 - eps / dist, np.inf).astype(np.float32)
     if not np.any(finite):
         return o, wi, t_max
     d = p + scale(wi, np.where(finite, dist, 0).astype(np.float32)) - o
-    if not np.all(finite):
-        d[~finite] = wi[~finite]
+    d[~finite] = wi[~finite]
     return o, d.astype(np.float32, copy=False), t_max

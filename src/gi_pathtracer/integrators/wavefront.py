@@ -256,7 +256,7 @@ class WavefrontIntegrator:
         k = len(sp)
         L_out = np.zeros((k, 3), np.float32)
         pending = []  # (light's n, its weighted samples, wi, their shadow rays' samples, first ray)
-        origins, dirs, t_maxs = [], [], []
+        origins, dirs, t_maxs, near = [], [], [], []
         n_rays = 0
         for i in range(len(ctx.lights)):
             if not ctx.lights.emits(i):
@@ -283,24 +283,34 @@ class WavefrontIntegrator:
                 )
             idx = np.nonzero(valid)[0]
             point = idx // n  # sample idx belongs to point idx // n
-            o, dd, t_max = self.shadow_ray(
-                np.take(p, idx, axis=0),
-                np.take(sp.ng, point, axis=0),
-                np.take(wi, idx, axis=0),
-                np.take(dist, idx),
-            )
+            if idx.size == valid.size:  # every sample gets a ray (often): no gathers
+                o, dd, t_max = self.shadow_ray(p, np.repeat(sp.ng, n, axis=0), wi, dist)
+            else:
+                o, dd, t_max = self.shadow_ray(
+                    np.take(p, idx, axis=0),
+                    np.take(sp.ng, point, axis=0),
+                    np.take(wi, idx, axis=0),
+                    np.take(dist, idx),
+                )
             origins.append(o)
             dirs.append(dd)
             t_maxs.append(t_max)
+            near.append(self.spheres_near(sp, i, n, None if idx.size == valid.size else point))
             pending.append((n, weighted, wi, idx, n_rays))
             n_rays += idx.size
         if not pending:
             return L_out
+        culled = None if any(c is None for c in near) else near
         if len(pending) == 1:  # the common case: one sampled light, nothing to concatenate
-            blocked = ctx.accel.occluded(origins[0], dirs[0], t_maxs[0])
+            blocked = ctx.accel.occluded(
+                origins[0], dirs[0], t_maxs[0], sphere_candidates=culled and culled[0]
+            )
         else:
             blocked = ctx.accel.occluded(
-                np.concatenate(origins), np.concatenate(dirs), np.concatenate(t_maxs)
+                np.concatenate(origins),
+                np.concatenate(dirs),
+                np.concatenate(t_maxs),
+                sphere_candidates=culled and np.concatenate(culled, axis=1),
             )
         for n, weighted, wi, idx, start in pending:
             weighted[idx[blocked[start : start + idx.size]]] = 0
@@ -329,6 +339,20 @@ class WavefrontIntegrator:
         """Shadow rays toward light samples (`common.shadow_ray`): pushed off the surface and
         stopped short of the light."""
         return shadow_ray(self.ctx, p, ng, wi, dist)
+
+    def spheres_near(self, sp: ShadingPoint, i: int, n: int, point: np.ndarray | None) -> np.ndarray | None:
+        """(S, M) bool: the spheres that may block the shadow rays toward light `i` from the
+        points `point` of `sp` (None: each point's n samples all have rays), culled once per
+        point; None for lights at infinity (every ray is then tested)."""
+        accel = self.ctx.accel
+        m = len(sp) * n if point is None else point.size
+        if not accel.sphere_radius.size:
+            return np.zeros((0, m), bool)
+        bounds = self.ctx.lights.bounds(i)
+        if bounds is None or n == 1:  # (the cull pays off when a point has several rays)
+            return None
+        near = accel.spheres_near_segments(sp.isect.p, *bounds)
+        return np.repeat(near, n, axis=1) if point is None else np.take(near, point, axis=1)
 
     def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
         """The next hits of the bounce rays leaving the points `keep` of `sp`: a new ray, from

@@ -82,6 +82,10 @@ class LightSet:
         ``(L, wi, dist, pdf)`` (see `Emitter.sample_L`)."""
         return self.emitters[i].sample_L(p, u)
 
+    def bounds(self, i: int) -> tuple[np.ndarray, float] | None:
+        """(center, radius) of a ball holding light `i`'s samples, or None (see `Emitter.bounds`)."""
+        return self.emitters[i].bounds()
+
     def pdf_hit(self, i: int, p: np.ndarray, x: np.ndarray, n_x: np.ndarray, wi: np.ndarray) -> np.ndarray:
         """Solid-angle pdf with which light `i`'s sampler picks the point x (normal n_x) seen from
         p along wi -- for MIS weights of BSDF-sampled rays that hit the light's geometry."""

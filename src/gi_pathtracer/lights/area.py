@@ -15,6 +15,11 @@ class AreaEmitter(Emitter):
         self.D = light.direction.astype(np.float32)
         self.color = light.color.astype(np.float32)
 
+    def bounds(self) -> tuple[np.ndarray, float]:
+        light = self.light
+        half_diagonals = 0.5 * (light.dim_x + light.dim_y), 0.5 * (light.dim_x - light.dim_y)
+        return light.position.astype(np.float64), float(max(np.linalg.norm(h) for h in half_diagonals))
+
     def solid_angle_pdf(self, dist: np.ndarray, cos_light: np.ndarray) -> np.ndarray:
         """The area pdf 1/A as a solid-angle pdf, for a light point at `dist` whose normal makes
         `cos_light` with wi. The CS184 quirk of this conversion lives in `Mode.area_light_pdf`."""
@@ -24,7 +29,7 @@ class AreaEmitter(Emitter):
         light = self.light
         q = uniform_parallelogram(light.position, light.dim_x, light.dim_y, u)
         d = q - p
-        dist = norm(d).astype(np.float32)
+        dist = norm(d).astype(np.float32, copy=False)
         wi = scale(d, 1 / np.maximum(dist, np.float32(1e-30)))
         cos_light = wi @ self.D
         pdf = self.solid_angle_pdf(dist, cos_light)

@@ -51,6 +51,12 @@ class Emitter:
         """
         raise NotImplementedError
 
+    def bounds(self) -> tuple[np.ndarray, float] | None:
+        """(center, radius) of a ball holding every point `sample_L` can pick, or None for
+        lights at infinity. Shadow rays toward the light then lie in the hull of their origin and
+        that ball, which lets `Accel.spheres_near_segments` cull spheres once per shading point."""
+        return None
+
     def pdf_hit(self, p: np.ndarray, x: np.ndarray, n_x: np.ndarray, wi: np.ndarray) -> np.ndarray:
         """(K,) solid-angle pdf of sampling the light point x from p (0: no geometry to hit)."""
         return np.zeros(len(p), np.float32)

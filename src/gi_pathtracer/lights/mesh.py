@@ -37,6 +37,16 @@ class MeshEmitter(Emitter):
         self.total_area = float(area.sum())
         self.cdf = np.cumsum(area) / max(self.total_area, 1e-300)
 
+    def bounds(self) -> tuple[np.ndarray, float] | None:
+        """The box around its triangles' vertices and its spheres, as a ball."""
+        if self.cdf.size == 0:
+            return None
+        r = self.sph_r.astype(np.float64)[:, None]
+        points = self.tri_v.reshape(-1, 3).astype(np.float64)
+        lo = np.min(np.concatenate([points, self.sph_c - r]), axis=0)
+        hi = np.max(np.concatenate([points, self.sph_c + r]), axis=0)
+        return 0.5 * (lo + hi), float(0.5 * np.linalg.norm(hi - lo))
+
     def solid_angle_pdf(self, dist2: np.ndarray, abs_cos_light: np.ndarray) -> np.ndarray:
         """The area pdf 1 / A_total as a solid-angle pdf (inf or nan where the cosine is 0)."""
         with np.errstate(divide="ignore", invalid="ignore"):

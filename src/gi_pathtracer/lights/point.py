@@ -9,6 +9,9 @@ from .base import Emitter
 
 
 class PointEmitter(Emitter):
+    def bounds(self) -> tuple[np.ndarray, float]:
+        return self.light.position.astype(np.float64), 0.0
+
     def sample_L(self, p: np.ndarray, u: np.ndarray):
         d = self.light.position.astype(np.float32) - p
         dist = norm(d).astype(np.float32)

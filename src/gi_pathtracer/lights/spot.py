@@ -17,6 +17,9 @@ class SpotEmitter(Emitter):
     def emits(self) -> bool:
         return self.mode.spot_emits
 
+    def bounds(self) -> tuple[np.ndarray, float]:
+        return self.light.position.astype(np.float64), 0.0
+
     def sample_L(self, p: np.ndarray, u: np.ndarray):
         light = self.light
         d = light.position.astype(np.float32) - p
