@@ -193,19 +193,21 @@ class Accel:
             shading[~good] = face_ng[~good]
         return shading
 
-    def _sphere_candidates(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """(S, N) bool: may ray n hit sphere s? A float32 discriminant test of every ray against
-        every sphere, cheap enough to run on all rays, that keeps borderline rays.
+    def _sphere_candidates(self, o: np.ndarray, d: np.ndarray, spheres=slice(None)) -> np.ndarray:
+        """(S, N) bool: may ray n hit sphere s (of `spheres`, default all)? A float32
+        discriminant test of every ray against every sphere, cheap enough to run on all rays,
+        that keeps borderline rays.
 
         It expands ``|o - c|^2`` and ``(o - c) . d`` so that the per-sphere work is two matrix
         products (``C @ o.T``, ``C @ d.T``) instead of (N, 3) arithmetic per sphere. The expansion
         cancels in float32, hence the tolerance: 1e-5 of the terms' size, far above their rounding.
         """
+        c32, cc, r2 = self._c32[spheres], self._cc[spheres], self._r2[spheres]
         od, oo, dd = dot(o, d), dot(o, o), dot(d, d)
-        b = od - self._c32 @ d.T  # (o - c) . d
-        c = oo - 2 * (self._c32 @ o.T) + (self._cc - self._r2)  # |o - c|^2 - r^2
+        b = od - c32 @ d.T  # (o - c) . d
+        c = oo - 2 * (c32 @ o.T) + (cc - r2)  # |o - c|^2 - r^2
         disc = b * b - dd * c
-        return disc >= np.float32(-1e-5) * (b * b + dd * (oo + self._cc + self._r2))
+        return disc >= np.float32(-1e-5) * (b * b + dd * (oo + cc + r2))
 
     def _sphere_roots(
         self, o: np.ndarray, d: np.ndarray, s: int, t_min: np.ndarray, t_max: np.ndarray
@@ -287,6 +289,10 @@ class Accel:
             candidates = self._sphere_candidates(o, d) if sphere_candidates is None else sphere_candidates
             for s in range(self.sphere_radius.size):
                 idx = np.nonzero(candidates[s] & ~blocked)[0]
+                if idx.size and sphere_candidates is not None:  # a coarse cull: refine per ray
+                    idx = idx[
+                        self._sphere_candidates(np.take(o, idx, axis=0), np.take(d, idx, axis=0), [s])[0]
+                    ]
                 if idx.size == 0:
                     continue
                 root = self._sphere_roots(

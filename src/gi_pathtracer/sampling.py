@@ -14,7 +14,7 @@ import enum
 
 import numpy as np
 
-from .vec import affine, dot, normalize, scale, take
+from .vec import affine, dot, normalize, repeat_rows, scale, take
 
 _M64 = (1 << 64) - 1
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -217,7 +217,7 @@ class Frame:
     def repeat(self, n: int) -> Frame:
         """Each frame repeated n times consecutively (for n samples per shading point)."""
         f = Frame.__new__(Frame)
-        f.x, f.y, f.z = (np.repeat(a, n, axis=0) for a in (self.x, self.y, self.z))
+        f.x, f.y, f.z = (repeat_rows(a, n) for a in (self.x, self.y, self.z))
         return f
 
 

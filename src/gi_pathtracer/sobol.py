@@ -28,6 +28,7 @@ import sys
 import numpy as np
 
 from .sampling import PIXEL_STRIDE
+from .vec import repeat_rows
 
 _U32 = np.uint32
 _PIXEL_SHIFT = np.uint64(PIXEL_STRIDE.bit_length() - 1)  # path id = pixel << shift | sample
@@ -229,5 +230,5 @@ class SobolSampler:
             sample_rev = _reverse_bits((pid & _SAMPLE_MASK).astype(_U32)) >> _U32(bits)
             index_rev = (sample_rev[:, None] | _reverse_bits(np.arange(n, dtype=_U32))[None, :]).ravel()
             return self._points(
-                index_rev, lambda pair: np.repeat(self._pair_seed(pixel_hash, dim_hash, pair), n), dims
+                index_rev, lambda pair: repeat_rows(self._pair_seed(pixel_hash, dim_hash, pair), n), dims
             )

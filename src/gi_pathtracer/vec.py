@@ -60,6 +60,17 @@ def normalize(a: np.ndarray) -> np.ndarray:
     return scale(a, 1 / np.where(n > 0, n, 1))
 
 
+def repeat_rows(a: np.ndarray, n: int) -> np.ndarray:
+    """``np.repeat(a, n, axis=0)``: each row n times, consecutively (n samples per point).
+
+    A copy of a broadcast view, not `np.repeat`, which holds the GIL while it copies: with
+    tile threads it serialized a tenth of the render (measured with ``py-spy --gil``).
+    """
+    if n == 1:
+        return a
+    return np.broadcast_to(a[:, None], (a.shape[0], n, *a.shape[1:])).reshape(a.shape[0] * n, *a.shape[1:])
+
+
 def take(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Rows `idx` (indices or a boolean mask) of `a`: `np.take` along axis 0, which is several
     times faster than ``a[idx]`` on (N, 3) arrays."""

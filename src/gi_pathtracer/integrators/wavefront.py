@@ -18,7 +18,7 @@ import numpy as np
 from .. import bsdfs
 from ..accel import Hits
 from ..sampling import UNIFORM_HEMISPHERE_PDF, Purpose, light_sample_index, stream_key, uniform_hemisphere
-from ..vec import channel_sum, dot, scale, take
+from ..vec import channel_sum, dot, repeat_rows, scale, take
 from .common import (
     Context,
     ShadingPoint,
@@ -232,9 +232,7 @@ class WavefrontIntegrator:
         u = ctx.sampler.uniform_samples(sp.path_id, stream, 2)
         w_in = uniform_hemisphere(u)
         wi = sp.frame.repeat(num_samples).to_world(w_in)
-        origin = ctx.accel.spawn(
-            np.repeat(sp.isect.p, num_samples, axis=0), np.repeat(sp.ng, num_samples, axis=0), wi
-        )
+        origin = ctx.accel.spawn(repeat_rows(sp.isect.p, num_samples), repeat_rows(sp.ng, num_samples), wi)
         light_hit = ctx.accel.intersect(origin, wi)
         Le = np.zeros((k * num_samples, 3), np.float32)
         h = light_hit.hit
@@ -264,9 +262,9 @@ class WavefrontIntegrator:
             n = ctx.lights.n_samples(i, ctx.ns_area_light)
             stream = stream_key(sp.bounce, Purpose.LIGHT, light_sample_index(i, np.arange(n)))
             u = ctx.sampler.uniform_samples(sp.path_id, stream, ctx.lights.dims(i))
-            p = np.repeat(sp.isect.p, n, axis=0)
+            p = repeat_rows(sp.isect.p, n)
             Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
-            cos_theta = dot(wi, np.repeat(sp.frame.z, n, axis=0))
+            cos_theta = dot(wi, repeat_rows(sp.frame.z, n))
             valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
             if not np.any(valid):
                 continue
@@ -284,7 +282,7 @@ class WavefrontIntegrator:
             idx = np.nonzero(valid)[0]
             point = idx // n  # sample idx belongs to point idx // n
             if idx.size == valid.size:  # every sample gets a ray (often): no gathers
-                o, dd, t_max = self.shadow_ray(p, np.repeat(sp.ng, n, axis=0), wi, dist)
+                o, dd, t_max = self.shadow_ray(p, repeat_rows(sp.ng, n), wi, dist)
             else:
                 o, dd, t_max = self.shadow_ray(
                     np.take(p, idx, axis=0),
@@ -352,7 +350,9 @@ class WavefrontIntegrator:
         if bounds is None or n == 1:  # (the cull pays off when a point has several rays)
             return None
         near = accel.spheres_near_segments(sp.isect.p, *bounds)
-        return np.repeat(near, n, axis=1) if point is None else np.take(near, point, axis=1)
+        if point is None:  # each point's column n times (np.repeat would hold the GIL)
+            return np.broadcast_to(near[:, :, None], (*near.shape, n)).reshape(near.shape[0], -1)
+        return np.take(near, point, axis=1)
 
     def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
         """The next hits of the bounce rays leaving the points `keep` of `sp`: a new ray, from
@@ -377,8 +377,8 @@ def per_sample(sp: ShadingPoint, wi: np.ndarray, n: int):
     from the points' material, frame and wo and per-sample world wi."""
     if n == 1:
         return sp.isect.material, sp.wo, sp.frame.to_local(wi)
-    rep = np.repeat(np.arange(len(sp)), n)
-    return sp.isect.material[rep], take(sp.wo, rep), sp.frame.repeat(n).to_local(wi)
+    rep = repeat_rows(np.arange(len(sp)), n)
+    return sp.isect.material[rep], take(sp.wo, rep), sp.frame.take(rep).to_local(wi)
 
 
 def add_rows(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:

@@ -14,6 +14,7 @@ class AreaEmitter(Emitter):
         super().__init__(light, scene, mode)
         self.D = light.direction.astype(np.float32)
         self.color = light.color.astype(np.float32)
+        self.area = light.area  # (a property computing two norms: once, not per call)
 
     def bounds(self) -> tuple[np.ndarray, float]:
         light = self.light
@@ -23,7 +24,7 @@ class AreaEmitter(Emitter):
     def solid_angle_pdf(self, dist: np.ndarray, cos_light: np.ndarray) -> np.ndarray:
         """The area pdf 1/A as a solid-angle pdf, for a light point at `dist` whose normal makes
         `cos_light` with wi. The CS184 quirk of this conversion lives in `Mode.area_light_pdf`."""
-        return self.mode.area_light_pdf(dist, cos_light, self.light.area)
+        return self.mode.area_light_pdf(dist, cos_light, self.area)
 
     def sample_L(self, p: np.ndarray, u: np.ndarray):
         light = self.light
