@@ -10,6 +10,23 @@ import resource
 import sys
 
 
+def peak_rss_mib() -> float:
+    """This process's peak resident set size, MiB.
+
+    Linux's ``VmHWM`` (the high-water mark of this process's own memory), not ``ru_maxrss``:
+    that survives ``exec`` and so starts at the RSS of the parent that forked this process (the
+    benchmark driver, ~490 MiB), which made every earlier scaling point read the same.
+    """
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB elsewhere too (not macOS)
+
+
 def main() -> None:
     scene_path, spp, w, h, threads = sys.argv[1], *map(int, sys.argv[2:6])
     light_samples = int(sys.argv[6]) if len(sys.argv) > 6 else 16
@@ -19,7 +36,7 @@ def main() -> None:
     from .common import camera
 
     scene = gp.load_scene(scene_path)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    before = peak_rss_mib()
     r = gp.render(
         scene,
         spp=spp,
@@ -31,7 +48,7 @@ def main() -> None:
         adaptive=(32, 0.0),
         seed=1,
     )
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    peak = peak_rss_mib()
     print(
         json.dumps(
             {
@@ -40,8 +57,8 @@ def main() -> None:
                 "rays": r.stats.rays,
                 "samples": r.stats.camera_samples,
                 "triangles": scene.n_triangles,
-                "peak_MiB": peak / 1024,
-                "loaded_MiB": before / 1024,
+                "peak_MiB": peak,
+                "loaded_MiB": before,
             }
         )
     )

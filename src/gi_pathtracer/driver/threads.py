@@ -31,7 +31,8 @@ def render_threads(
 ) -> RenderResult:
     """Render `scene` with validated settings `s` on ``s.threads`` threads (0: all cores), at
     most as many as the usable cores (`cores.worker_threads`)."""
-    tiler = TileRenderer(scene, s)
+    threads = worker_threads(s.threads)  # never more than the usable cores (see cores.py)
+    tiler = TileRenderer(scene, s, workers=threads)
     film = start_film(s, resume, scene.content_hash(), scene.source)
     stop = stop or threading.Event()
     tiles = tiler.tiles()
@@ -51,7 +52,6 @@ def render_threads(
         return tiler.is_complete(state)  # False when `stop` cut it short
 
     t0 = time.perf_counter()
-    threads = worker_threads(s.threads)  # never more than the usable cores (see cores.py)
     tracker = TileTracker(film, s, len(tiles), progress)
     with warnings.catch_warnings(), blas_single_threaded(), ThreadPoolExecutor(max_workers=threads) as pool:
         warnings.simplefilter("ignore", RuntimeWarning)  # 0/0 guarded by masks in the shaders

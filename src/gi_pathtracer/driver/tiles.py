@@ -153,7 +153,9 @@ class TileRenderer:
     Built once per process (a thread pool shares one; each Dask worker builds its own).
     """
 
-    def __init__(self, scene: Scene, s: RenderSettings) -> None:
+    def __init__(self, scene: Scene, s: RenderSettings, workers: int | None = None) -> None:
+        """`workers`: the threads that will share the tiles (None: unknown, as for Dask; every
+        process that renders tiles of one render must pass the same, so that they agree on them)."""
         self.settings = s
         self.camera = make_camera(scene, s)  # framed on the scene as loaded, as CS184 frames it
         if s.envmap:
@@ -176,7 +178,10 @@ class TileRenderer:
         self.pass_size, self.tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
         self.batch = s.batch or auto_batch(self.ctx)
         w, h = s.resolution
-        self.tile = tile_shape(s.region[2:] if s.region else (w, h), self.pass_size, self.batch)
+        # Two tiles per thread keep threads evenly busy; more, on small frames at low spp, only
+        # shrink the batches (160 x 120 at 4 spp, 2 threads: 0.37 s with 8 tiles, 0.17 s with 4).
+        min_tiles = 2 * workers if workers else 8
+        self.tile = tile_shape(s.region[2:] if s.region else (w, h), self.pass_size, self.batch, min_tiles)
         self.jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
         self.aov_names = traced_aovs(s.aovs)
         self.discarded = 0
