@@ -298,17 +298,16 @@ class WavefrontIntegrator:
             n_rays += idx.size
         if not pending:
             return L_out
-        culled = None if any(c is None for c in near) else near
+        # the per-point sphere cull, if every light had one (else every ray is tested)
+        culled = None if any(c is None for c in near) else np.concatenate(near, axis=1)
         if len(pending) == 1:  # the common case: one sampled light, nothing to concatenate
-            blocked = ctx.accel.occluded(
-                origins[0], dirs[0], t_maxs[0], sphere_candidates=culled and culled[0]
-            )
+            blocked = ctx.accel.occluded(origins[0], dirs[0], t_maxs[0], sphere_candidates=culled)
         else:
             blocked = ctx.accel.occluded(
                 np.concatenate(origins),
                 np.concatenate(dirs),
                 np.concatenate(t_maxs),
-                sphere_candidates=culled and np.concatenate(culled, axis=1),
+                sphere_candidates=culled,
             )
         for n, weighted, wi, idx, start in pending:
             weighted[idx[blocked[start : start + idx.size]]] = 0
