@@ -340,13 +340,11 @@ class WavefrontIntegrator:
     def spheres_near(self, sp: ShadingPoint, i: int, n: int, point: np.ndarray | None) -> np.ndarray | None:
         """(S, M) bool: the spheres that may block the shadow rays toward light `i` from the
         points `point` of `sp` (None: each point's n samples all have rays), culled once per
-        point; None for lights at infinity (every ray is then tested)."""
+        point; None where there is nothing to cull (no spheres) or no cull (lights at infinity,
+        one ray per point): `occluded` then tests every ray."""
         accel = self.ctx.accel
-        m = len(sp) * n if point is None else point.size
-        if not accel.sphere_radius.size:
-            return np.zeros((0, m), bool)
         bounds = self.ctx.lights.bounds(i)
-        if bounds is None or n == 1:  # (the cull pays off when a point has several rays)
+        if not accel.sphere_radius.size or bounds is None or n == 1:  # (the cull pays with several rays)
             return None
         near = accel.spheres_near_segments(sp.isect.p, *bounds)
         if point is None:  # each point's column n times (np.repeat would hold the GIL)

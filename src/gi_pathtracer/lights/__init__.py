@@ -47,6 +47,8 @@ class LightSet:
         self.mode = mode
         self.lights: list[Light] = list(scene.lights)
         self.emitters: list[Emitter] = [EMITTERS[LightKind(lt.kind)](lt, scene, mode) for lt in self.lights]
+        # once per render: the integrators ask for them at every vertex of every batch
+        self._bounds = [e.bounds() for e in self.emitters]
         # Which light (if any) a primitive's emission belongs to: MIS needs the light's pdf there.
         self.prim_light = np.full(scene.n_triangles + scene.n_spheres, -1, np.int32)
         for i, lt in enumerate(self.lights):
@@ -84,7 +86,7 @@ class LightSet:
 
     def bounds(self, i: int) -> tuple[np.ndarray, float] | None:
         """(center, radius) of a ball holding light `i`'s samples, or None (see `Emitter.bounds`)."""
-        return self.emitters[i].bounds()
+        return self._bounds[i]
 
     def pdf_hit(self, i: int, p: np.ndarray, x: np.ndarray, n_x: np.ndarray, wi: np.ndarray) -> np.ndarray:
         """Solid-angle pdf with which light `i`'s sampler picks the point x (normal n_x) seen from
