@@ -191,8 +191,8 @@ def test_sphere_cull_of_shadow_rays_is_conservative():
     assert near.mean() < 0.5 and plain.any()
     per_ray = np.repeat(near, n, axis=1)
     hit_any = False
+    zeros, ends_t = np.zeros(k * n, np.float32), np.full(k * n, t_max)
     for s in range(12):  # each ray that hits sphere s is a candidate for sphere s
-        zeros, ends_t = np.zeros(k * n, np.float32), np.full(k * n, t_max)
         hits = np.isfinite(accel._sphere_roots(o, d, s, zeros, ends_t))
         assert np.all(per_ray[s, hits])
         hit_any |= hits.any()
