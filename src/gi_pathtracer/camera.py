@@ -184,17 +184,14 @@ class Camera:
     @classmethod
     def from_settings_file(cls, path: str | os.PathLike, width: int, height: int, **lens) -> Camera:
         """A CS184 camera settings file (``-c``, spec section 6.2): hFov, vFov, clips, pos, c2w."""
-        source = os.fspath(path)
-        if os.path.isdir(source):
-            raise SceneError(f"{source}: is a directory, not a camera settings file")
-        if os.path.isfile(source) and os.path.getsize(source) > 1 << 20:
-            raise SceneError(f"{source}: camera settings file is over 1 MiB (CS184 writes 25 numbers)")
+        from .paths import read_input, shown
+        from .scene.numbers import LENGTH_LIMIT, finite32
+
+        source = shown(path)
+        data = read_input(path, "camera settings file", "camera")  # regular, at most 1 MiB
         try:
-            with open(source, encoding="ascii") as fh:
-                nums = [float(x) for x in fh.read().split()]
-        except FileNotFoundError:
-            raise SceneError(f"{source}: no such camera settings file") from None
-        except (OSError, UnicodeDecodeError) as e:
+            nums = [float(x) for x in data.decode("ascii").split()]
+        except UnicodeDecodeError as e:
             raise SceneError(f"{source}: cannot read camera settings ({type(e).__name__})") from None
         except ValueError:
             raise SceneError(f"{source}: camera settings file holds a non-number") from None
@@ -205,10 +202,20 @@ class Camera:
         hfov, vfov, _ar, znear, zfar = nums[0:5]
         pos = np.array(nums[5:8])
         c2w = np.array(nums[16:25]).reshape(3, 3)
+        try:
+            finite32(pos, "the camera position", LENGTH_LIMIT)
+            finite32(nums[:25], "a number")
+        except SceneError as e:
+            raise SceneError(f"{source}: camera settings: {e}") from None
         if not (0 < hfov < 180 and 0 < vfov < 180) or not 0 <= znear < zfar:
             raise SceneError(f"{source}: invalid field of view or clip planes in camera settings")
         if not np.allclose(c2w.T @ c2w, np.eye(3), atol=1e-3):
             raise SceneError(f"{source}: the camera-to-world matrix in camera settings is not a rotation")
+        if np.linalg.det(c2w) < 0:
+            raise SceneError(
+                f"{source}: the camera-to-world matrix in camera settings is a reflection (determinant -1), "
+                "not a rotation: the image would be mirrored"
+            )
         return cls(pos, c2w, hfov, vfov, width, height, znear, zfar, **lens)
 
     # --------------------------------------------------------------------------------------

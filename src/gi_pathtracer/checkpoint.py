@@ -46,13 +46,12 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
     SceneError
         One line naming the file and what is wrong with it.
     """
-    p = os.fspath(path)
-    if not os.path.exists(p):
-        raise SceneError(f"{p}: no such checkpoint")
-    if os.path.isdir(p):
-        raise SceneError(f"{p}: is a directory, not a checkpoint")
+    from .paths import check_input, shown
+
+    check_input(path, "checkpoint", "checkpoint")  # a regular file, not over the byte limit
+    p = shown(path)
     try:
-        z = np.load(p, allow_pickle=False)
+        z = np.load(os.fsdecode(path), allow_pickle=False)
         if not isinstance(z, np.lib.npyio.NpzFile):
             raise SceneError(f"{p}: not a gi_pathtracer checkpoint (a bare .npy array, not an .npz archive)")
         with z:
@@ -85,7 +84,9 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
         else:
             why = text.splitlines()[0].split(". ")[0][:100] if text.strip() else type(e).__name__
         raise SceneError(f"{p}: not a gi_pathtracer checkpoint ({why})") from None
-    return meta, _check_arrays(p, arrays)
+    arrays = _check_arrays(p, arrays)
+    _check_records(p, meta, arrays)
+    return meta, arrays
 
 
 def _meta(p: str, raw: np.ndarray) -> dict:
@@ -132,6 +133,45 @@ def _check_arrays(p: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray
     if np.any(out["sum"][empty] != 0) or np.any(out["sum_illum"][empty] != 0):
         raise SceneError(f"{p}: checkpoint has radiance sums in pixels without samples")
     return out
+
+
+def _check_records(p: str, meta: dict, arrays: dict[str, np.ndarray]) -> None:
+    """The record must describe the arrays: its resolution (or -p cell) their shape, its -s
+    (times the runs merged into it) the most samples a pixel holds, its settings their types."""
+    settings = meta.get("settings", {})
+    h, w = arrays["count"].shape
+
+    def ints(key: str, n: int):
+        v = settings.get(key)
+        if v is None:
+            return None
+        if not (
+            isinstance(v, list) and len(v) == n and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+        ):
+            raise SceneError(f"{p}: checkpoint records {key} {v!r}, not {n} integers")
+        return v
+
+    res, region = ints("resolution", 2), ints("region", 4)
+    if res is not None and [w, h] != res:
+        raise SceneError(f"{p}: checkpoint records resolution {res[0]}x{res[1]}, but its arrays are {w}x{h}")
+    if region is not None and res is not None:
+        x, y, dx, dy = region
+        if min(region) < 0 or dx < 1 or dy < 1 or x + dx > w or y + dy > h:
+            raise SceneError(f"{p}: checkpoint records region {region}, outside its {w}x{h} frame")
+    for key in ("seed", "max_depth", "light_samples"):
+        v = settings.get(key)
+        if v is not None and not (isinstance(v, int) and not isinstance(v, bool) and 0 <= v < 1 << 32):
+            raise SceneError(f"{p}: checkpoint records {key} {v!r}, not an integer in [0, 2^32)")
+    spp, merged = meta.get("spp"), meta.get("merged", 1)
+    for key, v in (("spp", spp), ("merged", merged)):
+        if v is not None and not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+            raise SceneError(f"{p}: checkpoint records {key} {v!r}, not an integer >= 1")
+    most = int(arrays["count"].max())
+    if spp is not None and most > spp * merged:
+        raise SceneError(
+            f"{p}: checkpoint holds {most} samples in a pixel, more than its recorded -s {spp}"
+            + (f" x {merged} merged runs" if merged > 1 else "")
+        )
 
 
 _KIND_NAMES = {"f": "floating point", "iu": "integer", "b": "bool"}

@@ -83,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     a(
         "-o",
         "--accumulate",
-        type=int,
+        type=_int("-o", 0),
         default=1,
         metavar="N",
         help="N > 0: sum bounces 0..m; 0: only light of exactly m bounces [1]",
@@ -215,6 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     stop, received = _install_signal_handlers()  # before the heavy imports: Ctrl-C never shows a traceback
     args = build_parser().parse_args(argv)
     from .cli_jobs import (
+        check_checkpoint_target,
+        check_render_paths,
         explicit_flags,
         export_mitsuba,
         interrupted_early,
@@ -228,7 +230,6 @@ def main(argv: list[str] | None = None) -> int:
     from .driver.settings import RenderSettings
     from .errors import SceneError, SceneWarning
     from .film import Film
-    from .output import check_output_path
     from .progress import terminal_progress_bar
     from .renderer import render
     from .scene import load_scene
@@ -257,7 +258,6 @@ def main(argv: list[str] | None = None) -> int:
         if args.physical and args.mode == "cs184":
             return _fail("--physical contradicts --mode cs184")
         output = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".png"
-        check_output_path(output)
         envmap = None
         if args.envmap:
             from .lights.environment import EnvironmentMap
@@ -289,6 +289,7 @@ def main(argv: list[str] | None = None) -> int:
             envmap=envmap,
             checkpoint_every=args.checkpoint_every,
         ).validate()
+        check_render_paths(args, output, settings)  # every file written, before any work
         if settings.aovs and not output.lower().endswith(".exr"):
             return _fail("--aov needs an .exr output")
         if args.denoise:  # the denoiser's inputs, traced in the camera pass (not written to a PNG)
@@ -321,6 +322,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
         if args.export_mitsuba:
             return export_mitsuba(args, scene, settings)
+        check_checkpoint_target(settings.checkpoint, settings, scene.content_hash(), args.resume)
         if stop.is_set():
             return interrupted_early(received)
         note_thread_cap(args)

@@ -39,6 +39,53 @@ def export_mitsuba(args, scene, settings) -> int:
     return 0
 
 
+def check_render_paths(args, output: str, settings=None) -> None:
+    """Every file this gi-render run writes, checked together before any work
+    (`paths.check_outputs`); `settings` adds the files they imply (the ``_rate.png``)."""
+    from .output import rate_path
+    from .paths import check_outputs
+
+    inputs = [args.scene, args.envmap, args.camera_settings, args.resume, *(args.merge or [])]
+    if args.export_mitsuba:  # writes the XML and its assets folder instead of an image
+        stem = os.path.splitext(args.export_mitsuba)[0]
+        outputs = [("--export-mitsuba", args.export_mitsuba, "xml"), ("", stem + "_assets", "folder")]
+    else:
+        outputs = [("-f", output, "image")]
+        if settings is not None and settings.adaptive_on:
+            outputs.append(("", rate_path(output), "image"))
+        if args.denoise:
+            from .denoising import denoised_path
+
+            outputs.append(("--denoise", denoised_path(output), "image"))
+    if not args.merge:
+        outputs.append(("--checkpoint", args.checkpoint, "checkpoint"))
+    check_outputs(outputs, inputs, updates=args.resume)
+
+
+def check_checkpoint_target(path: str | None, settings, scene_hash: str, resume: str | None) -> None:
+    """An existing checkpoint at ``--checkpoint`` holds samples: it is only rewritten by the
+    ``--resume`` that continues it (`ValueError` otherwise, naming what differs)."""
+    from .checkpoint import mismatches, read_checkpoint
+    from .errors import SceneError
+    from .paths import shown
+
+    if path is None or not os.path.exists(path):
+        return
+    if resume is not None and os.path.exists(resume) and os.path.samefile(path, resume):
+        return
+    try:
+        meta, arrays = read_checkpoint(path)
+    except SceneError as e:
+        raise ValueError(f"--checkpoint {shown(path)}: exists and is not a readable checkpoint ({e})") from None
+    samples = int(arrays["count"].sum())
+    diff = mismatches(meta, {"settings": settings.resume_key(), "scene": scene_hash})
+    what = f"of other settings ({', '.join(diff)})" if diff else "of this render"
+    raise ValueError(
+        f"--checkpoint {shown(path)}: already holds {samples} samples {what}; it is not overwritten "
+        f"(continue it with --resume {shown(path)}, or remove it, or choose another name)"
+    )
+
+
 def explicit_flags(argv: list[str] | None, build_parser) -> set[str]:
     """The destinations of the options given on the command line (not left at a default)."""
     p = build_parser()
@@ -84,11 +131,9 @@ def merge_checkpoints(args) -> int:
     from .driver.settings import RenderSettings
     from .errors import SceneError
     from .film import Film, merge
-    from .output import check_output_path
-
     try:
         output = args.output or "merged.png"
-        check_output_path(output)
+        check_render_paths(args, output)
         films = [Film.load(p) for p in args.merge]
         film = merge(films, check=True)
         meta = film.meta.get("settings", {})
@@ -124,9 +169,16 @@ def light_the_scene(path: str, scene, settings):
     other scene without light or environment map gets a warning that the image will be black."""
     from .scene.default_lights import default_lights, describe
 
+    name = os.path.basename(path)
+    if not scene.lights and scene.emits_light() and settings.mode == "cs184" and not settings.envmap:
+        sys.stderr.write(
+            f"gi-render: warning: {name}'s only light is emissive surfaces, which light nothing in cs184 "
+            "mode (CS184 samples only the scene's lights): the image will be black but for the emitters; "
+            "use --physical\n"
+        )
+        return scene
     if scene.emits_light() or settings.envmap:
         return scene
-    name = os.path.basename(path)
     if is_plain_mesh(path):
         sys.stderr.write(f"gi-render: {name} has no light: {describe()}\n")
         return scene.replace(lights=default_lights(scene))

@@ -210,7 +210,9 @@ def merge(films: list[Film], check: bool = False) -> Film:
     out.converged[...] = True
     for f in films:
         out.add_samples(f)
-    out.meta = dict(films[0].meta, merged=len(films))
+    spps = [f.meta["spp"] for f in films if isinstance(f.meta.get("spp"), int)]
+    merged = sum(int(f.meta.get("merged", 1)) for f in films)  # a merge of merges counts its runs
+    out.meta = dict(films[0].meta, merged=merged, **({"spp": max(spps)} if spps else {}))
     return out
 
 

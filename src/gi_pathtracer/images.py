@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SceneError
+from .paths import check_input, oiio_readable, shown
 
 #: The largest image accepted (2^28 pixels: 16384 x 16384, 3 GiB as float32 RGB).
 MAX_PIXELS = 1 << 28
@@ -34,13 +35,17 @@ def read_pixels(path: str | os.PathLike, what: str) -> Pixels:
     """Decode an image file; `what` names it in messages ("environment map", "image")."""
     import OpenImageIO as oiio
 
-    p = os.fspath(path)
-    if not os.path.exists(p):
-        raise SceneError(f"{p}: no such {what}")
-    if os.path.isdir(p):
-        raise SceneError(f"{p}: is a directory, not an {what}")
+    p = check_input(path, what, "image")  # a regular file of a sane size, or one line
+    with oiio_readable(p) as name:
+        px = _decode(oiio, name, shown(p), what)
+    return px
+
+
+def _decode(oiio, name: str, p: str, what: str) -> Pixels:
+    config = oiio.ImageSpec()
+    config.attribute("oiio:UnassociatedAlpha", 1)  # RGB as written, not multiplied by alpha
     with _quiet_c_stderr():  # libpng prints its own error lines; ours is the one line shown
-        inp = oiio.ImageInput.open(p)
+        inp = oiio.ImageInput.open(name, config)
     if inp is None:
         raise SceneError(
             f"{p}: cannot read the {what} ({_oiio_error(oiio, 'not an image format OpenImageIO reads')})"

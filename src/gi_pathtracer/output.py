@@ -19,6 +19,7 @@ import warnings
 import numpy as np
 
 from .errors import SceneError
+from .paths import oiio_writable, shown
 
 
 def _umask() -> int:
@@ -58,19 +59,12 @@ def srgb_tonemap(rgb: np.ndarray) -> np.ndarray:
 
 
 def check_output_path(path: str | os.PathLike) -> str:
-    """Validate an output path before rendering: known extension, existing writable folder."""
-    p = os.fspath(path)
-    ext = os.path.splitext(p)[1].lower()
-    if ext not in LDR_FORMATS and ext not in HDR_FORMATS:
-        known = ", ".join(sorted(set(LDR_FORMATS) | set(HDR_FORMATS)))
-        raise OutputError(f"{p}: unknown image extension '{ext}' (use one of {known})")
-    folder = os.path.dirname(os.path.abspath(p))
-    if not os.path.isdir(folder):
-        raise OutputError(f"{p}: folder '{folder}' does not exist")
-    if not os.access(folder, os.W_OK):
-        raise OutputError(f"{p}: folder '{folder}' is not writable")
-    if os.path.isdir(p):
-        raise OutputError(f"{p}: is a folder")
+    """Validate an image output path before rendering (`paths.check_outputs`): a known image
+    extension, an existing writable folder, not a folder, no existing file of another kind."""
+    from .paths import check_outputs
+
+    p = os.fsdecode(path)
+    check_outputs([("", p, "image")], [])
     return p
 
 
@@ -124,16 +118,16 @@ def _write_atomic(
         if window is not None:  # a -p cell: its place (data window) in the whole frame (display window)
             spec.x, spec.y = window[0], window[1]
             spec.full_x, spec.full_y, spec.full_width, spec.full_height = 0, 0, window[2], window[3]
-        out = oiio.ImageOutput.create(fmt)
-        if out is None or not out.open(tmp, spec):
-            raise OutputError(
-                f"{path}: cannot write ({(out.geterror() if out else oiio.geterror()) or 'unknown error'})"
-            )
-        ok = out.write_image(np.ascontiguousarray(pixels))
-        err = out.geterror()
-        out.close()
-        if not ok:
-            raise OutputError(f"{path}: write failed ({err})")
+        with oiio_writable(tmp) as name:  # a name OpenImageIO can encode
+            out = oiio.ImageOutput.create(fmt)
+            if out is None or not out.open(name, spec):
+                err = (out.geterror() if out else oiio.geterror()) or "unknown error"
+                raise OutputError(f"{shown(path)}: cannot write ({err})")
+            ok = out.write_image(np.ascontiguousarray(pixels))
+            err = out.geterror()
+            out.close()
+            if not ok:
+                raise OutputError(f"{shown(path)}: write failed ({err})")
 
 
 def write_image(

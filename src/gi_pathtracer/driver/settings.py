@@ -20,6 +20,7 @@ from ..sobol import MAX_INDEX
 
 CAMERAS = ("cs184", "file", "fit")
 MAX_SPP = PIXEL_STRIDE  # a path id keeps the sample index below PIXEL_STRIDE
+MAX_SEED = (1 << 32) - 1  # the Sobol' sampler hashes seed mod 2^32: larger seeds repeat smaller ones
 
 # Settings that must match for a checkpoint to be resumed (spp, threads, batch may change).
 RESUME_KEYS = (
@@ -171,7 +172,7 @@ class RenderSettings:
         need_int("max depth (-m)", self.max_depth, 0, 10000)
         need_int("threads (-t)", self.threads, 0, 4096)
         need_int("batch", self.batch, 0)
-        need_int("seed", self.seed, 0)
+        need_int("seed", self.seed, 0, MAX_SEED)  # the samplers key on 32 bits: 2^32 would be seed 0
         if (
             check_sampler(self.sampler) == "sobol"
             and self.spp * (1 << (self.light_samples - 1).bit_length()) > MAX_INDEX

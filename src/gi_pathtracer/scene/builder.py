@@ -21,6 +21,7 @@ from .material import Material, MaterialTable
 from .mesh_materials import DEFAULT_MATERIAL, geometries, materials_of
 from .model import CameraInfo, Light, Scene
 from .normals import cs184_vertex_normals
+from .numbers import check_scene
 
 #: A file camera for plain meshes and code-built scenes without one (CS184 framing fits it).
 MESH_HFOV, MESH_VFOV = 49.13434, 37.849
@@ -188,6 +189,7 @@ class SceneBuilder:
             mesh_ranges=[(m[0], int(face_counts[i]), len(m[2])) for i, m in enumerate(self._meshes)],
             sphere_names=[s[0] for s in self._spheres],
         )
+        check_scene(scene)  # the numeric policy, before the framing camera uses the bounds
         if scene.camera is None:
             scene = scene.replace(camera=framing_camera(scene))
         return scene

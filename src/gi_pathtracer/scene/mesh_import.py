@@ -13,6 +13,7 @@ import warnings
 import numpy as np
 
 from ..errors import SceneError
+from ..paths import check_input, shown
 from .builder import SceneBuilder
 from .mesh_materials import geometries, materials_of
 from .model import CameraInfo, Light, Material, Scene
@@ -96,11 +97,27 @@ def _stem(name: str) -> str:
 def _read(source: str):
     import trimesh
 
-    if not os.path.exists(source):
-        raise SceneError(f"{source}: no such file")
+    check_input(source, "mesh file", "mesh", missing="file")  # regular, not over the byte limit
     try:
         with warnings.catch_warnings():  # a damaged file's numeric warnings are not the user's business
             warnings.simplefilter("ignore")
-            return trimesh.load(source, process=True)  # merges duplicate vertices (STL soups)
+            # process=False: trimesh's processing drops the faces of NaN vertices, which must be
+            # refused instead; the vertices are merged (STL soups) once they are known finite.
+            loaded = trimesh.load(source, process=False)
+    except ModuleNotFoundError as e:  # a loader's optional import: the install, not the file
+        raise SceneError(
+            f"{shown(source)}: cannot load mesh: missing dependency '{e.name}' (pip install {e.name})"
+        ) from None
     except Exception as e:  # trimesh raises many types for bad files
-        raise SceneError(f"{source}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]) from None
+        raise SceneError(f"{shown(source)}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]) from None
+    parts = loaded.geometry.values() if isinstance(loaded, trimesh.Scene) else [loaded]
+    for mesh in parts:
+        v = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), np.float64)
+        if v.size and not np.all(np.isfinite(v)):
+            k = int(np.argmax(~np.isfinite(v).all(axis=1)))
+            raise SceneError(f"{shown(source)}: vertex {k} is not finite ({tuple(v[k].tolist())})")
+        if isinstance(mesh, trimesh.Trimesh):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                mesh.process()  # what process=True does: merge duplicate vertices
+    return loaded

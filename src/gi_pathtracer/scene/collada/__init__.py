@@ -20,7 +20,9 @@ import numpy as np
 from defusedxml import DefusedXmlException
 
 from ...errors import SceneError
+from ...paths import read_input, shown
 from ..model import Material, MaterialTable, Scene
+from ..numbers import check_scene
 from .geometry import _mesh, _sphere
 from .lights import _camera, _light
 from .materials import _material_id
@@ -104,17 +106,9 @@ def load_collada(path: str | os.PathLike) -> Scene:
         The file is missing, unreadable, not (well-formed, safe) XML, or breaks a rule of the
         format; the message names the file and the problem.
     """
-    source = os.fspath(path)
-    try:
-        with open(source, "rb") as fh:
-            data = fh.read()
-    except FileNotFoundError:
-        raise SceneError(f"{source}: no such file") from None
-    except IsADirectoryError:
-        raise SceneError(f"{source}: is a directory, not a scene file") from None
-    except OSError as e:
-        raise SceneError(f"{source}: cannot read ({e.strerror or e})") from None
-    return loads_collada(data, source)
+    source = os.fsdecode(path)
+    data = read_input(source, "scene file", "scene", missing="file")  # a regular file, with a byte limit
+    return loads_collada(data, shown(source))
 
 
 def loads_collada(data: bytes, source: str = "<bytes>") -> Scene:
@@ -170,7 +164,7 @@ def _assemble(ctx: _Context) -> Scene:
         sphere_center = np.zeros((0, 3), np.float32)
         sphere_radius = np.zeros(0, np.float32)
         sphere_material = np.zeros(0, np.int32)
-    return Scene(
+    scene = Scene(
         vertices=vertices,
         faces=faces,
         normals=normals,
@@ -185,3 +179,5 @@ def _assemble(ctx: _Context) -> Scene:
         mesh_ranges=ctx.mesh_ranges,
         sphere_names=[s[3] for s in ctx.spheres],
     )
+    check_scene(scene)  # every number finite in float32 and in range, the element named
+    return scene
