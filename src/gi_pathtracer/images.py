@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import os
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import SceneError
+from .errors import SceneError, SceneWarning
 from .paths import check_input, oiio_readable, shown
 
 #: The largest image accepted (2^28 pixels: 16384 x 16384, 3 GiB as float32 RGB).
@@ -143,6 +144,8 @@ def read_render(path: str | os.PathLike, width: int, height: int) -> tuple[np.nd
             raise SceneError(f"{p}: the image has NaN, infinite or negative pixels")
         return img, False
     if px.format == "png":
+        if "A" in px.channels and np.any(px.data[..., px.channels.index("A")] < 1):
+            warnings.warn(f"{p}: the PNG's alpha channel is ignored (its RGB is read as written)", SceneWarning)
         if px.bits != 8:
             raise SceneError(
                 f"{p}: a {px.bits}-bit PNG; CS184 writes 8-bit PNGs (give that, or a linear EXR)"

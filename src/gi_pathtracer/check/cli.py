@@ -9,7 +9,6 @@ traceback, no output file).
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 
@@ -45,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     a("-m", type=_int("-m", 0), default=1, dest="max_depth", help="max ray depth [1]")
     a(
         "-o",
-        type=int,
+        type=_int("-o", 0),
         default=1,
         dest="accumulate",
         metavar="N",
@@ -102,6 +101,18 @@ def _fail(msg: str) -> int:
     return fail("gi-check", msg)
 
 
+def _check_inputs(args, w: int, h: int) -> None:
+    """Read -e and -c once before the reference is rendered: a bad one is the first line shown."""
+    if args.envmap:
+        from ..lights.environment import EnvironmentMap
+
+        EnvironmentMap.load(args.envmap)
+    if args.camera_settings:
+        from ..camera import Camera
+
+        Camera.from_settings_file(args.camera_settings, w, h)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `gi-check` and `python -m gi_pathtracer.check`; returns the exit status."""
     stop, _ = _install_signal_handlers()
@@ -116,15 +127,12 @@ def main(argv: list[str] | None = None) -> int:
             adaptive = (int(args.adaptive[0]), float(args.adaptive[1]))
         except ValueError:
             return _fail(f"-a needs an integer batch and a number tolerance, got '{' '.join(args.adaptive)}'")
-        for path, what in ((args.report, "--report"), (args.json, "--json")):
-            if path:
-                folder = os.path.dirname(os.path.abspath(path))
-                if not os.path.isdir(folder):
-                    return _fail(f"{what} {path}: folder '{folder}' does not exist")
-        if args.envmap and not os.path.exists(args.envmap):
-            return _fail(f"{args.envmap}: no such environment map")
-        if args.camera_settings and not os.path.exists(args.camera_settings):
-            return _fail(f"{args.camera_settings}: no such camera settings file")
+        from ..paths import check_outputs
+
+        check_outputs(  # every file written, before any work (paths.py)
+            [("--report", args.report, "png"), ("--json", args.json, "json")],
+            [args.image, args.scene, args.envmap, args.camera_settings],
+        )
         extra = {} if args.seed is None else {"seed": args.seed}
         settings = check_settings(
             spp=args.spp,
@@ -146,11 +154,12 @@ def main(argv: list[str] | None = None) -> int:
         w, h = settings.region[2:] if settings.region else settings.resolution
         from . import read_student_image
 
-        read_student_image(args.image, w, h)  # a bad image fails before anything is rendered
         import warnings
 
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", SceneWarning)
+            read_student_image(args.image, w, h)  # a bad image fails before anything is rendered
+            _check_inputs(args, w, h)  # so do -e and -c
             scene = load_scene(args.scene)
         for warn in caught:
             if issubclass(warn.category, SceneWarning) and not args.quiet:

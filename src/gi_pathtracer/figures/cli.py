@@ -11,6 +11,7 @@ import signal
 import sys
 import threading
 
+from ..cli import _int
 from ..cli_common import OneLineParser, fail
 
 
@@ -29,9 +30,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "-r", "--resolution", nargs=2, type=int, metavar=("W", "H"), help="override the quality's size"
     )
-    p.add_argument("-t", "--threads", type=int, default=0, help="local threads, 0 = all cores [0]")
-    p.add_argument("--seed", type=int, default=0, help="random seed of every image [0]")
-    p.add_argument("--workers", type=int, metavar="N", help="render on a local Dask cluster of N workers")
+    p.add_argument("-t", "--threads", type=_int("-t", 0), default=0, help="local threads, 0 = all cores [0]")
+    p.add_argument("--seed", type=_int("--seed", 0), default=0, help="random seed of every image [0]")
+    p.add_argument(
+        "--workers", type=_int("--workers", 1), metavar="N", help="render on a local Dask cluster of N workers"
+    )
     p.add_argument("--scheduler", metavar="ADDRESS", help="render on an existing Dask cluster")
     p.add_argument("-q", "--quiet", action="store_true", help="no estimate, progress bar or summary")
     return p
@@ -71,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
             last[0] = max(last[0], step)
 
     try:
+        from ..paths import check_outputs
+
+        check_outputs([("--out", args.out, "folder")], args.scenes)  # before any work (paths.py)
         result = figures(
             args.scenes,
             args.out,

@@ -42,7 +42,7 @@ def finite32(value, what: str, limit: float = FLOAT32_MAX) -> None:
     x = np.asarray(value, np.float64).reshape(-1)
     if x.size and _bad(x, limit).any():
         shown = float(x[_bad(x, limit)][0])
-        raise SceneError(f"{what} is {shown!r}: {_range(limit)}")
+        raise SceneError(f"{what} is {shown:g}: {_range(limit)}")
 
 
 def _range(limit: float) -> str:
@@ -74,7 +74,7 @@ def _check(scene) -> None:
             finite32(v, f"{what}: {field}")
             if np.any(v > 1):
                 raise SceneError(
-                    f"{what}: {field} {tuple(float(x) for x in v)} is above 1 (a surface cannot return "
+                    f"{what}: {field} ({', '.join(f'{x:g}' for x in v)}) is above 1 (a surface cannot return "
                     "more light than it receives)"
                 )
         for field in ("ior", "roughness", "alpha", "eta", "k"):
@@ -103,7 +103,7 @@ def _check_meshes(scene) -> None:
     if bad.any():
         k = int(np.argmax(bad))
         raise SceneError(
-            f"{_mesh_of_vertex(scene, k)}: vertex {k} is {tuple(float(x) for x in v[k])}: "
+            f"{_mesh_of_vertex(scene, k)}: vertex {k} is ({', '.join(f'{float(x):g}' for x in v[k])}): "
             f"{_range(LENGTH_LIMIT)}"
         )
     if len(scene.normals) and not np.all(np.isfinite(scene.normals)):
