@@ -31,7 +31,9 @@ FAST = ["-q", "-r", "16", "12", "-s", "1", "-m", "1"]
 
 
 def snapshot(folder) -> dict[str, bytes]:
-    return {n: open(os.path.join(folder, n), "rb").read() for n in sorted(os.listdir(folder)) if _file(folder, n)}
+    return {
+        n: open(os.path.join(folder, n), "rb").read() for n in sorted(os.listdir(folder)) if _file(folder, n)
+    }
 
 
 def _file(folder, n) -> bool:
@@ -74,7 +76,9 @@ def test_checkpoint_with_an_image_extension_is_refused(files, capsys):
 
 def test_checkpoint_and_image_on_the_same_file_is_refused(files, capsys):
     out = str(files / "same.npz")
-    refused(capsys, files, main, FAST + ["--checkpoint", out, "-f", str(files / "x.png"), "-f", out, SCENE], "-f")
+    refused(
+        capsys, files, main, FAST + ["--checkpoint", out, "-f", str(files / "x.png"), "-f", out, SCENE], "-f"
+    )
     out = str(files / "out.exr")
     refused(capsys, files, main, FAST + ["--checkpoint", out, "-f", out, SCENE], "--checkpoint")
 
@@ -93,14 +97,26 @@ def test_an_existing_checkpoint_of_other_settings_is_not_overwritten(tmp_path, c
     args = FAST + ["-m", "2", "--checkpoint", ck, "-f", str(tmp_path / "b.png"), SCENE]
     refused(capsys, tmp_path, main, args, "already holds", "max_depth (1 vs 2)", "--resume")
     # the same settings again: still its samples, so still refused; --resume continues it
-    refused(capsys, tmp_path, main, FAST + ["--checkpoint", ck, "-f", str(tmp_path / "b.png"), SCENE], "this render")
+    refused(
+        capsys,
+        tmp_path,
+        main,
+        FAST + ["--checkpoint", ck, "-f", str(tmp_path / "b.png"), SCENE],
+        "this render",
+    )
     assert main(["-q", "-s", "2", "--resume", ck, "-f", str(tmp_path / "b.png")]) == 0
     assert int(Film.load(ck).count.max()) == 2
 
 
 def test_checkpoint_naming_a_folder_is_refused_before_rendering(tmp_path, capsys):
     (tmp_path / "ck.npz").mkdir()
-    refused(capsys, tmp_path, main, FAST + ["--checkpoint", str(tmp_path / "ck.npz"), "-f", str(tmp_path / "o.png"), SCENE], "is a folder")
+    refused(
+        capsys,
+        tmp_path,
+        main,
+        FAST + ["--checkpoint", str(tmp_path / "ck.npz"), "-f", str(tmp_path / "o.png"), SCENE],
+        "is a folder",
+    )
 
 
 def test_export_mitsuba_needs_an_xml_name(files, capsys):
@@ -118,16 +134,65 @@ def test_an_output_never_names_an_input(tmp_path, capsys):
 
 def test_gi_check_report_and_json_extensions(files, capsys):
     png = str(files / "good.png")
-    refused(capsys, files, check_main, [png, "-r", "6", "4", "--report", str(files / "r.txt"), SCENE], ".png", prog="gi-check")
-    refused(capsys, files, check_main, [png, "-r", "6", "4", "--json", str(files / "r.png"), SCENE], ".json", prog="gi-check")
-    refused(capsys, files, check_main, [png, "-r", "6", "4", "--report", png, SCENE], "input of this run", prog="gi-check")
-    refused(capsys, files, check_main, [png, "-r", "6", "4", "--json", str(files / "notes.txt"), SCENE], ".json", prog="gi-check")
+    refused(
+        capsys,
+        files,
+        check_main,
+        [png, "-r", "6", "4", "--report", str(files / "r.txt"), SCENE],
+        ".png",
+        prog="gi-check",
+    )
+    refused(
+        capsys,
+        files,
+        check_main,
+        [png, "-r", "6", "4", "--json", str(files / "r.png"), SCENE],
+        ".json",
+        prog="gi-check",
+    )
+    refused(
+        capsys,
+        files,
+        check_main,
+        [png, "-r", "6", "4", "--report", png, SCENE],
+        "input of this run",
+        prog="gi-check",
+    )
+    refused(
+        capsys,
+        files,
+        check_main,
+        [png, "-r", "6", "4", "--json", str(files / "notes.txt"), SCENE],
+        ".json",
+        prog="gi-check",
+    )
 
 
 def test_gi_figures_folder_and_workers(files, capsys):
-    refused(capsys, files, figures_main, ["--out", str(files / "notes.txt"), SCENE], "not a folder", prog="gi-figures")
-    refused(capsys, files, figures_main, ["--out", str(files / "a" / "b"), SCENE], "does not exist", prog="gi-figures")
-    refused(capsys, files, figures_main, ["--workers", "0", "--out", str(files / "f"), SCENE], "--workers must be >= 1", prog="gi-figures")
+    refused(
+        capsys,
+        files,
+        figures_main,
+        ["--out", str(files / "notes.txt"), SCENE],
+        "not a folder",
+        prog="gi-figures",
+    )
+    refused(
+        capsys,
+        files,
+        figures_main,
+        ["--out", str(files / "a" / "b"), SCENE],
+        "does not exist",
+        prog="gi-figures",
+    )
+    refused(
+        capsys,
+        files,
+        figures_main,
+        ["--workers", "0", "--out", str(files / "f"), SCENE],
+        "--workers must be >= 1",
+        prog="gi-figures",
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -146,7 +211,13 @@ def test_a_device_file_as_input_is_refused(tmp_path, capsys, flag):
 def test_a_fifo_as_input_is_refused(tmp_path, capsys):
     fifo = tmp_path / "cam.txt"
     os.mkfifo(fifo)
-    refused(capsys, tmp_path, main, FAST + ["-c", str(fifo), "-f", str(tmp_path / "o.png"), SCENE], "not a regular file")
+    refused(
+        capsys,
+        tmp_path,
+        main,
+        FAST + ["-c", str(fifo), "-f", str(tmp_path / "o.png"), SCENE],
+        "not a regular file",
+    )
 
 
 @pytest.mark.skipif(sys.platform == "darwin", reason="macOS refuses non-UTF-8 file names")
@@ -192,10 +263,20 @@ def test_gi_check_reads_e_and_c_before_rendering(tmp_path, capsys):
     png = str(tmp_path / "s.png")
     write_image(png, np.zeros((4, 6, 3), np.float32))
     (tmp_path / "bad.txt").write_text("1 2 3\n")
-    for flag, path, needle in (("-e", tmp_path / "text.exr", "environment map"), ("-c", tmp_path / "bad.txt", "25")):
+    for flag, path, needle in (
+        ("-e", tmp_path / "text.exr", "environment map"),
+        ("-c", tmp_path / "bad.txt", "25"),
+    ):
         if flag == "-e":
             path.write_text("not an exr")
-        err = refused(capsys, tmp_path, check_main, [png, "-r", "6", "4", flag, str(path), SCENE], needle, prog="gi-check")
+        err = refused(
+            capsys,
+            tmp_path,
+            check_main,
+            [png, "-r", "6", "4", flag, str(path), SCENE],
+            needle,
+            prog="gi-check",
+        )
         assert "rendering" not in err
 
 
@@ -223,8 +304,17 @@ def test_charset_normalizer_is_declared():
 # numbers: finite in float32, in range, the element named
 
 
-def quad(positions: str = "-1 0 -1  1 0 -1  1 0 1  -1 0 1", matrix: str | None = None, body: str | None = None, lights: str = "") -> str:
-    node = geometry_node(matrix=matrix, material="mat" if body else None) if matrix else geometry_node(material="mat" if body else None)
+def quad(
+    positions: str = "-1 0 -1  1 0 -1  1 0 1  -1 0 1",
+    matrix: str | None = None,
+    body: str | None = None,
+    lights: str = "",
+) -> str:
+    node = (
+        geometry_node(matrix=matrix, material="mat" if body else None)
+        if matrix
+        else geometry_node(material="mat" if body else None)
+    )
     return document(
         mesh_geometry(positions=positions),
         node + lights,
@@ -238,7 +328,9 @@ def sphere(radius: str) -> str:
     return document(geo, geometry_node("ball"))
 
 
-CAM_ZERO = '<node id="Camera"><matrix>0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 1</matrix><instance_camera url="#cam"/></node>'
+CAM_ZERO = (
+    '<node id="Camera"><matrix>0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 1</matrix><instance_camera url="#cam"/></node>'
+)
 
 NUMBER_CASES = {
     "vertex 1e300": (quad("-1 0 -1  1e300 0 -1  1 0 1  -1 0 1"), "mesh 'quad-node': vertex 1"),
@@ -247,8 +339,14 @@ NUMBER_CASES = {
     "transform to 1e39": (quad(matrix="1e20 0 0 0 0 1e20 0 0 0 0 1e20 0 0 0 0 1"), "renderer's range"),
     "sphere radius 1e39": (sphere("1e39"), "sphere 'ball-node': radius"),
     "all-zero camera matrix": (document(mesh_geometry(), geometry_node(), camera_node=CAM_ZERO), "singular"),
-    "emission 1e39": (quad(body="<emission><radiance>1e39 1 1</radiance></emission>"), "material 'mat': emission is inf"),
-    "reflectance 1e30": (quad(body="<mirror><reflectance>1e30 0.5 0.5</reflectance></mirror>"), "reflectance (1e+30, 0.5, 0.5) is above 1"),
+    "emission 1e39": (
+        quad(body="<emission><radiance>1e39 1 1</radiance></emission>"),
+        "material 'mat': emission is inf",
+    ),
+    "reflectance 1e30": (
+        quad(body="<mirror><reflectance>1e30 0.5 0.5</reflectance></mirror>"),
+        "reflectance (1e+30, 0.5, 0.5) is above 1",
+    ),
 }
 
 
@@ -277,7 +375,13 @@ def test_camera_file_at_float32_limits_or_mirrored(tmp_path, capsys, numbers, ne
     if needle == "reflection":
         lines[4] = "-1 0 0 0 1 0 0 0 1"
     (tmp_path / "c.txt").write_text("\n".join(lines) + "\n")
-    refused(capsys, tmp_path, main, FAST + ["-c", str(tmp_path / "c.txt"), "-f", str(tmp_path / "o.png"), SCENE], needle)
+    refused(
+        capsys,
+        tmp_path,
+        main,
+        FAST + ["-c", str(tmp_path / "c.txt"), "-f", str(tmp_path / "o.png"), SCENE],
+        needle,
+    )
 
 
 @pytest.mark.parametrize("ext", ["obj", "ply", "stl"])
@@ -350,9 +454,37 @@ def test_checkpoints_whose_arrays_contradict_their_records(tmp_path, capsys, cha
 
 def test_seeds_beyond_the_samplers_key_are_refused(tmp_path, capsys):
     for seed in (2**32, 2**64):
-        refused(capsys, tmp_path, main, FAST + ["--seed", str(seed), "-f", str(tmp_path / "o.png"), SCENE], "seed")
+        refused(
+            capsys, tmp_path, main, FAST + ["--seed", str(seed), "-f", str(tmp_path / "o.png"), SCENE], "seed"
+        )
     assert main(FAST + ["--seed", str(2**32 - 1), "-f", str(tmp_path / "o.png"), SCENE]) == 0
 
 
 def test_negative_o_is_refused(tmp_path, capsys):
-    refused(capsys, tmp_path, main, FAST + ["-o", "-3", "-f", str(tmp_path / "o.png"), SCENE], "-o must be >= 0")
+    refused(
+        capsys, tmp_path, main, FAST + ["-o", "-3", "-f", str(tmp_path / "o.png"), SCENE], "-o must be >= 0"
+    )
+
+
+def test_a_light_error_names_the_file_once(tmp_path):
+    spot = (
+        '<light id="lt"><extra><technique profile="CGL"><spot><color>1 1 1</color>'
+        "<constant_attenuation>1</constant_attenuation><linear_attenuation>0</linear_attenuation>"
+        "<quadratic_attenuation>0</quadratic_attenuation><falloff_angle>nan</falloff_angle>"
+        "<falloff_exponent>1</falloff_exponent></spot></technique></extra></light>"
+    )
+    node = '<node id="L"><matrix>1 0 0 0 0 1 0 1 0 0 1 0 0 0 0 1</matrix><instance_light url="#lt"/></node>'
+    (tmp_path / "a.dae").write_text(document(mesh_geometry(), geometry_node() + node, lights=spot))
+    with pytest.raises(gp.SceneError) as e:
+        gp.load_scene(tmp_path / "a.dae")
+    assert str(e.value).count("a.dae") == 1 and "NaN" in str(e.value), str(e.value)
+
+
+def test_a_mesh_vertex_at_1e39_is_refused_naming_the_file(tmp_path):
+    (tmp_path / "big.obj").write_text("v 0 0 0\nv 1e39 0 0\nv 0 1 0\nf 1 2 3\n")
+    with pytest.raises(gp.SceneError) as e:
+        gp.load_scene(tmp_path / "big.obj")
+    msg = str(e.value)
+    assert msg.startswith(str(tmp_path / "big.obj") + ": ") and "vertex 1" in msg and "look-at" not in msg, (
+        msg
+    )

@@ -146,7 +146,9 @@ def _check_records(p: str, meta: dict, arrays: dict[str, np.ndarray]) -> None:
         if v is None:
             return None
         if not (
-            isinstance(v, list) and len(v) == n and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+            isinstance(v, list)
+            and len(v) == n
+            and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
         ):
             raise SceneError(f"{p}: checkpoint records {key} {v!r}, not {n} integers")
         return v

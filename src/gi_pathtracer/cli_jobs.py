@@ -76,7 +76,9 @@ def check_checkpoint_target(path: str | None, settings, scene_hash: str, resume:
     try:
         meta, arrays = read_checkpoint(path)
     except SceneError as e:
-        raise ValueError(f"--checkpoint {shown(path)}: exists and is not a readable checkpoint ({e})") from None
+        raise ValueError(
+            f"--checkpoint {shown(path)}: exists and is not a readable checkpoint ({e})"
+        ) from None
     samples = int(arrays["count"].sum())
     diff = mismatches(meta, {"settings": settings.resume_key(), "scene": scene_hash})
     what = f"of other settings ({', '.join(diff)})" if diff else "of this render"
@@ -131,6 +133,7 @@ def merge_checkpoints(args) -> int:
     from .driver.settings import RenderSettings
     from .errors import SceneError
     from .film import Film, merge
+
     try:
         output = args.output or "merged.png"
         check_render_paths(args, output)

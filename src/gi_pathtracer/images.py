@@ -145,7 +145,9 @@ def read_render(path: str | os.PathLike, width: int, height: int) -> tuple[np.nd
         return img, False
     if px.format == "png":
         if "A" in px.channels and np.any(px.data[..., px.channels.index("A")] < 1):
-            warnings.warn(f"{p}: the PNG's alpha channel is ignored (its RGB is read as written)", SceneWarning)
+            warnings.warn(
+                f"{p}: the PNG's alpha channel is ignored (its RGB is read as written)", SceneWarning
+            )
         if px.bits != 8:
             raise SceneError(
                 f"{p}: a {px.bits}-bit PNG; CS184 writes 8-bit PNGs (give that, or a linear EXR)"

@@ -81,8 +81,7 @@ class PathError(SceneError):
 
 def shown(path) -> str:
     """A path as printed in messages (undecodable bytes escaped, so the line stays one line)."""
-    p = os.fsdecode(path)
-    return p.encode("utf-8", "backslashreplace").decode("utf-8")
+    return os.fsencode(path).decode("utf-8", "backslashreplace")
 
 
 # --------------------------------------------------------------------------------------------
@@ -106,7 +105,9 @@ def check_input(path, what: str, kind: str, missing: str | None = None) -> str:
         raise PathError(f"{shown(p)}: is not a regular file (a device, FIFO or socket), not {_a(what)}")
     limit = INPUT_LIMITS[kind]
     if st.st_size > limit:
-        raise PathError(f"{shown(p)}: the {what} is {st.st_size} bytes, over the {_size(limit)} accepted")
+        raise PathError(
+            f"{shown(p)}: the {what} is over {_size(limit)} ({st.st_size} bytes), the most accepted"
+        )
     return p
 
 
@@ -120,7 +121,7 @@ def read_input(path, what: str, kind: str, missing: str | None = None) -> bytes:
     except OSError as e:
         raise PathError(f"{shown(p)}: cannot read the {what} ({e.strerror or type(e).__name__})") from None
     if len(data) > limit:  # it grew after the check
-        raise PathError(f"{shown(p)}: the {what} is over the {_size(limit)} accepted")
+        raise PathError(f"{shown(p)}: the {what} is over {_size(limit)}, the most accepted")
     return data
 
 

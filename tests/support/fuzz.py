@@ -29,6 +29,9 @@ from gi_pathtracer.errors import SceneError
 
 KINDS = ("checkpoint", "envmap", "camera", "obj", "ply", "stl", "glb", "png", "exr")
 
+#: Numbers at and beyond the float32 limits (max 3.4028235e38, smallest subnormal 1.4e-45).
+LIMITS = ["3.4028235e38", "3.5e38", "-3.4e38", "1e38", "1e30", "1e19", "1e-38", "1e-45", "1e39", "65504"]
+
 CAMERA_TEXT = "49.1 37.8 1.3333 0.001 1000\n0 0.75 4.8\n0 0.75 0\n0 0 4.8 0.1 100\n1 0 0 0 1 0 0 0 1\n"
 
 
@@ -112,21 +115,64 @@ def value_mutations(kind: str, good: str) -> st.SearchStrategy | None:
     """Structured mutations that keep the container valid but break a value."""
     if kind == "camera":
         tokens = open(good).read().split()
-        bad = st.sampled_from(["nan", "inf", "-inf", "1e400", "-0", "0", "180", "-5", "x", "1e-300", ""])
+        bad = st.sampled_from(
+            ["nan", "inf", "-inf", "1e400", "-0", "0", "180", "-5", "x", "1e-300", ""] + LIMITS
+        )
 
         def edited(edits) -> bytes:
             new = dict(edits)
             return " ".join(new.get(i, t) for i, t in enumerate(tokens)).encode()
 
         return st.lists(st.tuples(st.integers(0, len(tokens) - 1), bad), min_size=1, max_size=4).map(edited)
+    if kind == "obj":  # numbers at and beyond the float32 limits
+        tokens = open(good).read().split(" ")
+        spots = [i for i, t in enumerate(tokens) if t.strip().replace(".", "").replace("-", "").isdigit()]
+
+        def numbered(edits) -> bytes:
+            new = dict(edits)
+            return " ".join(new.get(i, t) for i, t in enumerate(tokens)).encode()
+
+        pick = st.tuples(st.sampled_from(spots), st.sampled_from(LIMITS))
+        return st.lists(pick, min_size=1, max_size=3).map(numbered)
     if kind == "checkpoint":
-        return st.tuples(
-            st.sampled_from(
-                ["sum", "sum_illum", "sum_illum_sq", "count", "converged", "aov_depth", "meta", "extra"]
-            ),
-            st.sampled_from(["nan", "negative", "dtype", "shape", "drop", "object"]),
-        ).map(lambda m: _mutated_checkpoint(good, *m))
+        return st.one_of(
+            st.tuples(
+                st.sampled_from(["spp", "resolution", "region", "seed", "merged"]),
+                st.sampled_from(
+                    [0, 1, 4, 8, -1, 2**32, 2**64, 10**6, "abc", [6, 4], [4, 6], [0, 0, 6, 4], None]
+                ),
+            ).map(lambda m: _contradicting_checkpoint(good, *m)),
+            _checkpoint_values(good),
+        )
     return None
+
+
+def _contradicting_checkpoint(good: str, key: str, value) -> bytes:
+    """The valid checkpoint with one record changed: it must load only if it still describes
+    the arrays (count <= spp, resolution = the arrays' shape, ...)."""
+    import io
+
+    with np.load(good) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"]))
+    if key in ("spp", "merged"):
+        meta[key] = value
+    else:
+        meta["settings"][key] = value
+    arrays["meta"] = np.array(json.dumps(meta))
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def _checkpoint_values(good: str):
+    """Structurally valid checkpoints with broken array values."""
+    return st.tuples(
+        st.sampled_from(
+            ["sum", "sum_illum", "sum_illum_sq", "count", "converged", "aov_depth", "meta", "extra"]
+        ),
+        st.sampled_from(["nan", "negative", "dtype", "shape", "drop", "object"]),
+    ).map(lambda m: _mutated_checkpoint(good, *m))
 
 
 def _mutated_checkpoint(good: str, name: str, how: str) -> bytes:

@@ -33,7 +33,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-t", "--threads", type=_int("-t", 0), default=0, help="local threads, 0 = all cores [0]")
     p.add_argument("--seed", type=_int("--seed", 0), default=0, help="random seed of every image [0]")
     p.add_argument(
-        "--workers", type=_int("--workers", 1), metavar="N", help="render on a local Dask cluster of N workers"
+        "--workers",
+        type=_int("--workers", 1),
+        metavar="N",
+        help="render on a local Dask cluster of N workers",
     )
     p.add_argument("--scheduler", metavar="ADDRESS", help="render on an existing Dask cluster")
     p.add_argument("-q", "--quiet", action="store_true", help="no estimate, progress bar or summary")

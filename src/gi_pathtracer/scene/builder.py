@@ -196,4 +196,5 @@ class SceneBuilder:
 
 
 def _cat(parts: list[np.ndarray], empty: tuple[int, ...], dtype) -> np.ndarray:
-    return np.concatenate(parts).astype(dtype) if parts else np.zeros(empty, dtype)
+    with np.errstate(over="ignore"):  # a number beyond float32 becomes inf: `check_scene` names it
+        return np.concatenate(parts).astype(dtype) if parts else np.zeros(empty, dtype)

@@ -17,6 +17,7 @@ from ..paths import check_input, shown
 from .builder import SceneBuilder
 from .mesh_materials import geometries, materials_of
 from .model import CameraInfo, Light, Material, Scene
+from .numbers import LENGTH_LIMIT
 
 
 def load_mesh(
@@ -75,6 +76,10 @@ def load_mesh(
         parts.append((v, f, fm, mats, getattr(mesh, "metadata", {}).get("name") or f"{_stem(name)}{i}"))
     if not parts:
         raise SceneError(f"{name}: no triangles found")
+    if not any(_any_area(v, f) for v, f, *_ in parts):  # a .dae warns per mesh; a mesh file is all
+        raise SceneError(
+            f"{name}: no renderable triangles (all {sum(len(p[1]) for p in parts)} have zero area)"
+        )
     b = SceneBuilder(source=name)
     for v, f, fm, mats, mesh_name in parts:
         if transform is not None:
@@ -88,6 +93,14 @@ def load_mesh(
     for light in lights or []:
         b.add_light(light)
     return b.build(camera=camera)  # no camera: `framing_camera`
+
+
+def _any_area(v: np.ndarray, f: np.ndarray) -> bool:
+    if f.min() < 0 or f.max() >= len(v):
+        return True  # refused below, by index
+    return bool(
+        np.any(np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1) > 0)
+    )
 
 
 def _stem(name: str) -> str:
@@ -109,15 +122,24 @@ def _read(source: str):
             f"{shown(source)}: cannot load mesh: missing dependency '{e.name}' (pip install {e.name})"
         ) from None
     except Exception as e:  # trimesh raises many types for bad files
-        raise SceneError(f"{shown(source)}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]) from None
+        raise SceneError(
+            f"{shown(source)}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]
+        ) from None
     parts = loaded.geometry.values() if isinstance(loaded, trimesh.Scene) else [loaded]
     for mesh in parts:
         v = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), np.float64)
-        if v.size and not np.all(np.isfinite(v)):
-            k = int(np.argmax(~np.isfinite(v).all(axis=1)))
-            raise SceneError(f"{shown(source)}: vertex {k} is not finite ({tuple(v[k].tolist())})")
+        bad = ~np.isfinite(v).all(axis=1) | (np.abs(v) > LENGTH_LIMIT).any(axis=1) if v.size else []
+        if np.any(bad):  # before trimesh hashes the vertices (it overflows beyond ~1e10)
+            k = int(np.argmax(bad))
+            why = "is not finite" if not np.isfinite(v[k]).all() else f"is outside |x| <= {LENGTH_LIMIT:g}"
+            raise SceneError(f"{shown(source)}: vertex {k} {why} ({', '.join(f'{x:g}' for x in v[k])})")
         if isinstance(mesh, trimesh.Trimesh):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                mesh.process()  # what process=True does: merge duplicate vertices
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    mesh.process()  # what process=True does: merge duplicate vertices
+            except (ValueError, OverflowError, IndexError) as e:
+                raise SceneError(
+                    f"{shown(source)}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]
+                ) from None
     return loaded

@@ -94,11 +94,13 @@ def _check(scene) -> None:
         finite32([cam.znear, cam.zfar], f"{what}: clip planes")
         det = float(np.linalg.det(np.asarray(cam.matrix, np.float64)[:3, :3]))
         if not (np.isfinite(det) and abs(det) > 1e-12):
-            raise SceneError(f"{what}: the camera matrix is singular (determinant {det:g}): no view direction")
+            raise SceneError(
+                f"{what}: the camera matrix is singular (determinant {det:g}): no view direction"
+            )
 
 
 def _check_meshes(scene) -> None:
-    v, f = scene.vertices, scene.faces
+    v = scene.vertices
     bad = _bad(v, LENGTH_LIMIT) if len(v) else np.zeros(0, bool)
     if bad.any():
         k = int(np.argmax(bad))
@@ -109,11 +111,6 @@ def _check_meshes(scene) -> None:
     if len(scene.normals) and not np.all(np.isfinite(scene.normals)):
         k = int(np.argmax(~np.isfinite(scene.normals).all(axis=1)))
         raise SceneError(f"{_mesh_of_vertex(scene, k)}: the shading normal of vertex {k} is not finite")
-    if len(f) and scene.n_spheres == 0:
-        p = v.astype(np.float64)
-        area2 = np.linalg.norm(np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]), axis=1)
-        if not np.any(area2 > 0):
-            raise SceneError(f"no renderable triangles: all {len(f)} have zero area")
 
 
 def _mesh_of_vertex(scene, k: int) -> str:

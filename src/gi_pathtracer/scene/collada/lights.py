@@ -7,6 +7,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from ...errors import SceneError
 from ..model import CameraInfo, Light, LightKind
 from .parse import (
     LIGHT_TYPES,
@@ -97,6 +98,8 @@ def _light(ctx: _Context, light_el: ET.Element, world: np.ndarray, node_name: st
                     ctx, _child(typ_el, "falloff_exponent"), f"<falloff_exponent> of light '{lid}'"
                 ),
             )
+    except SceneError:  # already "<file>: ...": named once
+        raise
     except ValueError as e:
         raise ctx.error(str(e)) from None
     ctx.lights.append(light)
