@@ -488,3 +488,24 @@ def test_a_mesh_vertex_at_1e39_is_refused_naming_the_file(tmp_path):
     assert msg.startswith(str(tmp_path / "big.obj") + ": ") and "vertex 1" in msg and "look-at" not in msg, (
         msg
     )
+
+
+# --------------------------------------------------------------------------------------------
+# the command lines fuzzed in-process: every input kind and the output paths
+
+
+CLI_FUZZ = int(os.environ.get("GI_CLI_FUZZ", "240"))
+
+
+@pytest.mark.slow
+def test_fuzzed_command_lines_give_no_traceback_lose_no_file_and_write_no_nan():
+    """`support.fuzz_cli`: mutated scenes, meshes, camera files, environment maps, checkpoints
+    and output paths through gi-render, gi-check and gi-figures' `main` (see docs/cli.md for the
+    5,000-input run: ``GI_CLI_FUZZ=5000 python -m pytest tests/test_policies.py -k fuzzed``)."""
+    from support.fuzz_cli import KINDS, run
+
+    report = run(CLI_FUZZ, seed=29)
+    print(f"CLI fuzz: {report['inputs']} inputs in {report['seconds']} s, {report['refused']} refused")
+    assert report["failures"] == [], report["failures"]
+    assert report["inputs"] == CLI_FUZZ and min(report["by_kind"].values()) >= CLI_FUZZ // len(KINDS)
+    assert report["accepted"] > CLI_FUZZ // 20 and report["refused"] > CLI_FUZZ // 4  # both sides exercised

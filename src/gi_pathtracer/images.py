@@ -146,7 +146,9 @@ def read_render(path: str | os.PathLike, width: int, height: int) -> tuple[np.nd
     if px.format == "png":
         if "A" in px.channels and np.any(px.data[..., px.channels.index("A")] < 1):
             warnings.warn(
-                f"{p}: the PNG's alpha channel is ignored (its RGB is read as written)", SceneWarning
+                f"{p}: the PNG's alpha channel is ignored (its RGB is read as written)",
+                SceneWarning,
+                stacklevel=3,
             )
         if px.bits != 8:
             raise SceneError(

@@ -8,8 +8,8 @@ extensions, existing files of every kind, inputs of the same run, folders, missi
 devices, non-UTF-8 names). Each call must
 
 * return 0 (or 1 from gi-check: "differs") or 2 with exactly one ``error:`` line, never raise;
-* leave every file that existed before byte-identical, except an image that ``-f`` named and
-  the run rewrote with an image;
+* leave every file that existed before byte-identical, except the output the run named and
+  rewrote with a file of the same kind (same first bytes: an image over an image, a re-run);
 * write no image with a NaN or infinite pixel, and discard no non-finite sample.
 
 ``python -m support.fuzz_cli N [SEED]`` (from ``tests/``) prints one JSON line: ``{"inputs",
@@ -77,7 +77,7 @@ class Fuzzer:
         from gi_pathtracer.output import write_image
 
         self.scene = self._put("scene.dae", scene_text().encode())
-        self.mesh = good_file("obj", folder)
+        self.meshes = [good_file(ext, folder) for ext in ("obj", "ply", "stl", "glb")]
         self.camera = self._put("cam.txt", CAMERA_TEXT.encode())
         self.env = os.path.join(folder, "env.exr")
         write_image(self.env, np.random.default_rng(1).uniform(0, 2, (8, 16, 3)).astype(np.float32))
@@ -195,7 +195,8 @@ class Fuzzer:
             if self.rng.random() < 0.3:
                 args.insert(0, "--physical")
         elif kind == "mesh":
-            args = FAST + ["-f", exr, self._put("in.obj", self.mutate_text(self.mesh))]
+            mesh = self.meshes[self.rng.integers(len(self.meshes))]
+            args = FAST + ["-f", exr, self._put("in" + os.path.splitext(mesh)[1], self.mutate_text(mesh))]
         elif kind == "camera":
             args = FAST + [
                 "-c",
@@ -232,6 +233,7 @@ class Fuzzer:
             flag = ["--report", "--json"][self.rng.integers(2)]
             out = self.output_name({"--report": "png", "--json": "json"}[flag])
             args = [img, "-q", "-r", "8", "6", "-s", "1", "-m", "1", flag, out, self.scene]
+            named = out
         else:  # figures: only output folders that must be refused (a valid one renders a figure set)
             run = figures_main
             out = [self.image, self.ck, "/dev/null", os.path.join(self.dir, "no", "such", "dir")][
@@ -276,8 +278,8 @@ class Fuzzer:
         for name, data in before.items():
             if after.get(name) != data:
                 p = os.path.join(self.dir, name)
-                rewritten = named is not None and os.path.exists(p) and _same(p, named) and code == 0
-                if not (rewritten and name.endswith((".png", ".exr"))):
+                rewritten = named is not None and os.path.exists(p) and _same(p, named) and code in (0, 1)
+                if not (rewritten and after.get(name, b"")[:4] == data[:4]):  # same kind: a re-run
                     self.failures.append(
                         f"{what}: {name} was {'removed' if name not in after else 'changed'}"
                     )

@@ -152,9 +152,9 @@ def main(argv: list[str] | None = None) -> int:
             **extra,
         )
         w, h = settings.region[2:] if settings.region else settings.resolution
-        from . import read_student_image
-
         import warnings
+
+        from . import read_student_image
 
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", SceneWarning)
