@@ -509,3 +509,17 @@ def test_fuzzed_command_lines_give_no_traceback_lose_no_file_and_write_no_nan():
     assert report["failures"] == [], report["failures"]
     assert report["inputs"] == CLI_FUZZ and min(report["by_kind"].values()) >= CLI_FUZZ // len(KINDS)
     assert report["accepted"] > CLI_FUZZ // 20 and report["refused"] > CLI_FUZZ // 4  # both sides exercised
+
+
+def test_a_fifo_an_obj_references_is_not_read(tmp_path):
+    """The files a mesh names (its .mtl) go through the input policy too: a FIFO there would
+    block the loader for ever (run in a subprocess, so that the failure on main is a timeout)."""
+    import subprocess
+
+    (tmp_path / "m.obj").write_text("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n")
+    os.mkfifo(tmp_path / "m.mtl")
+    code = "import gi_pathtracer as gp, sys; print(gp.load_scene(sys.argv[1]).n_triangles)"
+    r = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path / "m.obj")], capture_output=True, text=True, timeout=120
+    )
+    assert r.returncode == 0 and r.stdout.strip() == "1", r.stderr[-500:]

@@ -107,6 +107,19 @@ def _stem(name: str) -> str:
     return os.path.splitext(os.path.basename(name))[0] or "mesh"
 
 
+def _checked_resolver(source: str):
+    """trimesh's resolver of the files a mesh names (an OBJ's .mtl, textures), each checked by
+    the input policy first (a FIFO or device beside the mesh would block or never end)."""
+    from trimesh.resolvers import FilePathResolver
+
+    class Checked(FilePathResolver):
+        def get(self, name: str):
+            check_input(str(self.absolute(name)), "file the mesh references", "mesh")
+            return super().get(name)
+
+    return Checked(source)
+
+
 def _read(source: str):
     import trimesh
 
@@ -116,7 +129,7 @@ def _read(source: str):
             warnings.simplefilter("ignore")
             # process=False: trimesh's processing drops the faces of NaN vertices, which must be
             # refused instead; the vertices are merged (STL soups) once they are known finite.
-            loaded = trimesh.load(source, process=False)
+            loaded = trimesh.load(source, process=False, resolver=_checked_resolver(source))
     except ModuleNotFoundError as e:  # a loader's optional import: the install, not the file
         raise SceneError(
             f"{shown(source)}: cannot load mesh: missing dependency '{e.name}' (pip install {e.name})"
