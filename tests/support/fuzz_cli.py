@@ -161,6 +161,8 @@ class Fuzzer:
                     float(LIMITS[self.rng.integers(len(LIMITS))])
                 )
         p = os.path.join(self.dir, "in_env.exr")
+        if os.path.lexists(p):  # the last one may be garbage now: the output policy keeps those
+            os.unlink(p)
         write_image(p, px)
         if self.rng.random() < 0.3:
             self._put("in_env.exr", self.bytes_(open(p, "rb").read()))
@@ -319,7 +321,7 @@ def _same(a: str, b: str) -> bool:
         return False
 
 
-def run(n: int, seed: int = 0) -> dict:
+def run(n: int, seed: int = 0, progress: bool = False) -> dict:
     """`n` mutated inputs spread evenly over `KINDS` (in a scratch folder, removed afterwards)."""
     t0 = time.perf_counter()
     saved = os.environ.get("XDG_CACHE_HOME")
@@ -328,6 +330,8 @@ def run(n: int, seed: int = 0) -> dict:
         try:
             for i in range(n):
                 fz.one(KINDS[i % len(KINDS)])
+                if progress and (i + 1) % 500 == 0:
+                    print(f"{i + 1} inputs, {len(fz.failures)} failures", file=sys.stderr, flush=True)
         finally:
             if saved is None:
                 os.environ.pop("XDG_CACHE_HOME", None)
@@ -349,4 +353,4 @@ if __name__ == "__main__":
 
     warnings.simplefilter("ignore")
     n, seed = int(sys.argv[1]), int(sys.argv[2]) if len(sys.argv) > 2 else 0
-    print(json.dumps(run(n, seed)))
+    print(json.dumps(run(n, seed, progress=True)))
