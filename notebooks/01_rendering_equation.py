@@ -66,8 +66,8 @@ print("image mean of the sum of bounces:", total.mean(), " accumulated m = 5:", 
 
 # %%
 # The same check as a z-test on independent path samples (what tests/test_integrators.py does):
-acc = path_samples(scene, 20000, seed=1, max_ray_depth=5)
-ks = [path_samples(scene, 20000, seed=2 + k, max_ray_depth=k, accumulate_bounces=False) for k in range(6)]
+acc = path_samples(scene, 20000, seed=1, max_depth=5)
+ks = [path_samples(scene, 20000, seed=2 + k, max_depth=k, accumulate=False) for k in range(6)]
 m_acc, se_acc = mean_se(acc)
 m_sum = sum(mean_se(x)[0] for x in ks)
 se_sum = np.sqrt(sum(mean_se(x)[1] ** 2 for x in ks))

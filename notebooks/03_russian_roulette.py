@@ -37,7 +37,7 @@ ps = [0.2, 0.35, 0.5, 0.7, 0.85, 1.0]
 means, ses, variances, times = [], [], [], []
 for i, p in enumerate(ps):
     t = time.perf_counter()
-    x = path_samples(scene, 20000, seed=i, max_ray_depth=12, rr=p).mean(axis=1)
+    x = path_samples(scene, 20000, seed=i, max_depth=12, rr=p).mean(axis=1)
     times.append(time.perf_counter() - t)
     m, s = mean_se(x)
     means.append(m)
@@ -74,7 +74,7 @@ plt.show()
 # exactly two bounces (`-m 2 -o 0`): same mean, much more variance.
 
 # %%
-s = dict(max_ray_depth=2, accumulate_bounces=False, rr=0.3)
+s = dict(max_depth=2, accumulate=False, rr=0.3)
 on = path_samples(scene, 40000, seed=40, **s).mean(axis=1)
 off = path_samples(scene, 40000, seed=41, forced_first_bounce=False, **s).mean(axis=1)
 for name, x in (("forced", on), ("not forced", off)):

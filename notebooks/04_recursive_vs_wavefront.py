@@ -55,15 +55,15 @@ print(inspect.getsource(WavefrontIntegrator.at_least_one_bounce_radiance))
 # %%
 n = 300
 t = time.perf_counter()
-rec = path_samples(scene, n, seed=5, integrator="recursive", max_ray_depth=5)
+rec = path_samples(scene, n, seed=5, integrator="recursive", max_depth=5)
 t_rec = time.perf_counter() - t
 t = time.perf_counter()
-wav = path_samples(scene, n, seed=5, max_ray_depth=5)
+wav = path_samples(scene, n, seed=5, max_depth=5)
 t_wav = time.perf_counter() - t
 print("largest difference per path:", np.abs(rec - wav).max())
 big = 60000
 t = time.perf_counter()
-path_samples(scene, big, seed=6, max_ray_depth=5)
+path_samples(scene, big, seed=6, max_depth=5)
 t_big = time.perf_counter() - t
 rate_rec, rate_wav = n / t_rec, big / t_big
 print(

@@ -20,7 +20,7 @@ from scipy import stats as sps
 import gi_pathtracer as gp
 from gi_pathtracer.check import CATALOGUE, check
 from gi_pathtracer.check.compare import CLIP, Residual, code_radiance, to_code_space
-from gi_pathtracer.check.mistakes import BY_NAME, applicable, render_mistake
+from gi_pathtracer.check.mistakes import BY_NAME, applicable, integrator_of, render_mistake
 from gi_pathtracer.output import cs184_tonemap, write_image
 from gi_pathtracer.scene.model import Light, LightKind
 from gi_pathtracer.teaching import course_view
@@ -204,7 +204,7 @@ def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
 
 
 def test_cli_differs_and_names_the_mistake(tmp_path, cbox, view):
-    img = cli_student(cbox, 8, integrator=BY_NAME["direct-only"].integrator)
+    img = cli_student(cbox, 8, integrator=integrator_of(BY_NAME["direct-only"]))
     gp.save(img, str(tmp_path / "s.exr"))
     out = tmp_path / "c.json"
     r = gi_check(tmp_path / "s.exr", "-s", 16, "-m", 3, "-r", 160, 120, "--json", out, SCENE)

@@ -103,9 +103,9 @@ def test_constant_environment_lights_a_plane_like_a_furnace():
             20000,
             seed=5,
             mode=mode,
-            max_ray_depth=1,
-            ns_area_light=2,
-            direct_hemisphere_sample=H,
+            max_depth=1,
+            light_samples=2,
+            hemisphere=H,
         )
         assert_z(z_vs_value(L, albedo * E), f"constant sky {mode} H={H}")
 
@@ -115,9 +115,9 @@ def test_physical_hemisphere_and_importance_agree_under_a_sky():
     env = EnvironmentMap(sky())
     scene = with_environment(scene, env)
     below = tuple(a.ravel() for a in np.mgrid[0:480, 0:260])  # the lamp's pixels would dominate
-    kw = dict(mode="physical", max_ray_depth=2, ns_area_light=2, pixels=below)
+    kw = dict(mode="physical", max_depth=2, light_samples=2, pixels=below)
     imp = path_samples(scene, 80000, seed=7, **kw)
-    hem = path_samples(scene, 320000, seed=8, direct_hemisphere_sample=True, **kw)
+    hem = path_samples(scene, 320000, seed=8, hemisphere=True, **kw)
     assert_z(z_scores(hem, imp), "sky + area light, hemisphere vs importance", max_bias=0.06)
 
 

@@ -27,9 +27,9 @@ def test_hemisphere_and_importance_agree_in_physical_mode(cbox, m):
     lamp rarely: this scene-level check detects about 5 %; the 2 % proofs of -H are the
     self-test's lit floors and the Mitsuba comparison."""
     below = tuple(a.ravel() for a in np.mgrid[0:480, 0:260])
-    kw = dict(mode="physical", max_ray_depth=m, ns_area_light=2, pixels=below)
+    kw = dict(mode="physical", max_depth=m, light_samples=2, pixels=below)
     imp = path_samples(cbox, 4 * N_WAVEFRONT, seed=50, **kw)
-    hem = path_samples(cbox, 16 * N_WAVEFRONT, seed=51, direct_hemisphere_sample=True, **kw)
+    hem = path_samples(cbox, 16 * N_WAVEFRONT, seed=51, hemisphere=True, **kw)
     assert_z(z_scores(hem, imp), f"hemisphere vs importance, physical, m={m}", max_bias=0.06)
 
 

@@ -17,10 +17,8 @@ def test_cs184_area_light_quirk_brightens_the_image(cbox):
     """Spec 4.1: CS184's area-light pdf is too small by `dist`, so its direct light is brighter
     than the physical one by a clear margin (the README's quirk table quotes the ratio)."""
     floor = np.mgrid[150:330, 0:60].reshape(2, -1)  # the floor in front of the spheres (rows from the bottom)
-    cs = path_samples(cbox, N_WAVEFRONT, seed=52, max_ray_depth=1, pixels=(floor[0], floor[1]))
-    ph = path_samples(
-        cbox, N_WAVEFRONT, seed=53, max_ray_depth=1, mode="physical", pixels=(floor[0], floor[1])
-    )
+    cs = path_samples(cbox, N_WAVEFRONT, seed=52, max_depth=1, pixels=(floor[0], floor[1]))
+    ph = path_samples(cbox, N_WAVEFRONT, seed=53, max_depth=1, mode="physical", pixels=(floor[0], floor[1]))
     assert np.all(z_scores(cs, ph).z > 8)
     assert np.all(mean_se(cs)[0] > 1.3 * mean_se(ph)[0])
 

@@ -68,16 +68,12 @@ def test_teeth_area_light_pdf_quirk_in_physical_mode(monkeypatch):
 
 
 def test_teeth_russian_roulette_without_dividing(monkeypatch):
-    from gi_pathtracer.integrators import common, wavefront
+    from gi_pathtracer.integrators.roulette import RussianRoulette
 
-    real = common.continuation_probability
+    def no_division(self, p_continue):  # survivors not boosted: as if p were 1
+        return np.ones_like(p_continue)
 
-    def no_division(rule, f, weight, throughput):  # survivors not boosted: as if p were 1
-        p = real(rule, f, weight, throughput)
-        weight *= p[:, None]
-        return p
-
-    monkeypatch.setattr(wavefront, "continuation_probability", no_division)
+    monkeypatch.setattr(RussianRoulette, "roulette_weight", no_division)
     assert failing("furnace_rr_rules")
 
 

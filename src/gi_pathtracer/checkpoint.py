@@ -138,7 +138,7 @@ _KIND_NAMES = {"f": "floating point", "iu": "integer", "b": "bool"}
 
 
 #: Settings that checkpoints written before they existed do not record, with the value those had.
-RECORDED_LATER = {"sampler": "independent"}
+RECORDED_LATER = {"sampler": "independent", "forced_first_bounce": True}
 
 
 def mismatches(a: dict, b: dict, ignore: tuple[str, ...] = ()) -> list[str]:

@@ -24,7 +24,17 @@ spot light (2.4)             emits nothing                           ``I cos^e /
 shading side (1.5)           normals never flipped: back faces       frame flipped toward wo (two-sided
                              shade as if lit from the front side     diffuse surfaces)
 -H sample count (4.4)        lights x l (0 lights: no direct light)  max(1, lights) x l
+environment map (4.2, 5.5)   seen by camera rays only; surfaces      also seen after delta bounces and by
+                             reach it through light sampling         -H samples (escaping rays)
+glass Fresnel (2.3)          Schlick at ``|cos wo|``, either side    exact dielectric Fresnel
+refraction radiance (2.3)    scaled by ``1 / eta^2``                 ``eta^2`` (radiance invariance)
+microfacet Lambda (2.3)      ``e^(-a^2) / (a pi)``                   ``e^(-a^2) / (a sqrt(pi))`` (Beckmann)
+microfacet Fresnel (2.3)     conductor approximation at wi vs the    exact conductor Fresnel at wi . h
+                             macro normal
 ===========================  ======================================  =====================================
+
+The four BSDF rows are one switch, `Mode.exact_bsdfs`, passed to the BSDFs as their ``exact``
+argument (`gi_pathtracer.bsdfs.dielectric`, `gi_pathtracer.bsdfs.microfacet`).
 """
 
 from __future__ import annotations
@@ -84,11 +94,25 @@ class Mode:
         """Quirk (spec 1.5): CS184 never flips a normal toward the incoming ray."""
         return self.physical
 
-    def hemisphere_sample_count(self, n_lights: int, ns_area_light: int) -> int:
+    @property
+    def environment_camera_only(self) -> bool:
+        """Quirk (spec 4.2, 5.5): CS184 shows an environment map to camera rays only; bounce
+        rays that escape pick up nothing. Physical mode sees it from every escaping ray."""
+        return not self.physical
+
+    def hemisphere_sample_count(self, n_lights: int, light_samples: int) -> int:
         """Spec 4.4: CS184 draws lights x l uniform-hemisphere samples."""
         if self.physical:
-            return max(1, n_lights) * ns_area_light
-        return n_lights * ns_area_light
+            return max(1, n_lights) * light_samples
+        return n_lights * light_samples
+
+    # -- BSDFs -------------------------------------------------------------------------------
+    @property
+    def exact_bsdfs(self) -> bool:
+        """Quirks (spec 2.3): CS184's glass and microfacet formulas approximate (Schlick's Fresnel,
+        ``1 / eta^2`` radiance scaling, Smith's Lambda with ``pi``, conductor Fresnel at the macro
+        normal); physical mode evaluates them exactly. The BSDFs' ``exact`` argument."""
+        return self.physical
 
     # -- scene -------------------------------------------------------------------------------
     def prepare_scene(self, scene: Scene) -> Scene:

@@ -33,7 +33,7 @@ def path_samples(
 
     Each path picks a pixel of `pixels` (default: the whole CS184 frame of `resolution`) and a
     uniform point inside it, so the mean estimates the region's mean radiance; `settings` are
-    `integrators.Context` fields (``max_ray_depth``, ``ns_area_light``, ``rr``, ``mis``, ...).
+    `integrators.Context` fields (``max_depth``, ``light_samples``, ``rr``, ``mis``, ...).
     """
     w, h = resolution
     ctx = make_context(scene, get_mode(mode), seed=seed, **settings)

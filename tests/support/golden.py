@@ -16,7 +16,11 @@ depth averaged over the samples that hit, a coverage channel, albedo for every B
 file holds the new ones, the AVX-512 file only that configuration's image and counts. The
 ``sobol_*`` configurations came with the Sobol' sampler and are in the AVX2 file only (a family
 whose file lacks a configuration compares it to another family's at 1e-5); every other
-configuration pins the independent sampler, whose bits did not change.
+configuration pins the independent sampler, whose bits did not change. The three ``recursive``
+configurations were regenerated in the AVX2 file when the recursion began to call the wavefront's
+shared estimator terms (batched arithmetic: the last bits moved, by at most 1.1e-5 relative; every
+wavefront image stayed bit-identical), and dropped from the AVX-512 file, which now compares them
+to the AVX2 file's at 1e-5.
 Regenerate a file only for a deliberate change of the images, on a machine of its family::
 
     python -m support.golden --write   (from tests/)

@@ -1,8 +1,10 @@
 """A catalogue of common mistakes in CS184's Parts 3-5, each a small variant of the estimator.
 
-Every entry is a subclass of `WavefrontIntegrator` that overrides one term of the estimator
-(a sample weight, a ray's bounds, one step of `at_least_one_bounce_radiance`) the way a
-student's slip changes it; the reference integrators know nothing of them. Each changes the
+Every entry is a subclass of `EstimatorTerms` that overrides one term of the estimator (a
+sample weight, a ray's bounds, the light found on arrival, whether a path goes on) the way a
+student's slip changes it; the reference integrators know nothing of them. Either walk renders
+it (`integrators.on_walk`): the wavefront for speed, the recursion for the gallery and as a
+check that the two agree. Each changes the
 *expected* image (a slip that only changes noise, such as another roulette constant, is not a
 mistake). `gi-check` renders the variants that apply to the student's settings and ranks them
 against a differing image; the tests render them as "student" images.
@@ -18,8 +20,8 @@ import numpy as np
 
 from ..accel import Hits
 from ..driver.settings import RenderSettings
+from ..integrators import EstimatorTerms, on_walk
 from ..integrators.common import Context, ShadingPoint
-from ..integrators.wavefront import PathState, WavefrontIntegrator
 from ..sampling import UNIFORM_HEMISPHERE_PDF
 
 #: The continuation probability the roulette mistake is rendered with (the handout suggests 0.6-0.7).
@@ -27,7 +29,7 @@ STUDENT_RR = 0.65
 
 
 # -- Part 3: direct lighting --------------------------------------------------------------------
-class NoCosineDirect(WavefrontIntegrator):
+class NoCosineDirect(EstimatorTerms):
     def light_sample_weight(self, cos_theta, pdf, n):
         return np.ones_like(cos_theta) / (n * pdf)
 
@@ -35,27 +37,27 @@ class NoCosineDirect(WavefrontIntegrator):
         return np.ones_like(cos_theta) / (n * UNIFORM_HEMISPHERE_PDF)
 
 
-class NoLightPdf(WavefrontIntegrator):
+class NoLightPdf(EstimatorTerms):
     def light_sample_weight(self, cos_theta, pdf, n):
         return cos_theta / n
 
 
-class LightSamplesNotAveraged(WavefrontIntegrator):
+class LightSamplesNotAveraged(EstimatorTerms):
     def light_sample_weight(self, cos_theta, pdf, n):
         return cos_theta / pdf
 
 
-class DividedByLightCount(WavefrontIntegrator):
+class DividedByLightCount(EstimatorTerms):
     def light_sample_weight(self, cos_theta, pdf, n):
         return cos_theta / (n * pdf * len(self.ctx.lights))
 
 
-class HemispherePdfWrong(WavefrontIntegrator):
+class HemispherePdfWrong(EstimatorTerms):
     def hemisphere_sample_weight(self, cos_theta, n):
         return cos_theta / (n / np.pi)  # the cosine-weighted normaliser 1/pi, not 1/(2 pi)
 
 
-class ShadowRayNoOffset(WavefrontIntegrator):
+class ShadowRayNoOffset(EstimatorTerms):
     def shadow_ray(self, p, ng, wi, dist):
         o, d, t_max = super().shadow_ray(p, ng, wi, dist)
         finite = np.isfinite(dist)
@@ -63,30 +65,29 @@ class ShadowRayNoOffset(WavefrontIntegrator):
         return p.astype(np.float32), d, t_max
 
 
-class ShadowRayNotShortened(WavefrontIntegrator):
+class ShadowRayNotShortened(EstimatorTerms):
     def shadow_ray(self, p, ng, wi, dist):
         o, d, t_max = super().shadow_ray(p, ng, wi, dist)
         return o, d, np.where(np.isfinite(dist), np.float32(1), t_max).astype(np.float32)  # max_t = dist
 
 
-class NoZeroBounce(WavefrontIntegrator):
-    def est_radiance_global_illumination(self, state: PathState, L: np.ndarray) -> None:
-        while state.depth > 0 and len(state):  # zero_bounce_radiance left out
-            state = self.at_least_one_bounce_radiance(state, L)
+class NoZeroBounce(EstimatorTerms):
+    def emitted_toward_camera(self, isect, d):  # zero_bounce_radiance left out
+        return np.zeros((len(isect), 3), np.float32)
 
 
 # -- Part 4: global illumination ----------------------------------------------------------------
-class BsdfUniformPdf(WavefrontIntegrator):
+class BsdfUniformPdf(EstimatorTerms):
     def bsdf_sample_weight(self, cos_theta, pdf):
         return cos_theta / np.float32(UNIFORM_HEMISPHERE_PDF)
 
 
-class NoBsdfPdf(WavefrontIntegrator):
+class NoBsdfPdf(EstimatorTerms):
     def bsdf_sample_weight(self, cos_theta, pdf):
         return cos_theta
 
 
-class RouletteNotDivided(WavefrontIntegrator):
+class RouletteNotDivided(EstimatorTerms):
     def __init__(self, ctx: Context) -> None:
         super().__init__(dataclasses.replace(ctx, rr=STUDENT_RR))
 
@@ -94,41 +95,42 @@ class RouletteNotDivided(WavefrontIntegrator):
         return np.ones_like(p_continue)
 
 
-class EmissionEveryBounce(WavefrontIntegrator):
-    def at_least_one_bounce_radiance(self, state: PathState, L: np.ndarray) -> PathState:
-        if state.depth < self.max_ray_depth:  # a bounce ray's hit: its emission added again
-            _add(L, state.index, state.throughput * self.zero_bounce_radiance(state.isect, state.d))
-        return super().at_least_one_bounce_radiance(state, L)
+class EmissionEveryBounce(EstimatorTerms):
+    def emission_on_arrival(self, hit, wi, is_delta, p_prev, bsdf_pdf):
+        # every bounce ray's hit adds its emission again (on top of what a delta bounce adds)
+        rows, Le = super().emission_on_arrival(hit, wi, is_delta, p_prev, bsdf_pdf)
+        out = np.zeros((len(hit), 3), np.float32)
+        out[rows] = Le
+        h = np.nonzero(hit.hit)[0]
+        out[h] += self.zero_bounce_radiance(hit.take(h), wi[h])
+        return np.arange(len(hit)), out
 
 
-class DirectOnly(WavefrontIntegrator):
-    def at_least_one_bounce_radiance(self, state: PathState, L: np.ndarray) -> PathState:
-        following = super().at_least_one_bounce_radiance(state, L)
-        return following.take(np.zeros(0, np.int64))  # no recursion: one_bounce_radiance only
+class DirectOnly(EstimatorTerms):
+    def continues(self, sp, is_delta):  # no recursion: one_bounce_radiance only
+        return np.zeros(len(sp), bool)
 
 
-class OneBounceShort(WavefrontIntegrator):
+class OneBounceShort(EstimatorTerms):
     def __init__(self, ctx: Context) -> None:
-        super().__init__(ctx)
-        self.max_ray_depth = ctx.max_ray_depth - 1  # stops at depth 1 instead of 0
+        super().__init__(dataclasses.replace(ctx, max_depth=ctx.max_depth - 1))  # stops a bounce early
 
 
-class OneBounceExtra(WavefrontIntegrator):
+class OneBounceExtra(EstimatorTerms):
     def __init__(self, ctx: Context) -> None:
-        super().__init__(ctx)
-        self.max_ray_depth = ctx.max_ray_depth + 1
+        super().__init__(dataclasses.replace(ctx, max_depth=ctx.max_depth + 1))
 
 
-class BounceMaxTStale(WavefrontIntegrator):
+class BounceMaxTStale(EstimatorTerms):
     def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
         # the ray object reused: max_t still the length of the segment that arrived here
         return self.ctx.accel.intersect(origin, wi, 0.0, sp.isect.t[keep])
 
 
 # -- Part 5 and -o 0 -------------------------------------------------------------------------------
-class OnlyBounceAccumulates(WavefrontIntegrator):
+class OnlyBounceAccumulates(EstimatorTerms):
     def __init__(self, ctx: Context) -> None:
-        super().__init__(dataclasses.replace(ctx, accumulate_bounces=True))
+        super().__init__(dataclasses.replace(ctx, accumulate=True))
 
 
 def _divided_by_spp(result) -> np.ndarray:
@@ -139,11 +141,6 @@ def _divided_by_spp(result) -> np.ndarray:
     return result.region_image * (counts / np.float32(result.settings.spp))[..., None]
 
 
-def _add(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:
-    for c in range(3):
-        L[c, idx] += x[:, c]
-
-
 @dataclass(frozen=True)
 class Mistake:
     """One catalogued mistake: its name, what a student would recognise, its estimator, and
@@ -152,7 +149,7 @@ class Mistake:
     name: str
     part: int  # the assignment part (3: direct lighting, 4: global illumination, 5: adaptive sampling)
     description: str
-    integrator: type | None  # the variant estimator (None: the slip is in the pixel loop)
+    terms: type | None  # the variant estimator's terms (None: the slip is in the pixel loop)
     applies: Callable[[RenderSettings, int], bool] = lambda s, n_lights: True
     #: a slip in the pixel loop (raytrace_pixel): the pixel values from the correct render's
     #: result (its image and per-pixel sample counts)
@@ -299,17 +296,26 @@ CATALOGUE: tuple[Mistake, ...] = (
 BY_NAME = {m.name: m for m in CATALOGUE}
 
 
-def render_mistake(scene, mistake: Mistake, **settings) -> np.ndarray:
+def integrator_of(mistake: Mistake, walk: str = "wavefront") -> type:
+    """The integrator class that renders `mistake` walking paths as `walk` names."""
+    if mistake.terms is None:
+        raise ValueError(f"{mistake.name} is a slip in the pixel loop: it has no estimator of its own")
+    return on_walk(mistake.terms, walk)
+
+
+def render_mistake(scene, mistake: Mistake, walk: str = "wavefront", **settings) -> np.ndarray:
     """The image (region only with ``region``) a student making `mistake` would get:
-    `gi_pathtracer.render` with the variant estimator, or the correct render passed through the
-    mistake's pixel rule. `settings` are `RenderSettings` fields; the sampler defaults to the
-    independent one, as the course renderer's."""
+    `gi_pathtracer.render` with the variant estimator walked as `walk` names ("wavefront" or
+    "recursive"), or the correct render passed through the mistake's pixel rule. `settings` are
+    `RenderSettings` fields; the sampler defaults to the independent one, as the course
+    renderer's."""
     from ..renderer import render
 
-    settings = {"sampler": "independent", **settings}
+    settings = {"sampler": "independent", "integrator": walk, **settings}
     if mistake.pixel_value is not None:
         return mistake.pixel_value(render(scene, **settings))
-    return render(scene, integrator=mistake.integrator, **settings).region_image
+    settings["integrator"] = integrator_of(mistake, settings["integrator"])
+    return render(scene, **settings).region_image
 
 
 def applicable(settings: RenderSettings, n_lights: int) -> list[Mistake]:

@@ -31,7 +31,7 @@ from ..output import atomic_path
 from ..renderer import render
 from ..scene.model import Scene
 from .compare import CLIP, block_labels, block_size
-from .mistakes import applicable
+from .mistakes import applicable, integrator_of
 
 CACHE_VERSION = 4
 #: The seed of the references (any seed would do; a student's own seed is never ours).
@@ -153,7 +153,7 @@ def add_catalogue(ref: Reference, scene: Scene, s: RenderSettings, progress=None
             full = RenderResult(ref.image, ref.counts, dataclasses.replace(s, region=None))
             v, base = m.pixel_value(full), ref.image
         else:
-            ms = _settings_for(cat, integrator=m.integrator)
+            ms = _settings_for(cat, integrator=integrator_of(m))
             if m.name == "light-samples-not-averaged":
                 ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
             v, base = render(scene, ms).region_image, correct

@@ -11,8 +11,10 @@ import numpy as np
 from ..camera import Camera
 from ..checkpoint import RECORDED_LATER
 from ..film import AOV_CHANNELS
+from ..flags import estimator_fields, flag_of, recorded_keys
 from ..integrators import INTEGRATORS
-from ..integrators.common import check_rr, check_sampler
+from ..integrators.common import check_sampler
+from ..integrators.roulette import check_rr
 from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
 from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE
@@ -21,54 +23,11 @@ from ..sobol import MAX_INDEX
 CAMERAS = ("cs184", "file", "fit")
 MAX_SPP = PIXEL_STRIDE  # a path id keeps the sample index below PIXEL_STRIDE
 
-# Settings that must match for a checkpoint to be resumed (spp, threads, batch may change).
-RESUME_KEYS = (
-    "resolution",
-    "max_depth",
-    "light_samples",
-    "accumulate",
-    "hemisphere",
-    "mode",
-    "rr",
-    "mis",
-    "seed",
-    "sampler",
-    "integrator",
-    "lens_radius",
-    "focal_distance",
-    "region",
-    "adaptive",
-    "aovs",
-    "envmap",
-    "envmap_digest",
-    "camera",
-    "camera_settings",
-    "camera_settings_digest",
-)
-#: The gi-render flag of each recorded setting (for messages about checkpoints).
-FLAGS = {
-    "resolution": "-r",
-    "max_depth": "-m",
-    "light_samples": "-l",
-    "accumulate": "-o",
-    "hemisphere": "-H",
-    "mode": "--mode",
-    "rr": "--rr",
-    "mis": "--mis",
-    "seed": "--seed",
-    "sampler": "--sampler",
-    "integrator": "--integrator",
-    "lens_radius": "-b",
-    "focal_distance": "-d",
-    "region": "-p",
-    "adaptive": "-a",
-    "aovs": "--aov",
-    "envmap": "-e",
-    "envmap_digest": "-e (file content)",
-    "camera": "--camera",
-    "camera_settings": "-c",
-    "camera_settings_digest": "-c (file content)",
-}
+# Settings that must match for a checkpoint to be resumed (spp, threads, batch may change), the
+# flag of each (for messages) and the settings the integrators take: all read from one table.
+RESUME_KEYS = recorded_keys()
+FLAGS = {k: flag_of(k) for k in RESUME_KEYS}
+ESTIMATOR_FIELDS = estimator_fields()
 
 
 @dataclass
@@ -98,6 +57,9 @@ class RenderSettings:
         course's rule. Any choice leaves the expectation unchanged.
     mis : bool, default False
         Multiple importance sampling of lights and BSDFs (physical mode, light sampling only).
+    forced_first_bounce : bool, default True
+        CS184 always traces the bounce of the camera ray's hit when ``max_depth > 1`` (spec 5.5);
+        False (``--roulette-first-bounce``) plays Russian roulette there too. Either is unbiased.
     resolution : (int, int), default (800, 600)
         ``-r W H`` in pixels.
     seed : int, default 0
@@ -147,6 +109,7 @@ class RenderSettings:
     mode: str = "cs184"  # or "physical"
     rr: float | str = 0.7  # continuation probability, "auto" or "cs184"
     mis: bool = False  # multiple importance sampling (physical mode, light sampling)
+    forced_first_bounce: bool = True  # CS184 traces the camera hit's bounce without roulette
     resolution: tuple[int, int] = (800, 600)  # -r W H
     seed: int = 0
     sampler: str = "sobol"  # or "independent" (--sampler)
@@ -190,6 +153,8 @@ class RenderSettings:
                 "--mis needs --physical and light sampling (not -H): in cs184 mode the lamp that rays "
                 "hit is not the light that is sampled"
             )
+        if not isinstance(self.forced_first_bounce, (bool, np.bool_)):
+            raise ValueError(f"forced_first_bounce must be True or False, got {self.forced_first_bounce!r}")
         integrator_class(self.integrator)
         self._validate_camera(w, h)
         b, tol = self.adaptive
@@ -250,6 +215,10 @@ class RenderSettings:
         """CS184's adaptive stopping runs (a tolerance > 0 and a batch no larger than spp)."""
         b, tol = self.adaptive
         return tol > 0 and b <= self.spp
+
+    def estimator_settings(self) -> dict:
+        """The settings the integrators' `Context` takes, by their one name."""
+        return {k: getattr(self, k) for k in ESTIMATOR_FIELDS}
 
     def resume_key(self) -> dict:
         """The settings a checkpoint records (JSON-friendly): every one that changes the

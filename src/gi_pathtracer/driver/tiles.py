@@ -22,7 +22,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..film import AOV_CHANNELS, Film
-from ..integrators import Context, WavefrontIntegrator, make_context
+from ..integrators import Context, make_context
 from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
 from ..sampling import Purpose, illum, path_ids, stream_key
@@ -56,11 +56,11 @@ def auto_batch(ctx: Context) -> int:
     971k with 262k-path batches; at ``-l 16`` batches past ~64k paths gain nothing but memory.
     """
     lights = ctx.lights
-    if ctx.direct_hemisphere_sample:
-        per_vertex = ctx.mode.hemisphere_sample_count(len(lights), ctx.ns_area_light)
+    if ctx.hemisphere:
+        per_vertex = ctx.mode.hemisphere_sample_count(len(lights), ctx.light_samples)
     else:
         per_vertex = sum(
-            lights.n_samples(i, ctx.ns_area_light) for i in range(len(lights)) if lights.emits(i)
+            lights.n_samples(i, ctx.light_samples) for i in range(len(lights)) if lights.emits(i)
         )
     paths = RAYS_PER_BATCH // (1 + per_vertex)
     return int(min(1 << 18, max(1 << 14, 1 << (paths.bit_length() - 1))))  # a power of two
@@ -165,14 +165,9 @@ class TileRenderer:
             get_mode(s.mode),
             seed=s.seed,
             sampler=s.sampler,
-            max_ray_depth=s.max_depth,
-            ns_area_light=s.light_samples,
-            direct_hemisphere_sample=s.hemisphere,
-            accumulate_bounces=s.accumulate,
-            rr=s.rr,
-            mis=s.mis,
             znear=self.camera.znear,
             zfar=self.camera.zfar,
+            **s.estimator_settings(),
         )
         self.integrator = integrator_class(s.integrator)(self.ctx)
         self.pass_size, self.tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
@@ -214,8 +209,8 @@ class TileRenderer:
             jitter = ctx.sampler.uniform(pid, stream_key(0, Purpose.PIXEL), 2)
         lens_u = ctx.sampler.uniform(pid, stream_key(0, Purpose.LENS), 2) if camera.lens_radius > 0 else None
         o, d = camera.generate_rays(px, py, jitter, lens_u)
-        first = {} if self.aov_names and isinstance(self.integrator, WavefrontIntegrator) else None
-        L = self.integrator.Li(o, d, pid) if first is None else self.integrator.Li(o, d, pid, first_hit=first)
+        first = {} if self.aov_names else None
+        L = self.integrator.Li(o, d, pid, first_hit=first)
         bad = ~np.all(np.isfinite(L) & (L >= 0), axis=1)
         if np.any(bad):  # a guard of last resort: never let one sample poison a pixel's sum
             L[bad] = 0

@@ -1,4 +1,4 @@
-"""What both integrators share: the render context, shading frames and Russian roulette.
+"""What both integrators share: the render context, shading points and frames, the MIS weight.
 
 The recursive and the wavefront integrator call the same BSDF, light, sampling and intersection
 code; they differ only in how they walk the paths (one at a time, or all at once).
@@ -14,30 +14,44 @@ from .. import bsdfs
 from ..accel import Accel, Hits
 from ..lights import LightSet
 from ..modes import Mode
-from ..sampling import Frame, Sampler, illum
+from ..sampling import Frame, Sampler
 from ..scene.model import Scene
 from ..sobol import SobolSampler
 from ..vec import dot, scale, take
+from .roulette import roulette_rule
 
 
 @dataclass
 class Context:
-    """Everything an integrator needs, built once per render (`make_context`)."""
+    """Everything an integrator needs, built once per render (`make_context`).
+
+    The estimator's settings carry their `RenderSettings` names (``max_depth`` is ``-m``,
+    ``light_samples`` is ``-l``, ...; `driver.settings.ESTIMATOR_FIELDS` lists them)."""
 
     scene: Scene  # as the mode renders it
     accel: Accel
     lights: LightSet
     mode: Mode
     sampler: Sampler  # or a sobol.SobolSampler: the same interface
-    max_ray_depth: int = 1  # -m
-    ns_area_light: int = 1  # -l
-    direct_hemisphere_sample: bool = False  # -H
-    accumulate_bounces: bool = True  # -o
-    rr: float | str = 0.7  # continuation probability, "auto" or "cs184"
-    mis: bool = False  # multiple importance sampling of light and BSDF samples (physical mode)
+    max_depth: int = 1  # -m: bounces
+    light_samples: int = 1  # -l (CS184's ns_area_light)
+    hemisphere: bool = False  # -H (CS184's direct_hemisphere_sample)
+    accumulate: bool = True  # -o
+    rr: float | str = 0.7  # --rr: continuation probability, "auto" or "cs184"
+    mis: bool = False  # --mis: multiple importance sampling of light and BSDF samples (physical mode)
     forced_first_bounce: bool = True  # CS184 always traces the camera hit's bounce when m > 1
     znear: float = 0.0
     zfar: float = np.inf
+
+    def __post_init__(self) -> None:
+        self.continuation = roulette_rule(self.rr)  # resolved once, not at every vertex
+
+    def keeps(self, bounces: int) -> bool:
+        """Whether light that has made `bounces` bounces counts toward the image (``-o``): all of
+        it when accumulating (``-o 1``), else only light of exactly ``max_depth`` bounces
+        (``-o 0``). The one rule for what ``-o`` keeps: zero-bounce emission is ``keeps(0)``,
+        the direct light sampled at a path's vertex ``b`` is ``keeps(b + 1)``."""
+        return self.accumulate or bounces == self.max_depth
 
 
 #: The ``--sampler`` choices: both draw numbers by (path id, stream key), through one interface.
@@ -131,67 +145,9 @@ def zero_bounce_radiance(ctx: Context, hits: Hits, d: np.ndarray) -> np.ndarray:
     return bsdfs.Le(ctx.scene.materials, hits.material, hits.ng, -d)
 
 
-def continuation_probability(
-    rule: float | str, f: np.ndarray, weight: np.ndarray, throughput: np.ndarray
-) -> np.ndarray:
-    """Russian-roulette continuation probability of each path (any rule is unbiased, since the
-    surviving paths are divided by it).
-
-    * a number p: constant p (the handout suggests 0.6-0.7; default 0.7);
-    * ``"cs184"``: the course reference's ``clamp(10 illum(f), 0, 1)`` (spec 5.5);
-    * ``"auto"``: throughput based, ``min(1, max channel of throughput x f cos / pdf)``: paths
-      that carry little keep going rarely, but their survivors are not boosted above ~1.
-    """
-    n = f.shape[0]
-    if rule == "cs184":
-        return np.clip(10 * illum(f), 0, 1).astype(np.float32)
-    if rule == "auto":
-        return np.minimum(1, np.max(throughput * weight, axis=1)).astype(np.float32)
-    return np.full(n, float(rule), np.float32)
-
-
 def power_heuristic(n_f: int, pdf_f: np.ndarray, n_g: int, pdf_g: np.ndarray) -> np.ndarray:
     """Veach's power heuristic (beta = 2) weight of strategy f against g, with sample counts."""
     a = (n_f * pdf_f.astype(np.float64)) ** 2
     b = (n_g * pdf_g.astype(np.float64)) ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(a + b > 0, a / (a + b), 0).astype(np.float32)
-
-
-def check_rr(rule: float | str) -> float | str:
-    """Validate an RR rule (see `continuation_probability`)."""
-    if rule in ("auto", "cs184"):
-        return rule
-    try:
-        p = float(rule)
-    except (TypeError, ValueError):
-        raise ValueError(f"--rr must be a probability in (0, 1], 'auto' or 'cs184', got {rule!r}") from None
-    if not 0 < p <= 1:
-        raise ValueError(f"--rr must be a probability in (0, 1], 'auto' or 'cs184', got {rule!r}")
-    return p
-
-
-def shadow_ray(ctx: Context, p: np.ndarray, ng: np.ndarray, wi: np.ndarray, dist: np.ndarray):
-    """Shadow rays from surface points toward light samples at distance `dist` along `wi`.
-
-    The origin is pushed off the surface (`Accel.spawn`). Toward a finite light sample x the ray
-    is ``o + t (x - o)``, unnormalised, so x is at t = 1 and the ray stops `epsilon` short of it
-    at ``t_max = 1 - epsilon / dist``; toward lights at infinity it is unbounded along wi.
-    """
-    o = ctx.accel.spawn(p, ng, wi)
-    finite = np.isfinite(dist)
-    eps = ctx.accel.epsilon
-    if np.all(finite):  # every sample is a point (area, point, mesh lights): no masks
-        t_max = (1 - eps / dist).astype(np.float32, copy=False)
-        return (
-            o,
-            (p + scale(wi, dist.astype(np.float32, copy=False)) - o).astype(np.float32, copy=False),
-            t_max,
-        )
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_max = np.where(finite, 1 - eps / dist, np.inf).astype(np.float32)
-    if not np.any(finite):
-        return o, wi, t_max
-    d = p + scale(wi, np.where(finite, dist, 0).astype(np.float32)) - o
-    d[~finite] = wi[~finite]
-    return o, d.astype(np.float32, copy=False), t_max

@@ -60,9 +60,9 @@ class LightSet:
     def __len__(self) -> int:
         return len(self.lights)
 
-    def n_samples(self, i: int, ns_area_light: int) -> int:
-        """Samples per shading point: 1 for delta lights, `ns_area_light` (``-l``) otherwise."""
-        return 1 if self.emitters[i].is_delta else ns_area_light
+    def n_samples(self, i: int, light_samples: int) -> int:
+        """Samples per shading point: 1 for delta lights, `light_samples` (``-l``) otherwise."""
+        return 1 if self.emitters[i].is_delta else light_samples
 
     def dims(self, i: int) -> int:
         """Uniform numbers a sample of light `i` uses (emissive meshes pick a primitive too)."""
@@ -108,7 +108,7 @@ class LightSet:
         modes (spec 4.2); the ambient sky only in physical mode."""
         out = self.escaped(d)
         env = self.environment()
-        if env is not None and not self.mode.physical:
+        if env is not None and self.mode.environment_camera_only:
             out += env.radiance(d)
         return out
 

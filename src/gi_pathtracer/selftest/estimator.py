@@ -45,8 +45,8 @@ def furnace(n: int, seed: int, mode: str, m: int, integrator: str = "wavefront",
         seed,
         mode=mode,
         integrator=integrator,
-        max_ray_depth=m,
-        ns_area_light=2,
+        max_depth=m,
+        light_samples=2,
         **settings,
     )
 
@@ -76,7 +76,7 @@ def furnace_depths():
     out = []
     for i, (mode, hemi, mis) in enumerate(cases):
         for m in (1, 2, 5):
-            L = furnace(N, 10 * i + m, mode, m, direct_hemisphere_sample=hemi, mis=mis)
+            L = furnace(N, 10 * i + m, mode, m, hemisphere=hemi, mis=mis)
             what = "-H" if hemi else ("MIS" if mis else "light sampling")
             out.append(stats.against_value(f"furnace {mode} {what} m={m}", L, furnace_value(m)))
     return out
@@ -87,9 +87,7 @@ def furnace_only_bounce_m():
     out = []
     for mode, hemi in (("cs184", True), ("physical", False)):
         for m in (1, 3):
-            L = furnace(
-                N, 40 + m, mode, m, direct_hemisphere_sample=hemi, mis=not hemi, accumulate_bounces=False
-            )
+            L = furnace(N, 40 + m, mode, m, hemisphere=hemi, mis=not hemi, accumulate=False)
             out.append(stats.against_value(f"furnace -o 0 {mode} m={m}", L, furnace_value(m, False)))
     return out
 
@@ -104,14 +102,14 @@ def furnace_rr_rules():
     for mode, hemi in (("cs184", True), ("physical", False)):
         for m in (5, 10):
             for j, rr in enumerate((0.3, 0.7, "auto", "cs184")):
-                L = furnace(N, 100 + 10 * m + j, mode, m, direct_hemisphere_sample=hemi, mis=not hemi, rr=rr)
+                L = furnace(N, 100 + 10 * m + j, mode, m, hemisphere=hemi, mis=not hemi, rr=rr)
                 out.append(stats.against_value(f"furnace RR {rr} {mode} m={m}", L, furnace_value(m)))
             L = furnace(
                 N,
                 190 + m,
                 mode,
                 m,
-                direct_hemisphere_sample=hemi,
+                hemisphere=hemi,
                 mis=not hemi,
                 rr=0.5,
                 forced_first_bounce=False,
@@ -197,7 +195,7 @@ def recursive_alone():
     n = 1200
     out = []
     for mode, hemi in (("cs184", True), ("physical", False)):
-        L = furnace(n, 300, mode, 2, integrator="recursive", direct_hemisphere_sample=hemi)
+        L = furnace(n, 300, mode, 2, integrator="recursive", hemisphere=hemi)
         out.append(stats.against_value(f"recursive furnace {mode} m=2", L, furnace_value(2)))
     Le, albedo, h = 10.0, 0.5, 1.5
     lamp = ceiling_lamp(Le, h)
@@ -211,8 +209,8 @@ def recursive_alone():
         301,
         mode="physical",
         integrator="recursive",
-        max_ray_depth=1,
-        ns_area_light=4,
+        max_depth=1,
+        light_samples=4,
     )
     out.append(stats.against_value("recursive lit plane, physical", L, albedo * Le * F))
     scene = plane_scene(DARK, albedo, [(horizontal_quad((0, 1.2, 0), 0.3, 0.4), 1)], [glow(3.0)])
@@ -225,8 +223,8 @@ def recursive_alone():
         302,
         mode="physical",
         integrator="recursive",
-        max_ray_depth=1,
-        ns_area_light=2,
+        max_depth=1,
+        light_samples=2,
         mis=True,
     )
     out.append(stats.against_value("recursive emissive quad, physical MIS", L, albedo * 3.0 * F))

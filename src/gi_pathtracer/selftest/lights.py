@@ -33,13 +33,13 @@ N_H = 10 * N  # uniform hemisphere samples rarely find a small light: ten times 
 
 def along(scene, mode: str, seed: int, n: int | None = None, origin=ORIGIN, d=VIEW, **settings) -> np.ndarray:
     if n is None:
-        n = N_H if settings.get("direct_hemisphere_sample") else N
-    settings.setdefault("max_ray_depth", 1)
-    settings.setdefault("ns_area_light", 4)
+        n = N_H if settings.get("hemisphere") else N
+    settings.setdefault("max_depth", 1)
+    settings.setdefault("light_samples", 4)
     return samples_along(scene, origin, d, n, seed, mode=mode, **settings)
 
 
-STRATEGIES = {"light sampling": {}, "-H": {"direct_hemisphere_sample": True}, "MIS": {"mis": True}}
+STRATEGIES = {"light sampling": {}, "-H": {"hemisphere": True}, "MIS": {"mis": True}}
 
 
 def strategies(mode: str) -> dict[str, dict]:
@@ -82,7 +82,7 @@ def area_light():
     out.append(
         exact(
             "area light, cs184, -H sees no lamp",
-            along(scene, "cs184", 14, direct_hemisphere_sample=True).max(),
+            along(scene, "cs184", 14, hemisphere=True).max(),
             0.0,
         )
     )
@@ -178,7 +178,7 @@ def ambient_light():
     out.append(
         exact(
             "ambient, cs184, -H (escaped samples see black)",
-            along(scene, "cs184", 26, direct_hemisphere_sample=True).max(),
+            along(scene, "cs184", 26, hemisphere=True).max(),
             0.0,
         )
     )
@@ -198,7 +198,7 @@ def emissive_sphere():
     out = physical_strategies("emissive sphere", scene, 30, expected)
     out.append(
         stats.against_value(
-            "emissive sphere, cs184, -H", along(scene, "cs184", 34, direct_hemisphere_sample=True), expected
+            "emissive sphere, cs184, -H", along(scene, "cs184", 34, hemisphere=True), expected
         )
     )
     out.append(
@@ -218,9 +218,7 @@ def emissive_mesh():
     expected = ALBEDO * Le * 4 * rectangle_form_factor(0.3, 0.4, h)
     out = physical_strategies("emissive mesh", scene, 40, expected)
     out.append(
-        stats.against_value(
-            "emissive mesh, cs184, -H", along(scene, "cs184", 44, direct_hemisphere_sample=True), expected
-        )
+        stats.against_value("emissive mesh, cs184, -H", along(scene, "cs184", 44, hemisphere=True), expected)
     )
     out.append(exact("emissive mesh, cs184, light sampling", along(scene, "cs184", 45).max(), 0.0))
     return out
@@ -251,7 +249,7 @@ def environment_map():
     out.append(
         exact(
             "constant sky, cs184, -H (escaped samples see black)",
-            along(const, "cs184", 55, direct_hemisphere_sample=True).max(),
+            along(const, "cs184", 55, hemisphere=True).max(),
             0.0,
         )
     )

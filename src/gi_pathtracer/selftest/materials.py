@@ -28,7 +28,7 @@ def mirror():
     return [
         exact(
             f"mirror, {mode}",
-            samples_along(scene, ORIGIN, VIEW, 16, 1, mode=mode, max_ray_depth=1, rr=1.0).mean(axis=0),
+            samples_along(scene, ORIGIN, VIEW, 16, 1, mode=mode, max_depth=1, rr=1.0).mean(axis=0),
             R * Le,
         )
         for mode in ("cs184", "physical")
@@ -72,10 +72,10 @@ def glass_slab():
             ("physical", fresnel_exact(cos_i, 1, ior), 1 / ior**2),
         ):
             if kind == BSDFKind.REFRACTION:
-                L = samples_along(scene, ORIGIN, VIEW, 16, 1, mode=mode, max_ray_depth=1, rr=1.0)
+                L = samples_along(scene, ORIGIN, VIEW, 16, 1, mode=mode, max_depth=1, rr=1.0)
                 out.append(exact(f"refraction, {mode}", L.mean(axis=0), T * s * Le))
             else:
-                L = samples_along(scene, ORIGIN, VIEW, 100_000, 2, mode=mode, max_ray_depth=1)
+                L = samples_along(scene, ORIGIN, VIEW, 100_000, 2, mode=mode, max_depth=1)
                 out.append(stats.against_value(f"glass slab, {mode}", L, (1 - F) * T * s * Le))
     return out
 

@@ -134,7 +134,7 @@ def samples_along(
 ) -> np.ndarray:
     """Radiance (n, 3) float64 of n paths along the ray(s) (origins, dirs), each path with its own
     random numbers (path ids `path_id`, default 0..n-1: samples 0..n-1 of pixel 0); `settings`
-    are `integrators.Context` fields (``max_ray_depth``, ``sampler``, ...)."""
+    are `integrators.Context` fields (``max_depth``, ``sampler``, ...)."""
     ctx = make_context(scene, get_mode(mode), seed=seed, **settings)
     o = np.broadcast_to(np.asarray(origins, np.float32), (n, 3)).copy()
     d = np.broadcast_to(np.asarray(dirs, np.float32), (n, 3)).copy()

@@ -112,9 +112,9 @@ def sobol_unbiased():
                 None,
                 mode,
                 50 * m,
-                max_ray_depth=m,
-                ns_area_light=2,
-                direct_hemisphere_sample=hemi,
+                max_depth=m,
+                light_samples=2,
+                hemisphere=hemi,
                 mis=mis,
             )
             what = "-H" if hemi else "MIS"
@@ -128,10 +128,10 @@ def sobol_unbiased():
     view = -origin / np.linalg.norm(origin)
     physical, cs184 = area_light_truths(Le, h, wx, wz, albedo)
     for label, kw in (("light sampling", {}), ("MIS", {"mis": True})):
-        reps = _replicates(scene, origin, view, "physical", 7, max_ray_depth=1, ns_area_light=4, **kw)
+        reps = _replicates(scene, origin, view, "physical", 7, max_depth=1, light_samples=4, **kw)
         out.append(
             stats.replicates_against_value(f"Sobol' area light, physical, {label}, -l 4", reps, physical)
         )
-    reps = _replicates(scene, origin, view, "cs184", 8, max_ray_depth=1, ns_area_light=4)
+    reps = _replicates(scene, origin, view, "cs184", 8, max_depth=1, light_samples=4)
     out.append(stats.replicates_against_value("Sobol' area light, cs184, light sampling, -l 4", reps, cs184))
     return out
