@@ -32,6 +32,10 @@ FLAGS = {
     "--rr auto": (["-m", "4", "--rr", "auto"], dict(max_depth=4, rr="auto")),
     "--rr 0.5": (["-m", "4", "--rr", "0.5"], dict(max_depth=4, rr=0.5)),
     "--mis": (["--physical", "--mis"], dict(mode="physical", mis=True)),
+    "--roulette-first-bounce": (
+        ["-m", "4", "--roulette-first-bounce"],
+        dict(max_depth=4, forced_first_bounce=False),
+    ),
     "--seed": (["--seed", "7"], dict(seed=7)),
     "--camera file": (["--camera", "file"], dict(camera="file")),
     "--batch": (["--batch", "1000"], dict(batch=1000)),
@@ -138,3 +142,37 @@ def test_lights_and_materials_refuse_negative_or_nan_values():
         gp.Light(gp.LightKind.POINT, np.array([np.nan, 1, 1]), "bulb")
     with pytest.raises(ValueError, match="negative emission"):  # refused when the material is made
         gp.Material("glow", emission=(-2.0, 0, 0))
+
+
+def test_one_flag_field_table_for_parser_settings_and_checkpoints():
+    """`gi_pathtracer.flags.SETTINGS` is the one table: every entry is a RenderSettings field,
+    each of its flags is gi-render's with the field's own name as destination, the checkpoint's
+    record (RESUME_KEYS) and the integrators' settings are read from it, and every flag that
+    sets a recorded setting is in it."""
+    import dataclasses
+
+    from gi_pathtracer.cli import build_parser
+    from gi_pathtracer.driver.settings import ESTIMATOR_FIELDS, FLAGS, RESUME_KEYS, RenderSettings
+    from gi_pathtracer.flags import SETTINGS
+    from gi_pathtracer.integrators.common import Context
+
+    fields = {f.name for f in dataclasses.fields(RenderSettings)}
+    dests = {opt: a.dest for a in build_parser()._actions for opt in a.option_strings}
+    for s in SETTINGS:
+        assert s.field in fields, s.field
+        for opt in s.flags:
+            assert dests.get(opt) == s.field, (opt, dests.get(opt), s.field)
+    assert set(RESUME_KEYS) >= {s.field for s in SETTINGS if s.recorded}
+    assert FLAGS["max_depth"] == "-m" and FLAGS["envmap_digest"] == "-e (file content)"
+    context_fields = {f.name for f in dataclasses.fields(Context)}
+    assert set(ESTIMATOR_FIELDS) <= context_fields
+    assert set(ESTIMATOR_FIELDS) == {
+        "max_depth",
+        "light_samples",
+        "hemisphere",
+        "accumulate",
+        "rr",
+        "mis",
+        "forced_first_bounce",
+    }
+    assert set(RenderSettings().estimator_settings()) == set(ESTIMATOR_FIELDS)

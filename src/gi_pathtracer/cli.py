@@ -16,7 +16,8 @@ import threading
 import warnings
 
 from . import __version__
-from .cli_common import OneLineParser, fail
+from .cli_common import OneLineParser, adaptive_pair, failer, float_arg, install_signal_handlers, int_arg
+from .flags import SETTINGS, flags
 
 EPILOG = """\
 examples:
@@ -27,36 +28,6 @@ examples:
 Defaults follow CS184: -s 1 -l 1 -t all cores (CS184: 1) -m 1 -r 800 600 -a 32 0.05 -d 4.7.
 Adaptive sampling is on as in CS184; '-a B 0' or a batch B larger than -s turns it off.
 """
-
-
-def _int(name: str, lo: int):
-    """An argparse type: an integer >= lo, with a message naming the flag."""
-
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer, got '{text}'") from None
-        if v < lo:
-            raise argparse.ArgumentTypeError(f"{name} must be >= {lo}, got {v}")
-        return v
-
-    return parse
-
-
-def _float(name: str, lo: float | None = None, strict: bool = False):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got '{text}'") from None
-        if v != v or v in (float("inf"), float("-inf")):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got '{text}'")
-        if lo is not None and (v < lo or (strict and v == lo)):
-            raise argparse.ArgumentTypeError(f"{name} must be {'>' if strict else '>='} {lo}, got {v}")
-        return v
-
-    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -70,103 +41,115 @@ def build_parser() -> argparse.ArgumentParser:
         "scene", nargs="?", help="scene file (.dae in the CS184 format; .obj/.ply/.stl/.glb meshes)"
     )
     a = p.add_argument
-    a("-s", "--spp", type=_int("-s", 1), default=1, help="camera rays per pixel (max with adaptive) [1]")
+    a(*flags("spp"), type=int_arg("-s", 1), default=1, help="camera rays per pixel (max with adaptive) [1]")
     a(
-        "-l",
-        "--light-samples",
-        type=_int("-l", 1),
+        *flags("light_samples"),
+        type=int_arg("-l", 1),
         default=1,
         help="samples per area light; -H sample factor [1]",
     )
-    a("-t", "--threads", type=_int("-t", 0), default=0, help="worker threads, 0 = all cores [0]")
-    a("-m", "--max-depth", type=_int("-m", 0), default=1, help="max ray depth = number of bounces [1]")
+    a(*flags("threads"), type=int_arg("-t", 0), default=0, help="worker threads, 0 = all cores [0]")
+    a(*flags("max_depth"), type=int_arg("-m", 0), default=1, help="max ray depth = number of bounces [1]")
     a(
-        "-o",
-        "--accumulate",
+        *flags("accumulate"),
         type=int,
         default=1,
         metavar="N",
         help="N > 0: sum bounces 0..m; 0: only light of exactly m bounces [1]",
     )
-    a("-e", "--envmap", metavar="EXR", help="environment map (lat-long OpenEXR, +Y up)")
-    a("-b", "--lens-radius", type=_float("-b", 0.0), default=0.0, help="thin-lens aperture radius [0]")
-    a("-d", "--focal-distance", type=_float("-d", 0.0, strict=True), default=4.7, help="focal distance [4.7]")
+    a(*flags("envmap"), metavar="EXR", help="environment map (lat-long OpenEXR, +Y up)")
+    a(*flags("lens_radius"), type=float_arg("-b", 0.0), default=0.0, help="thin-lens aperture radius [0]")
+    a(
+        *flags("focal_distance"),
+        type=float_arg("-d", 0.0, strict=True),
+        default=4.7,
+        help="focal distance [4.7]",
+    )
     a("-f", "--output", metavar="FILE", help="output image (.png/.exr/.hdr/.tif) [<scene name>.png]")
     a(
-        "-r",
-        "--resolution",
+        *flags("resolution"),
         nargs=2,
-        type=_int("-r", 1),
+        type=int_arg("-r", 1),
         metavar=("W", "H"),
         default=[800, 600],
         help="frame size in pixels [800 600]",
     )
     a(
-        "-p",
-        "--region",
+        *flags("region"),
         nargs=4,
-        type=_int("-p", 0),
+        type=int_arg("-p", 0),
         metavar=("X", "Y", "DX", "DY"),
         help="render only this cell (Y from the bottom); the image written is DX x DY",
     )
-    a("-c", "--camera-settings", metavar="FILE", help="CS184 camera settings file")
+    a(*flags("camera_settings"), metavar="FILE", help="CS184 camera settings file")
     a(
-        "-a",
-        "--adaptive",
+        *flags("adaptive"),
         nargs=2,
         metavar=("BATCH", "TOL"),
         default=["32", "0.05"],
         help="adaptive sampling: samples per batch, tolerance [32 0.05]; TOL 0 turns it off",
     )
-    a("-H", "--hemisphere", action="store_true", help="uniform hemisphere sampling for direct light")
+    a(*flags("hemisphere"), action="store_true", help="uniform hemisphere sampling for direct light")
     a("--physical", action="store_true", help="physically consistent mode (fixes CS184's quirks)")
     a(
-        "--mode",
+        *flags("mode"),
         choices=("cs184", "physical"),
         help="rendering mode (default cs184; --physical = --mode physical)",
     )
-    a("--rr", default="0.7", help="Russian roulette: continuation probability, 'auto' or 'cs184' [0.7]")
+    a(*flags("rr"), default="0.7", help="Russian roulette: continuation probability, 'auto' or 'cs184' [0.7]")
     a(
-        "--mis",
+        *flags("mis"),
         action="store_true",
         help="multiple importance sampling of lights and BSDFs (needs --physical)",
     )
     a(
-        "--integrator",
+        *flags("forced_first_bounce"),
+        dest="forced_first_bounce",
+        action="store_false",
+        help="Russian roulette at the camera ray's hit too (CS184 always traces that bounce when -m > 1)",
+    )
+    a(
+        *flags("integrator"),
         choices=("wavefront", "recursive"),
         default="wavefront",
         help="wavefront (fast) or recursive (the readable reference; small images only) [wavefront]",
     )
     a(
-        "--camera",
+        *flags("camera"),
         choices=("cs184", "file", "fit"),
         default="cs184",
         help="cs184: CS184's framing (a smaller -r crops it); fit: the same placement showing the whole "
         "800x600 framing at any -r; file: the scene's camera as written [cs184]",
     )
-    a("--seed", type=_int("--seed", 0), default=0, help="random seed [0]")
+    a(*flags("seed"), type=int_arg("--seed", 0), default=0, help="random seed [0]")
     a(
-        "--sampler",
+        *flags("sampler"),
         choices=("sobol", "independent"),
         default="sobol",
         help="random numbers: Owen-scrambled Sobol' points (stratified, less noise) or independent [sobol]",
     )
     a(
-        "--batch",
-        type=_int("--batch", 0),
+        *flags("batch"),
+        type=int_arg("--batch", 0),
         default=0,
         help="camera paths per wavefront batch; 0 = auto, about 2^20 rays per bounce [0]",
     )
     a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
-    a("--aov", default="", metavar="LIST", help="extra EXR channels: comma list of albedo,normal,depth,spp")
     a(
-        "--checkpoint",
+        *flags("aovs"),
+        dest="aovs",
+        default="",
+        metavar="LIST",
+        help="extra EXR channels: comma list of albedo,normal,depth,coverage,spp",
+    )
+    a(
+        *flags("checkpoint"),
         metavar="NPZ",
         help="save per-pixel sums here periodically, on interrupt and at the end",
     )
     a(
-        "--checkpoint-every",
-        type=_float("--checkpoint-every", 0.0, strict=True),
+        *flags("checkpoint_every"),
+        type=float_arg("--checkpoint-every", 0.0, strict=True),
         default=60.0,
         metavar="SECONDS",
         help="seconds between checkpoints [60]",
@@ -184,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     a(
         "--workers",
-        type=_int("--workers", 1),
+        type=int_arg("--workers", 1),
         metavar="N",
         help="render on a local Dask cluster of N worker processes",
     )
@@ -206,133 +189,148 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _fail(msg: str) -> int:
-    return fail("gi-render", msg)
+_fail = failer("gi-render")
+
+
+@dataclasses.dataclass
+class Job:
+    """A planned render: everything `run` needs, checked before any sample is taken."""
+
+    args: argparse.Namespace
+    scene: object  # gi_pathtracer.scene.Scene
+    settings: object  # gi_pathtracer.driver.settings.RenderSettings
+    output: str
+    resume: object | None = None  # the checkpoint's Film, for --resume
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of `gi-render` and `python -m gi_pathtracer`; returns the exit status."""
-    stop, received = _install_signal_handlers()  # before the heavy imports: Ctrl-C never shows a traceback
+    """Entry point of `gi-render` and `python -m gi_pathtracer`; returns the exit status:
+    parse the flags, plan the job (every check before any work), run it."""
+    stop, received = install_signal_handlers()  # before the heavy imports: Ctrl-C never shows a traceback
     args = build_parser().parse_args(argv)
-    from .cli_jobs import (
-        explicit_flags,
-        export_mitsuba,
-        interrupted_early,
-        is_plain_mesh,
-        light_the_scene,
-        merge_checkpoints,
-        note_thread_cap,
-        resumed_settings,
-    )
-    from .driver.result import save
-    from .driver.settings import RenderSettings
-    from .errors import SceneError, SceneWarning
-    from .film import Film
-    from .output import check_output_path
-    from .progress import terminal_progress_bar
-    from .renderer import render
-    from .scene import load_scene
+    from .errors import SceneError
 
     if args.merge:
+        from .cli_jobs import merge_checkpoints
+
         return merge_checkpoints(args)
-    resume = None
-    if args.resume:
-        try:
-            resume = Film.load(args.resume)
-        except SceneError as e:
-            return _fail(str(e))
-        if not args.scene:  # the checkpoint knows its scene file
-            args.scene = resume.meta.get("scene_path")
-            if not args.scene:
-                return _fail(f"{args.resume}: the checkpoint does not record its scene file: give it")
-    if not args.scene:
-        return _fail("the scene file is missing (gi-render [options] scene.dae)")
     try:
-        batch_text, tol_text = args.adaptive
-        try:
-            adaptive = (int(batch_text), float(tol_text))
-        except ValueError:
-            return _fail(f"-a needs an integer batch and a number tolerance, got '{batch_text} {tol_text}'")
-        mode = args.mode or ("physical" if args.physical else "cs184")
-        if args.physical and args.mode == "cs184":
-            return _fail("--physical contradicts --mode cs184")
-        output = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".png"
-        check_output_path(output)
-        envmap = None
-        if args.envmap:
-            from .lights.environment import EnvironmentMap
+        job = plan(args, argv)
+    except (SceneError, ValueError) as e:
+        return _fail(str(e))
+    return run(job, stop, received)
 
-            envmap = EnvironmentMap.load(args.envmap)  # a bad map fails before the scene loads
-        settings = RenderSettings(
-            spp=args.spp,
-            light_samples=args.light_samples,
-            max_depth=args.max_depth,
-            accumulate=args.accumulate > 0,
-            hemisphere=args.hemisphere,
-            mode=mode,
-            rr=args.rr,
-            mis=args.mis,
-            resolution=tuple(args.resolution),
-            seed=args.seed,
-            sampler=args.sampler,
-            threads=args.threads,
-            integrator=args.integrator,
-            camera=args.camera,
-            camera_settings=args.camera_settings,
-            lens_radius=args.lens_radius,
-            focal_distance=args.focal_distance,
-            region=tuple(args.region) if args.region else None,
-            adaptive=adaptive,
-            batch=args.batch,
-            aovs=tuple(a for a in args.aov.split(",") if a),
-            checkpoint=args.checkpoint or args.resume,
-            envmap=envmap,
-            checkpoint_every=args.checkpoint_every,
-        ).validate()
+
+def settings_from_args(args: argparse.Namespace):
+    """The `RenderSettings` the flags name, validated: each field read from its flag's
+    destination, which is the field's own name (`gi_pathtracer.flags`)."""
+    from .driver.settings import RenderSettings
+
+    if args.physical and args.mode == "cs184":
+        raise ValueError("--physical contradicts --mode cs184")
+    envmap = None
+    if args.envmap:
+        from .lights.environment import EnvironmentMap
+
+        envmap = EnvironmentMap.load(args.envmap)  # a bad map fails before the scene loads
+    converted = {  # the flags whose text is not yet the field's value
+        "accumulate": args.accumulate > 0,
+        "mode": args.mode or ("physical" if args.physical else "cs184"),
+        "resolution": tuple(args.resolution),
+        "region": tuple(args.region) if args.region else None,
+        "adaptive": adaptive_pair(args.adaptive),
+        "aovs": tuple(a for a in args.aovs.split(",") if a),
+        "checkpoint": args.checkpoint or args.resume,
+        "envmap": envmap,
+    }
+    values = {
+        s.field: converted[s.field] if s.field in converted else getattr(args, s.field) for s in SETTINGS
+    }
+    return RenderSettings(**values).validate()
+
+
+def plan(args: argparse.Namespace, argv: list[str] | None) -> Job:
+    """Check the flags, load the checkpoint to resume and the scene, and settle the settings
+    (the checkpoint's on --resume; a plain mesh's default light and framing). Raises
+    `SceneError` or `ValueError` with the one-line message."""
+    from .cli_jobs import explicit_flags, is_plain_mesh, light_the_scene, resumed_settings
+    from .film import Film
+    from .output import check_output_path
+
+    resume = Film.load(args.resume) if args.resume else None
+    if resume is not None and not args.scene:  # the checkpoint knows its scene file
+        args.scene = resume.meta.get("scene_path")
+        if not args.scene:
+            raise ValueError(f"{args.resume}: the checkpoint does not record its scene file: give it")
+    if not args.scene:
+        raise ValueError("the scene file is missing (gi-render [options] scene.dae)")
+    output = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".png"
+    check_output_path(output)
+    settings = settings_from_args(args)
+    if settings.aovs and not output.lower().endswith(".exr"):
+        raise ValueError("--aov needs an .exr output")
+    if args.denoise:  # the denoiser's inputs, traced in the camera pass (not written to a PNG)
+        from .denoising import DENOISE_AOVS, _pyoidn
+
+        _pyoidn()  # a clear error before the render if the extra is missing
+        settings.aovs = tuple(dict.fromkeys(settings.aovs + DENOISE_AOVS))
+    if args.workers and args.scheduler:
+        raise ValueError(
+            "--workers starts a local cluster; --scheduler uses an existing one: give one of them"
+        )
+
+    scene = load_scene_noting_warnings(args.scene)
+    scene = light_the_scene(args.scene, scene, settings)
+    explicit = explicit_flags(argv, build_parser)
+    if is_plain_mesh(args.scene) and "camera" not in explicit:
+        settings.camera = "fit"  # no course image to match: show the whole object at any -r
+    if resume is not None:  # the checkpoint's settings, with the flags that may change
+        settings = resumed_settings(resume, settings, explicit, args.resume, scene.content_hash())
         if settings.aovs and not output.lower().endswith(".exr"):
-            return _fail("--aov needs an .exr output")
-        if args.denoise:  # the denoiser's inputs, traced in the camera pass (not written to a PNG)
-            from .denoising import DENOISE_AOVS, _pyoidn
-
-            _pyoidn()  # a clear error before the render if the extra is missing
-            settings.aovs = tuple(dict.fromkeys(settings.aovs + DENOISE_AOVS))
-        if args.workers and args.scheduler:
-            return _fail(
-                "--workers starts a local cluster; --scheduler uses an existing one: give one of them"
+            raise ValueError(
+                f"the checkpoint has AOVs ({', '.join(settings.aovs)}): resume into an .exr output"
             )
+    return Job(args, scene, settings, output, resume)
 
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", SceneWarning)
-            scene = load_scene(args.scene)
-        for w in caught:
-            if issubclass(w.category, SceneWarning):
-                sys.stderr.write(f"gi-render: warning: {w.message}\n")
-        scene = light_the_scene(args.scene, scene, settings)
-        explicit = explicit_flags(argv, build_parser)
-        if is_plain_mesh(args.scene) and "camera" not in explicit:
-            settings.camera = "fit"  # no course image to match: show the whole object at any -r
 
-        if resume is not None:  # the checkpoint's settings, with the flags that may change
-            settings = resumed_settings(resume, settings, explicit, args.resume, scene.content_hash())
-            mode = settings.mode
-            if settings.aovs and not output.lower().endswith(".exr"):
-                return _fail(
-                    f"the checkpoint has AOVs ({', '.join(settings.aovs)}): resume into an .exr output"
-                )
+def load_scene_noting_warnings(path: str):
+    """`load_scene`, with its SceneWarnings said once on stderr in gi-render's words."""
+    from .errors import SceneWarning
+    from .scene import load_scene
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SceneWarning)
+        scene = load_scene(path)
+    for w in caught:
+        if issubclass(w.category, SceneWarning):
+            sys.stderr.write(f"gi-render: warning: {w.message}\n")
+    return scene
+
+
+def run(job: Job, stop: threading.Event, received: list[int]) -> int:
+    """Render the planned job (or export it), write its images and say what was done."""
+    from .cli_jobs import export_mitsuba, interrupted_early, note_thread_cap
+    from .driver.result import save
+    from .errors import SceneError, SceneWarning
+    from .progress import terminal_progress_bar
+    from .renderer import render
+
+    args, settings, output = job.args, job.settings, job.output
+    try:
         if args.export_mitsuba:
-            return export_mitsuba(args, scene, settings)
+            return export_mitsuba(args, job.scene, settings)
         if stop.is_set():
             return interrupted_early(received)
         note_thread_cap(args)
         bar = terminal_progress_bar(args.quiet)
         try:
-            warnings.simplefilter("ignore", SceneWarning)  # said once above, in gi-render's words
+            warnings.simplefilter("ignore", SceneWarning)  # said once in plan, in gi-render's words
             result = render(
-                scene,
+                job.scene,
                 settings,
                 progress=bar.update if bar else None,
                 stop=stop,
-                resume=resume,
+                resume=job.resume,
                 workers=args.workers,
                 scheduler=args.scheduler,
             )
@@ -341,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
                 bar.close()
         if result.interrupted and int(result.counts.sum()) == 0:
             return interrupted_early(received)
-        asked = [a for a in args.aov.split(",") if a]  # --denoise's own AOVs are inputs, not outputs
+        asked = [a for a in args.aovs.split(",") if a]  # --denoise's own AOVs are inputs, not outputs
         shown = dataclasses.replace(result, aovs={k: v for k, v in result.aovs.items() if k in asked})
         written = save(shown if args.denoise else result, output, tonemap=args.tonemap)
         if args.denoise:
@@ -351,44 +349,30 @@ def main(argv: list[str] | None = None) -> int:
             written.append(write_image(denoised_path(output), denoise(result), tonemap=args.tonemap))
     except (SceneError, ValueError) as e:
         return _fail(str(e))
-    w, h = settings.resolution
+    return report(job, result, written, received)
+
+
+def report(job: Job, result, written: list[str], received: list[int]) -> int:
+    """The summary line (or the interruption's note, with how to resume); the exit status."""
+    settings = job.settings
     if result.interrupted:
         signum = received[0] if received else signal.SIGINT
-        total = (
-            int(result.counts.size if settings.region is None else settings.region[2] * settings.region[3])
-            * settings.spp
-        )
+        w, h = settings.resolution
+        pixels = w * h if settings.region is None else settings.region[2] * settings.region[3]
         sys.stderr.write(
             f"gi-render: interrupted by {signal.Signals(signum).name}: saved {int(result.counts.sum())} of "
-            f"{total} samples to {', '.join(written)}"
+            f"{pixels * settings.spp} samples to {', '.join(written)}"
             + (f" (resume with --resume {settings.checkpoint})" if settings.checkpoint else "")
             + "\n"
         )
         return 128 + int(signum)
-    if not args.quiet:
+    if not job.args.quiet:
+        (w, h), name = settings.resolution, os.path.basename(job.args.scene)
         print(
-            f"gi-render: {os.path.basename(args.scene)} {w}x{h} -s {settings.spp} -m {settings.max_depth} "
-            f"[{mode}]: {result.stats.line()} -> {', '.join(written)}"
+            f"gi-render: {name} {w}x{h} -s {settings.spp} -m {settings.max_depth} [{settings.mode}]"
+            f": {result.stats.line()} -> {', '.join(written)}"
         )
     return 0
-
-
-def _install_signal_handlers():
-    """SIGINT and SIGTERM ask the render to stop after the passes in flight (the image of the
-    samples taken so far is then saved); a second signal ends the process at once."""
-    stop = threading.Event()
-    received: list[int] = []
-
-    def handler(signum, frame):
-        if stop.is_set():
-            os._exit(128 + signum)
-        received.append(signum)
-        stop.set()
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, handler)
-        signal.signal(signal.SIGTERM, handler)
-    return stop, received
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -10,11 +10,9 @@ import os
 import signal
 import sys
 
-from .cli_common import fail
+from .cli_common import failer
 
-
-def _fail(msg: str) -> int:
-    return fail("gi-render", msg)
+_fail = failer("gi-render")
 
 
 def export_mitsuba(args, scene, settings) -> int:
@@ -54,13 +52,11 @@ def resumed_settings(resume, asked, explicit: set[str], path: str, scene_hash: s
 
     stored = resume.meta.get("settings", {})
     given = asked.resume_key()
-    dests = {"aovs": "aov", "mode": "mode"}
     wrong = []
     if scene_hash and resume.meta.get("scene") not in (None, scene_hash):
         wrong.append(f"another scene (content hash {resume.meta['scene']}, not {scene_hash})")
     for key, value in sorted(stored.items()):
-        dest = dests.get(key, key)
-        named = dest in explicit or (key == "mode" and "physical" in explicit)
+        named = key in explicit or (key == "mode" and "physical" in explicit)  # flag dests are field names
         if named and key in given and given[key] != value:
             wrong.append(f"{FLAGS.get(key, key)} {_shown(value)} (not {_shown(given[key])})")
     if wrong:

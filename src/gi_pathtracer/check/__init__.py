@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import sys
 import time
-import types
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..callable_module import make_callable
 from ..driver.settings import RenderSettings
 from ..errors import SceneError
 from ..scene.model import Scene
@@ -237,13 +236,4 @@ def _expected_change(delta: dict, comparison: Comparison, code_space: bool) -> t
     return np.where(white, cmean, mean), np.where(white, cvar, var)
 
 
-class _CallableModule(types.ModuleType):
-    """``gp.check(image, scene, ...)`` calls `check`: the package and the function share the
-    name (importing the package makes ``gi_pathtracer.check`` the module, so the module is made
-    callable rather than shadowed)."""
-
-    def __call__(self, *args, **kwargs) -> CheckResult:
-        return check(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
+make_callable(__name__, check)  # gp.check(...) calls check: the package and the function share the name

@@ -14,8 +14,9 @@ import sys
 import time
 
 from .. import __version__
-from ..cli import _float, _install_signal_handlers, _int
-from ..cli_common import OneLineParser, fail
+from ..cli_common import OneLineParser, adaptive_pair, failer, float_arg, install_signal_handlers, int_arg
+
+_fail = failer("gi-check")
 
 EPILOG = """\
 examples:
@@ -39,10 +40,10 @@ def build_parser() -> argparse.ArgumentParser:
     a = p.add_argument
     a("image", help="the student's render: CS184's 8-bit PNG or a linear EXR/HDR")
     a("scene", help="the scene file the student rendered (.dae)")
-    a("-s", type=_int("-s", 1), default=1, dest="spp", help="camera rays per pixel [1]")
-    a("-l", type=_int("-l", 1), default=1, dest="light_samples", help="samples per area light [1]")
-    a("-t", type=_int("-t", 0), default=0, dest="threads", help="threads for the reference [all cores]")
-    a("-m", type=_int("-m", 0), default=1, dest="max_depth", help="max ray depth [1]")
+    a("-s", type=int_arg("-s", 1), default=1, dest="spp", help="camera rays per pixel [1]")
+    a("-l", type=int_arg("-l", 1), default=1, dest="light_samples", help="samples per area light [1]")
+    a("-t", type=int_arg("-t", 0), default=0, dest="threads", help="threads for the reference [all cores]")
+    a("-m", type=int_arg("-m", 0), default=1, dest="max_depth", help="max ray depth [1]")
     a(
         "-o",
         type=int,
@@ -52,10 +53,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="N > 0 sum bounces, 0 only bounce m [1]",
     )
     a("-e", dest="envmap", metavar="EXR", help="environment map")
-    a("-b", type=_float("-b", 0.0), default=0.0, dest="lens_radius", help="lens radius [0]")
+    a("-b", type=float_arg("-b", 0.0), default=0.0, dest="lens_radius", help="lens radius [0]")
     a(
         "-d",
-        type=_float("-d", 0.0, strict=True),
+        type=float_arg("-d", 0.0, strict=True),
         default=4.7,
         dest="focal_distance",
         help="focal distance [4.7]",
@@ -64,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     a(
         "-r",
         nargs=2,
-        type=_int("-r", 1),
+        type=int_arg("-r", 1),
         default=[800, 600],
         metavar=("W", "H"),
         dest="resolution",
@@ -73,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
     a(
         "-p",
         nargs=4,
-        type=_int("-p", 0),
+        type=int_arg("-p", 0),
         metavar=("X", "Y", "DX", "DY"),
         dest="region",
         help="the cell rendered (Y from the bottom)",
@@ -89,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     a("-H", action="store_true", dest="hemisphere", help="uniform hemisphere sampling for direct light")
     a("--physical", action="store_true", help="check against physical mode instead of cs184")
-    a("--seed", type=_int("--seed", 0), default=None, help="the reference's seed [a fixed one]")
+    a("--seed", type=int_arg("--seed", 0), default=None, help="the reference's seed [a fixed one]")
     a("--report", metavar="PNG", help="write student | reference | z-map of blocks here")
     a("--json", metavar="FILE", help="write the verdict, regions and mistake ranking as JSON")
     a("--no-cache", action="store_true", help="render the reference afresh and do not store it")
@@ -98,13 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _fail(msg: str) -> int:
-    return fail("gi-check", msg)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `gi-check` and `python -m gi_pathtracer.check`; returns the exit status."""
-    stop, _ = _install_signal_handlers()
+    stop, _ = install_signal_handlers()
     args = build_parser().parse_args(argv)
     from ..errors import SceneError, SceneWarning
     from ..scene import load_scene
@@ -112,10 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     from .report import write_json, write_report
 
     try:
-        try:
-            adaptive = (int(args.adaptive[0]), float(args.adaptive[1]))
-        except ValueError:
-            return _fail(f"-a needs an integer batch and a number tolerance, got '{' '.join(args.adaptive)}'")
+        adaptive = adaptive_pair(args.adaptive)
         for path, what in ((args.report, "--report"), (args.json, "--json")):
             if path:
                 folder = os.path.dirname(os.path.abspath(path))

@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import sys
 import threading
 import time
-import types
 import warnings
 from dataclasses import dataclass, field
 
+from ..callable_module import make_callable
 from .plan import QUALITIES, Figure, make_plan
 from .run import cost, figure_settings, is_done, render_dask, render_local, write_derived
 
@@ -207,14 +206,6 @@ def _duration(seconds: float) -> str:
     )
 
 
-class _CallableModule(types.ModuleType):
-    """``gp.figures(scenes, out, ...)`` calls `figures`: the package and the function share the
-    name (as ``gp.check`` does), so the module is made callable rather than shadowed."""
-
-    def __call__(self, *args, **kwargs) -> FigureSet:
-        return figures(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
+make_callable(__name__, figures)  # gp.figures(...) calls figures: the package and the function share the name
 
 __all__ = ["QUALITIES", "Figure", "FigureSet", "figures", "make_plan"]

@@ -9,9 +9,10 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-import threading
 
-from ..cli_common import OneLineParser, fail
+from ..cli_common import OneLineParser, failer, install_signal_handlers
+
+_fail = failer("gi-figures")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,17 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    stop, received = threading.Event(), []
-
-    def handler(signum, frame):
-        if stop.is_set():
-            raise SystemExit(128 + signum)
-        received.append(signum)
-        stop.set()
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, handler)
-        signal.signal(signal.SIGTERM, handler)
+    stop, received = install_signal_handlers(hard_exit=False)  # the second signal still cleans up
     args = build_parser().parse_args(argv)
     from ..errors import SceneError
     from . import figures
@@ -99,10 +90,6 @@ def main(argv: list[str] | None = None) -> int:
     if not args.quiet:
         print(f"gi-figures: {len(result.figures)} images in {result.seconds:.1f} s -> {result.index}")
     return 0
-
-
-def _fail(msg: str) -> int:
-    return fail("gi-figures", msg)
 
 
 if __name__ == "__main__":  # pragma: no cover
