@@ -41,13 +41,15 @@ from gi_pathtracer.integrators.wavefront import WavefrontIntegrator
 print(inspect.getsource(RecursiveIntegrator.at_least_one_bounce_radiance))
 
 # %% [markdown]
-# The wavefront's method of the same name is the recursion's body for all live paths at once: the same
+# The wavefront's `at_least_one_bounce_step` is the recursion's body for all live paths at once: the same
 # sections (`# -- emitter sampling`, `# -- BSDF sampling`, `# -- Russian roulette`, `# -- next
 # intersection`) in the same order. Where the recursion returns `L_out + weight * L_next / p_continue`,
 # the wavefront keeps each path's `throughput` and adds the light found at each vertex times it.
+# Both call the same terms of the estimator (`integrators/terms.py`: `one_bounce_radiance`,
+# `sample_bsdf`, `russian_roulette`, `emission_on_arrival`, ...), the recursion with batches of one.
 
 # %%
-print(inspect.getsource(WavefrontIntegrator.at_least_one_bounce_radiance))
+print(inspect.getsource(WavefrontIntegrator.at_least_one_bounce_step))
 
 # %% [markdown]
 # **Same paths, same numbers; very different speed.**

@@ -114,3 +114,66 @@ def test_every_light_kind_has_an_emitter():
     for kind, cls in lights.EMITTERS.items():
         assert issubclass(cls, Emitter), kind
         assert cls.sample_L is not Emitter.sample_L, f"{kind} does not sample"
+
+
+def where_is_table() -> dict[str, str]:
+    """{question: answer cell} of docs/architecture.md's "Where is ...?" table."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    section = text.split("## Where is ...?", 1)[1].split("\n## ", 1)[0]
+    rows = [
+        line.split("|")[1:3] for line in section.splitlines() if line.startswith("| ") and "---" not in line
+    ]
+    return {q.strip(): a.strip() for q, a in rows[1:]}
+
+
+def named_place(ref: str):
+    """The object a ``path: Name.attr`` reference names (path relative to src/gi_pathtracer)."""
+    import importlib
+
+    path, _, attrs = ref.partition(":")
+    path = path.strip().rstrip("/")
+    file = SRC / PACKAGE / path
+    assert file.exists() or file.with_suffix("").is_dir(), f"{path} does not exist"
+    module = importlib.import_module(f"{PACKAGE}.{path.removesuffix('.py').replace('/', '.')}")
+    obj = module
+    for name in filter(None, attrs.strip().split(".")):
+        assert hasattr(obj, name), f"{path} has no {attrs.strip()}"
+        obj = getattr(obj, name)
+    return obj
+
+
+@pytest.mark.parametrize(
+    "question",
+    [
+        "where is light sampled?",
+        "where is Russian roulette?",
+        "what does `-o` keep?",
+        "where are the CS184 quirks?",
+        "where are the estimator's terms?",
+    ],
+)
+def test_where_is_names_one_file_that_exists(question):
+    """The doc's "where is ...?" answers name one file (and the object in it) for each of light
+    sampling, Russian roulette, what -o keeps and the quirks, and each named place exists."""
+    import re
+
+    answer = where_is_table()[question]
+    refs = re.findall(r"`([^`]+)`", answer)
+    assert refs, answer
+    first = refs[0]
+    assert first.split(":")[0].endswith(".py"), f"{question}: {first} is not one file"
+    named_place(first)
+
+
+def test_every_where_is_reference_exists():
+    """Every ``dir/file.py`` or ``file.py: Name`` reference in the "where is ...?" table names a
+    real file (and object)."""
+    import re
+
+    checked = 0
+    for answer in where_is_table().values():
+        for ref in re.findall(r"`([a-z_/]+\.py(?:: [A-Za-z_.]+)?)`", answer):
+            if "/" in ref or ":" in ref:  # a bare name inside "check/ (`compare.py`, ...)" is relative
+                named_place(ref)
+                checked += 1
+    assert checked > 15
