@@ -21,7 +21,7 @@ import numpy as np
 from ..accel import Hits
 from ..driver.settings import RenderSettings
 from ..integrators import EstimatorTerms, on_walk
-from ..integrators.common import Context, ShadingPoint
+from ..integrators.common import Context, ShadingPoint, keeps
 from ..sampling import UNIFORM_HEMISPHERE_PDF
 
 #: The continuation probability the roulette mistake is rendered with (the handout suggests 0.6-0.7).
@@ -218,7 +218,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         3,
         "est_radiance_global_illumination leaves out zero_bounce_radiance: light sources look black",
         NoZeroBounce,
-        lambda s, n: s.accumulate or s.max_depth == 0,
+        lambda s, n: keeps(s.accumulate, s.max_depth, 0),
     ),
     Mistake(
         "bsdf-uniform-pdf",

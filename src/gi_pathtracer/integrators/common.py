@@ -47,11 +47,16 @@ class Context:
         self.continuation = roulette_rule(self.rr)  # resolved once, not at every vertex
 
     def keeps(self, bounces: int) -> bool:
-        """Whether light that has made `bounces` bounces counts toward the image (``-o``): all of
-        it when accumulating (``-o 1``), else only light of exactly ``max_depth`` bounces
-        (``-o 0``). The one rule for what ``-o`` keeps: zero-bounce emission is ``keeps(0)``,
-        the direct light sampled at a path's vertex ``b`` is ``keeps(b + 1)``."""
-        return self.accumulate or bounces == self.max_depth
+        """Whether light that has made `bounces` bounces counts toward the image (`keeps`)."""
+        return keeps(self.accumulate, self.max_depth, bounces)
+
+
+def keeps(accumulate: bool, max_depth: int, bounces: int) -> bool:
+    """What ``-o`` keeps, the one rule: light that has made `bounces` bounces counts toward the
+    image when accumulating (``-o 1``: all of it), else only if it made exactly ``max_depth``
+    bounces (``-o 0``). Zero-bounce emission is ``keeps(..., 0)``; the direct light sampled at a
+    path's vertex ``b`` (0: the camera ray's hit) is ``keeps(..., b + 1)``."""
+    return accumulate or bounces == max_depth
 
 
 #: The ``--sampler`` choices: both draw numbers by (path id, stream key), through one interface.
