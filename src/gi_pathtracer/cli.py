@@ -10,8 +10,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-import signal
-import sys
 import threading
 import warnings
 
@@ -253,7 +251,13 @@ def plan(args: argparse.Namespace, argv: list[str] | None) -> Job:
     """Check the flags, load the checkpoint to resume and the scene, and settle the settings
     (the checkpoint's on --resume; a plain mesh's default light and framing). Raises
     `SceneError` or `ValueError` with the one-line message."""
-    from .cli_jobs import explicit_flags, is_plain_mesh, light_the_scene, resumed_settings
+    from .cli_jobs import (
+        explicit_flags,
+        is_plain_mesh,
+        light_the_scene,
+        load_scene_noting_warnings,
+        resumed_settings,
+    )
     from .film import Film
     from .output import check_output_path
 
@@ -293,23 +297,9 @@ def plan(args: argparse.Namespace, argv: list[str] | None) -> Job:
     return Job(args, scene, settings, output, resume)
 
 
-def load_scene_noting_warnings(path: str):
-    """`load_scene`, with its SceneWarnings said once on stderr in gi-render's words."""
-    from .errors import SceneWarning
-    from .scene import load_scene
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", SceneWarning)
-        scene = load_scene(path)
-    for w in caught:
-        if issubclass(w.category, SceneWarning):
-            sys.stderr.write(f"gi-render: warning: {w.message}\n")
-    return scene
-
-
 def run(job: Job, stop: threading.Event, received: list[int]) -> int:
     """Render the planned job (or export it), write its images and say what was done."""
-    from .cli_jobs import export_mitsuba, interrupted_early, note_thread_cap
+    from .cli_jobs import export_mitsuba, interrupted_early, note_thread_cap, report
     from .driver.result import save
     from .errors import SceneError, SceneWarning
     from .progress import terminal_progress_bar
@@ -350,29 +340,6 @@ def run(job: Job, stop: threading.Event, received: list[int]) -> int:
     except (SceneError, ValueError) as e:
         return _fail(str(e))
     return report(job, result, written, received)
-
-
-def report(job: Job, result, written: list[str], received: list[int]) -> int:
-    """The summary line (or the interruption's note, with how to resume); the exit status."""
-    settings = job.settings
-    if result.interrupted:
-        signum = received[0] if received else signal.SIGINT
-        w, h = settings.resolution
-        pixels = w * h if settings.region is None else settings.region[2] * settings.region[3]
-        sys.stderr.write(
-            f"gi-render: interrupted by {signal.Signals(signum).name}: saved {int(result.counts.sum())} of "
-            f"{pixels * settings.spp} samples to {', '.join(written)}"
-            + (f" (resume with --resume {settings.checkpoint})" if settings.checkpoint else "")
-            + "\n"
-        )
-        return 128 + int(signum)
-    if not job.args.quiet:
-        (w, h), name = settings.resolution, os.path.basename(job.args.scene)
-        print(
-            f"gi-render: {name} {w}x{h} -s {settings.spp} -m {settings.max_depth} [{settings.mode}]"
-            f": {result.stats.line()} -> {', '.join(written)}"
-        )
-    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

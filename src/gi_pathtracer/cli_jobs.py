@@ -1,6 +1,7 @@
 """gi-render's jobs besides rendering a scene -- ``--merge`` of checkpoints, the settings of a
 ``--resume`` (taken from the checkpoint, every contradicting flag listed at once),
-``--export-mitsuba`` -- and its notes on stderr (default lights, a black scene, the thread cap).
+``--export-mitsuba`` -- its notes on stderr (default lights, a black scene, the thread cap, the
+scene's warnings) and the summary line.
 `cli.main` calls them; errors are one line, as everywhere in gi-render."""
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ import argparse
 import os
 import signal
 import sys
+import warnings
 
 from .cli_common import failer
 
@@ -148,3 +150,40 @@ def interrupted_early(received: list[int]) -> int:
         "nothing written\n"
     )
     return 128 + int(signum)
+
+
+def load_scene_noting_warnings(path: str):
+    """`load_scene`, with its SceneWarnings said once on stderr in gi-render's words."""
+    from .errors import SceneWarning
+    from .scene import load_scene
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SceneWarning)
+        scene = load_scene(path)
+    for w in caught:
+        if issubclass(w.category, SceneWarning):
+            sys.stderr.write(f"gi-render: warning: {w.message}\n")
+    return scene
+
+
+def report(job, result, written: list[str], received: list[int]) -> int:
+    """The summary line (or the interruption's note, with how to resume); the exit status."""
+    settings = job.settings
+    if result.interrupted:
+        signum = received[0] if received else signal.SIGINT
+        w, h = settings.resolution
+        pixels = w * h if settings.region is None else settings.region[2] * settings.region[3]
+        sys.stderr.write(
+            f"gi-render: interrupted by {signal.Signals(signum).name}: saved {int(result.counts.sum())} of "
+            f"{pixels * settings.spp} samples to {', '.join(written)}"
+            + (f" (resume with --resume {settings.checkpoint})" if settings.checkpoint else "")
+            + "\n"
+        )
+        return 128 + int(signum)
+    if not job.args.quiet:
+        (w, h), name = settings.resolution, os.path.basename(job.args.scene)
+        print(
+            f"gi-render: {name} {w}x{h} -s {settings.spp} -m {settings.max_depth} [{settings.mode}]"
+            f": {result.stats.line()} -> {', '.join(written)}"
+        )
+    return 0

@@ -20,7 +20,7 @@ ContinuationRule = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 def check_rr(rule: float | str) -> float | str:
-    """Validate an RR rule (see `continuation_probability`)."""
+    """Validate an RR rule (see `roulette_rule`)."""
     if rule in ("auto", "cs184"):
         return rule
     try:
@@ -32,32 +32,36 @@ def check_rr(rule: float | str) -> float | str:
     return p
 
 
-def continuation_probability(
-    rule: float | str, f: np.ndarray, weight: np.ndarray, throughput: np.ndarray
-) -> np.ndarray:
-    """Russian-roulette continuation probability of each path (any rule is unbiased, since the
-    surviving paths are divided by it).
+def course_rule(f: np.ndarray, weight: np.ndarray, throughput: np.ndarray) -> np.ndarray:
+    """``--rr cs184``: the course reference's ``clamp(10 illum(f), 0, 1)`` (spec 5.5)."""
+    return np.clip(10 * illum(f), 0, 1).astype(np.float32)
 
-    * a number p: constant p (the handout suggests 0.6-0.7; default 0.7);
-    * ``"cs184"``: the course reference's ``clamp(10 illum(f), 0, 1)`` (spec 5.5);
-    * ``"auto"``: throughput based, ``min(1, max channel of throughput x f cos / pdf)``: paths
-      that carry little keep going rarely, but their survivors are not boosted above ~1.
-    """
-    if rule == "cs184":
-        return np.clip(10 * illum(f), 0, 1).astype(np.float32)
-    if rule == "auto":
-        return np.minimum(1, np.max(throughput * weight, axis=1)).astype(np.float32)
-    return np.full(f.shape[0], float(rule), np.float32)
+
+def throughput_rule(f: np.ndarray, weight: np.ndarray, throughput: np.ndarray) -> np.ndarray:
+    """``--rr auto``: ``min(1, max channel of throughput x f cos / pdf)``: paths that carry
+    little keep going rarely, but their survivors are not boosted above ~1."""
+    return np.minimum(1, np.max(throughput * weight, axis=1)).astype(np.float32)
 
 
 def roulette_rule(rule: float | str) -> ContinuationRule:
     """The continuation probability of `rule` as a function of (f, weight, throughput), chosen
-    once per render instead of dispatching on the rule's name at every vertex."""
+    once per render instead of dispatching on the rule's name at every vertex: a number p is
+    the constant p (the handout suggests 0.6-0.7; default 0.7), ``"cs184"`` `course_rule`,
+    ``"auto"`` `throughput_rule`. Any rule is unbiased, since the survivors are divided by it."""
     rule = check_rr(rule)
-    if rule in ("cs184", "auto"):
-        return lambda f, weight, throughput: continuation_probability(rule, f, weight, throughput)
+    if rule == "cs184":
+        return course_rule
+    if rule == "auto":
+        return throughput_rule
     p = np.float32(rule)
     return lambda f, weight, throughput: np.full(f.shape[0], p, np.float32)
+
+
+def continuation_probability(
+    rule: float | str, f: np.ndarray, weight: np.ndarray, throughput: np.ndarray
+) -> np.ndarray:
+    """Russian-roulette continuation probability of each path under `rule` (`roulette_rule`)."""
+    return roulette_rule(rule)(f, weight, throughput)
 
 
 class RussianRoulette:
