@@ -41,13 +41,15 @@ from gi_pathtracer.integrators.wavefront import WavefrontIntegrator
 print(inspect.getsource(RecursiveIntegrator.at_least_one_bounce_radiance))
 
 # %% [markdown]
-# The wavefront's method of the same name is the recursion's body for all live paths at once: the same
+# The wavefront's `at_least_one_bounce_step` is the recursion's body for all live paths at once: the same
 # sections (`# -- emitter sampling`, `# -- BSDF sampling`, `# -- Russian roulette`, `# -- next
 # intersection`) in the same order. Where the recursion returns `L_out + weight * L_next / p_continue`,
 # the wavefront keeps each path's `throughput` and adds the light found at each vertex times it.
+# Both call the same terms of the estimator (`integrators/terms.py`: `one_bounce_radiance`,
+# `sample_bsdf`, `russian_roulette`, `emission_on_arrival`, ...), the recursion with batches of one.
 
 # %%
-print(inspect.getsource(WavefrontIntegrator.at_least_one_bounce_radiance))
+print(inspect.getsource(WavefrontIntegrator.at_least_one_bounce_step))
 
 # %% [markdown]
 # **Same paths, same numbers; very different speed.**
@@ -55,15 +57,15 @@ print(inspect.getsource(WavefrontIntegrator.at_least_one_bounce_radiance))
 # %%
 n = 300
 t = time.perf_counter()
-rec = path_samples(scene, n, seed=5, integrator="recursive", max_ray_depth=5)
+rec = path_samples(scene, n, seed=5, integrator="recursive", max_depth=5)
 t_rec = time.perf_counter() - t
 t = time.perf_counter()
-wav = path_samples(scene, n, seed=5, max_ray_depth=5)
+wav = path_samples(scene, n, seed=5, max_depth=5)
 t_wav = time.perf_counter() - t
 print("largest difference per path:", np.abs(rec - wav).max())
 big = 60000
 t = time.perf_counter()
-path_samples(scene, big, seed=6, max_ray_depth=5)
+path_samples(scene, big, seed=6, max_depth=5)
 t_big = time.perf_counter() - t
 rate_rec, rate_wav = n / t_rec, big / t_big
 print(

@@ -9,10 +9,10 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-import threading
 
-from ..cli import _int
-from ..cli_common import OneLineParser, fail
+from ..cli_common import OneLineParser, failer, install_signal_handlers, int_arg
+
+_fail = failer("gi-figures")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,11 +30,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "-r", "--resolution", nargs=2, type=int, metavar=("W", "H"), help="override the quality's size"
     )
-    p.add_argument("-t", "--threads", type=_int("-t", 0), default=0, help="local threads, 0 = all cores [0]")
-    p.add_argument("--seed", type=_int("--seed", 0), default=0, help="random seed of every image [0]")
+    p.add_argument(
+        "-t", "--threads", type=int_arg("-t", 0), default=0, help="local threads, 0 = all cores [0]"
+    )
+    p.add_argument("--seed", type=int_arg("--seed", 0), default=0, help="random seed of every image [0]")
     p.add_argument(
         "--workers",
-        type=_int("--workers", 1),
+        type=int_arg("--workers", 1),
         metavar="N",
         help="render on a local Dask cluster of N workers",
     )
@@ -44,17 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    stop, received = threading.Event(), []
-
-    def handler(signum, frame):
-        if stop.is_set():
-            raise SystemExit(128 + signum)
-        received.append(signum)
-        stop.set()
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, handler)
-        signal.signal(signal.SIGTERM, handler)
+    stop, received = install_signal_handlers(hard_exit=False)  # the second signal still cleans up
     args = build_parser().parse_args(argv)
     from ..errors import SceneError
     from . import figures
@@ -108,10 +100,6 @@ def main(argv: list[str] | None = None) -> int:
     if not args.quiet:
         print(f"gi-figures: {len(result.figures)} images in {result.seconds:.1f} s -> {result.index}")
     return 0
-
-
-def _fail(msg: str) -> int:
-    return fail("gi-figures", msg)
 
 
 if __name__ == "__main__":  # pragma: no cover
