@@ -523,3 +523,21 @@ def test_a_fifo_an_obj_references_is_not_read(tmp_path):
         [sys.executable, "-c", code, str(tmp_path / "m.obj")], capture_output=True, text=True, timeout=120
     )
     assert r.returncode == 0 and r.stdout.strip() == "1", r.stderr[-500:]
+
+
+def test_an_unknown_xml_encoding_is_one_line(tmp_path):
+    """Found by the CLI fuzzer: encoding="utf-1" raised LookupError from the XML parser."""
+    text = document(mesh_geometry(), geometry_node()).replace('encoding="utf-8"', 'encoding="utf-1"')
+    (tmp_path / "a.dae").write_text(text)
+    with pytest.raises(gp.SceneError, match="not a readable XML document"):
+        gp.load_scene(tmp_path / "a.dae")
+
+
+@pytest.mark.parametrize("texel", [3.4e38, 1e31])
+def test_environment_texels_beyond_the_radiance_limit_are_refused(tmp_path, capsys, texel):
+    """Found by the CLI fuzzer: a texel near the float32 limit gave discarded non-finite samples."""
+    px = np.ones((4, 8, 3), np.float32)
+    px[1, 2, 0] = texel
+    write_image(tmp_path / "e.exr", px)
+    args = FAST + ["-e", str(tmp_path / "e.exr"), "-f", str(tmp_path / "o.exr"), SCENE]
+    refused(capsys, tmp_path, main, args, "radiance limit")

@@ -18,6 +18,7 @@ import os
 import numpy as np
 
 from ..errors import SceneError
+from ..scene.numbers import RADIANCE_LIMIT
 from ..sampling import illum
 from .base import Emitter
 
@@ -42,6 +43,11 @@ class EnvironmentMap:
             raise SceneError(f"{name}: the environment map has NaN or infinite texels")
         if np.any(img < 0):
             raise SceneError(f"{name}: the environment map has negative texels")
+        if np.any(img > RADIANCE_LIMIT):  # the numeric policy of scenes (scene/numbers.py)
+            raise SceneError(
+                f"{name}: the environment map has a texel of {float(img.max()):g}, over the renderer's "
+                f"radiance limit {RADIANCE_LIMIT:g}"
+            )
         self.image = np.ascontiguousarray(img)
         self.name = name
         h, w = img.shape[:2]

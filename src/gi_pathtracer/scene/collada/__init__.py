@@ -119,7 +119,7 @@ def loads_collada(data: bytes, source: str = "<bytes>") -> Scene:
         raise SceneError(f"{source}: unsafe XML refused ({type(e).__name__})") from None
     except ET.ParseError as e:
         raise SceneError(f"{source}: malformed XML ({e})") from None
-    except (ValueError, UnicodeError) as e:
+    except (ValueError, UnicodeError, LookupError) as e:  # LookupError: an unknown encoding="..."
         raise SceneError(f"{source}: not a readable XML document ({e})") from None
     if _tag(root) != "COLLADA":
         raise SceneError(f"{source}: root element is <{_tag(root)}>, not <COLLADA>")
