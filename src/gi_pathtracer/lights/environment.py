@@ -18,8 +18,8 @@ import os
 import numpy as np
 
 from ..errors import SceneError
-from ..scene.numbers import RADIANCE_LIMIT
 from ..sampling import illum
+from ..scene.numbers import RADIANCE_LIMIT
 from .base import Emitter
 
 
