@@ -42,10 +42,12 @@ def finite32(value, what: str, limit: float = FLOAT32_MAX) -> None:
     x = np.asarray(value, np.float64).reshape(-1)
     if x.size and _bad(x, limit).any():
         shown = float(x[_bad(x, limit)][0])
-        raise SceneError(f"{what} is {shown:g}: {_range(limit)}")
+        raise SceneError(f"{what} is {shown:g}: {_range(limit, np.isfinite(shown))}")
 
 
-def _range(limit: float) -> str:
+def _range(limit: float, finite: bool = True) -> str:
+    if not finite:
+        return "not a finite float32 number (NaN, or beyond 3.4e38 after the transforms)"
     if limit >= FLOAT32_MAX:
         return "not a finite float32 number"
     return f"outside the renderer's range (|x| <= {limit:g} in float32)"
@@ -106,7 +108,7 @@ def _check_meshes(scene) -> None:
         k = int(np.argmax(bad))
         raise SceneError(
             f"{_mesh_of_vertex(scene, k)}: vertex {k} is ({', '.join(f'{float(x):g}' for x in v[k])}): "
-            f"{_range(LENGTH_LIMIT)}"
+            f"{_range(LENGTH_LIMIT, bool(np.isfinite(v[k]).all()))}"
         )
     if len(scene.normals) and not np.all(np.isfinite(scene.normals)):
         k = int(np.argmax(~np.isfinite(scene.normals).all(axis=1)))
