@@ -22,9 +22,9 @@ from ..driver.settings import RenderSettings
 from ..errors import SceneError
 from ..scene.model import Scene
 from .compare import REGION_ORDER, Comparison, account, code_radiance, compare
-from .fit import Fit, best, rank
-from .mistakes import CATALOGUE, Mistake
-from .reference import REFERENCE_SEED, Reference, add_catalogue, build
+from .fit import Diagnosis, Fit, best, diagnose, rank
+from .mistakes import BY_NAME, CATALOGUE, Mistake, combined
+from .reference import REFERENCE_SEED, Reference, add_catalogue, add_combination, build
 
 __all__ = ["CATALOGUE", "CheckResult", "Mistake", "check", "read_student_image"]
 
@@ -42,6 +42,13 @@ class CheckResult:
     code_space: bool = False  # the student's image was an 8-bit CS184 PNG
     settings: RenderSettings | None = field(repr=False, default=None)
     seconds: float = 0.0
+    diagnosis: Diagnosis | None = None  # the joint fit: up to three mistakes (or a uniform scale)
+
+    @property
+    def mistakes(self) -> list:
+        """The named set of the joint fit (`fit.Named`: name, description, size, alternatives);
+        empty when the image matches or nothing in the catalogue fits."""
+        return self.diagnosis.named if self.diagnosis is not None and self.diagnosis.fits else []
 
     @property
     def matches(self) -> bool:
@@ -56,7 +63,9 @@ class CheckResult:
         """The verdict and a short per-region account (and the mistake it looks like)."""
         text = f"{self.verdict}: {account(self.comparison)}"
         if self.verdict == "differs":
-            if self.mistake is not None:
+            if self.mistakes:
+                text += "\n" + describe(self.diagnosis, self.settings)
+            elif self.mistake is not None:
                 f = self.mistake
                 text += (
                     f"\n  looks like '{f.mistake.name}': {f.mistake.description} "
@@ -97,6 +106,8 @@ class CheckResult:
             "mistake": (
                 {**self.mistake.as_dict(), "fit": round(self.mistake.explained, 4)} if self.mistake else None
             ),
+            "mistakes": [n.as_dict() for n in self.mistakes],
+            "ambiguous": bool(self.mistakes) and self.diagnosis.ambiguous,
             "ranking": [f.as_dict() for f in self.ranking],
             "reference_seconds": round(self.reference.seconds, 2),
             "reference_cached": self.reference.cached,
@@ -196,6 +207,7 @@ def check(
     comparison = compare(student, ref.image, code_space, regions=(ref.total, ref.direct))
     ranking: list[Fit] = []
     mistake = None
+    diagnosis = None
     if comparison.differs:
         add_catalogue(ref, scene, s, progress=progress)
         catalogue = {
@@ -205,6 +217,17 @@ def check(
         }
         ranking = rank(comparison, catalogue)
         mistake = best(ranking)
+
+        def combine(names: list[str]):
+            joined = add_combination(ref, scene, s, [BY_NAME[n] for n in names], progress=progress)
+            if joined is None:
+                return None
+            return (
+                combined([BY_NAME[n] for n in names]),
+                *_expected_change(ref.deltas[joined], comparison, code_space),
+            )
+
+        diagnosis = diagnose(comparison, catalogue, combine)
     return CheckResult(
         "differs" if comparison.differs else "match",
         comparison,
@@ -215,6 +238,7 @@ def check(
         code_space,
         s,
         time.monotonic() - start,
+        diagnosis,
     )
 
 
@@ -237,3 +261,24 @@ def _expected_change(delta: dict, comparison: Comparison, code_space: bool) -> t
 
 
 make_callable(__name__, check)  # gp.check(...) calls check: the package and the function share the name
+
+
+def describe(diagnosis: Diagnosis, settings: RenderSettings | None) -> str:
+    """The named set in words: one mistake, several ("X and Y"), or equal candidates ("X or Y")
+    with the render that would tell them apart; never a share explained for one of several
+    equally good candidates."""
+    from .mistakes import BY_NAME, tell_apart
+
+    lines = []
+    names = " and ".join(f"'{n.name}'" for n in diagnosis.named)
+    lines.append(
+        f"  looks like {names} (together they explain {min(diagnosis.explained, 1):.0%} of the difference)"
+    )
+    for n in diagnosis.named:
+        size = "" if n.name not in BY_NAME or BY_NAME[n.name].sizes is None else f" (size {n.size:.2f})"
+        lines.append(f"    {n.name}: {n.description}{size}")
+        if n.alternatives:
+            alts = " or ".join(f"'{a}'" for a in n.alternatives)
+            hint = tell_apart(n.name, n.alternatives, settings)
+            lines.append(f"      or equally well {alts}: this image cannot tell them apart; {hint}")
+    return "\n".join(lines)

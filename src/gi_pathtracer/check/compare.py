@@ -120,6 +120,7 @@ class Comparison:
     family_p: float  # probability of so large a deviation anywhere if the image is right
     residual_blocks: np.ndarray = field(repr=False, default=None)  # (rows*cols,) mean residual
     residual_var: np.ndarray = field(repr=False, default=None)  # (rows*cols,) its variance
+    reference_blocks: np.ndarray = field(repr=False, default=None)  # (rows*cols,) mean reference luminance
     alpha: float = stats.FAMILY_ALPHA  # the family's false-alarm probability
 
     @property
@@ -207,6 +208,8 @@ def compare(
     m = len(tested)
     mean = np.array([t.mean for t in blocks])
     var = np.array([t.se**2 if math.isfinite(t.se) else np.inf for t in blocks])
+    counts = np.bincount(lab, minlength=nb)
+    ref_blocks = np.bincount(lab, ref_lum[mask], nb) / np.maximum(counts, 1)
     return Comparison(
         b,
         shape,
@@ -217,6 +220,7 @@ def compare(
         stats.family_p(tested),
         mean,
         var,
+        ref_blocks,
         alpha,
     )
 

@@ -12,6 +12,7 @@ block not far above what noise gives (`MAX_CHI2_PER_BLOCK`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,3 +92,204 @@ def rank(comparison: Comparison, catalogue: dict[str, tuple[Mistake, np.ndarray,
 def best(fits: list[Fit]) -> Fit | None:
     """The best-ranked fit, if it fits."""
     return fits[0] if fits and fits[0].fits else None
+
+
+# -- several mistakes at once ---------------------------------------------------------------------
+MAX_MISTAKES = 3
+#: chi-square an extra mistake must remove, beyond the likelihood-ratio threshold, to be named
+#: (a penalty per extra mistake: a smaller set is preferred when it explains the image as well)
+PENALTY = 8.0
+#: a named mistake and an alternative whose chi-squares differ by less than this explain the
+#: image equally well within noise (chi-square with 1 degree of freedom at 95 %)
+AMBIGUOUS = 3.84
+SCALE_NAME = "uniform-scale"
+SCALE_RANGE = (-0.95, 20.0)  # s - 1 of a uniform scale s of the whole image
+
+
+@dataclass
+class Term:
+    """One candidate of the joint fit: a mistake's expected block changes (or the uniform scale)."""
+
+    name: str
+    mistake: Mistake | None  # None: the uniform scale of the whole image
+    delta: np.ndarray
+    var: np.ndarray
+    sizes: tuple[float, float] | None  # None: fitted at its own size, amplitude 1
+
+
+@dataclass
+class Named:
+    """A mistake (or the uniform scale) of the named set, with its fitted size and the
+    alternatives that explain the image equally well in its place."""
+
+    name: str
+    description: str
+    size: float
+    alternatives: list[str]
+
+    def as_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "description": self.description,
+            "size": round(self.size, 3),
+            "alternatives": self.alternatives,
+        }
+
+
+@dataclass
+class Diagnosis:
+    """The joint fit: the named set (up to three), how much of the deviation it explains and
+    whether what is left is noise."""
+
+    named: list[Named]
+    explained: float
+    chi2: float
+    blocks: int
+
+    @property
+    def fits(self) -> bool:
+        return (
+            bool(self.named) and self.explained >= EXPLAINED and self.chi2 <= MAX_CHI2_PER_BLOCK * self.blocks
+        )
+
+    @property
+    def ambiguous(self) -> bool:
+        return any(n.alternatives for n in self.named)
+
+
+def _joint_chi2(r: np.ndarray, var_r: np.ndarray, terms: list[Term]) -> tuple[float, list[float]]:
+    """(chi2, sizes) of ``r ~ sum a_k delta_k``: fixed-size terms at a = 1, the others fitted in
+    their ranges by coordinate descent on the weighted least squares."""
+    a = [1.0 for _ in terms]
+    for _ in range(4):
+        for k, t in enumerate(terms):
+            if t.sizes is None:
+                continue
+            rest = r - sum(a[j] * terms[j].delta for j in range(len(terms)) if j != k)
+            w = 1 / (var_r + sum(a[j] ** 2 * terms[j].var for j in range(len(terms))))
+            den = float(np.sum(w * t.delta * t.delta))
+            a[k] = float(np.clip(np.sum(w * rest * t.delta) / den, *t.sizes)) if den > 0 else 1.0
+    model = sum((a[k] * t.delta for k, t in enumerate(terms)), np.zeros_like(r))
+    var = var_r + sum((a[k] ** 2 * t.var for k, t in enumerate(terms)), np.zeros_like(r))
+    return float(np.sum((r - model) ** 2 / var)), a
+
+
+TOP = 6  # the sets rendered together at each step, the most promising by `screen`
+
+
+def diagnose(
+    comparison: Comparison,
+    catalogue: dict[str, tuple[Mistake, np.ndarray, np.ndarray]],
+    combine: Callable[[list[str]], tuple[Mistake, np.ndarray, np.ndarray] | None] | None = None,
+) -> Diagnosis:
+    """Name up to `MAX_MISTAKES` mistakes that together explain the deviation.
+
+    The candidates are the catalogue's mistakes this view can show and a uniform scale of the
+    whole image. The best single candidate is named if it lowers the chi-square by more than the
+    likelihood-ratio threshold (chi-square, 1 degree of freedom, Sidak over the candidates) plus
+    `PENALTY`; while the named set does not fit, pairs of the `TOP` single candidates and then
+    the best pair with a third are tried, each a set `combine` renders made at once (mistakes
+    interact: two slips do not add), and a larger set is named only if it lowers the chi-square
+    by the same threshold again. A uniform scale combines by adding its term. A named member
+    whose place another candidate fills within `AMBIGUOUS` gets it as an alternative: the image
+    cannot tell them apart."""
+    from scipy import stats as st
+
+    tested = np.array([t.n >= 8 and math.isfinite(t.se) for t in comparison.blocks])
+    r = comparison.residual_blocks[tested]
+    var_r = np.maximum(comparison.residual_var[tested], VAR_FLOOR)
+    nb = int(tested.sum())
+    chi2_0 = float(np.sum(r * r / var_r))
+    excess = max(chi2_0 - nb, 1e-12)
+
+    def term(name: str, m: Mistake, d: np.ndarray, v: np.ndarray) -> Term:
+        return Term(name, m, d[tested], np.maximum(v[tested], VAR_FLOOR), m.sizes)
+
+    pool = {
+        name: term(name, m, d, v)
+        for name, (m, d, v) in catalogue.items()
+        if st.chi2.sf(float(np.sum(d[tested] ** 2 / np.maximum(v[tested], VAR_FLOOR))), max(nb, 1))
+        < stats.FAMILY_ALPHA  # only mistakes this view can show
+    }
+    if comparison.reference_blocks is not None:
+        ref = comparison.reference_blocks[tested]
+        pool[SCALE_NAME] = Term(SCALE_NAME, None, ref, np.zeros_like(ref), SCALE_RANGE)
+    threshold = float(st.chi2.isf(stats.sidak(stats.FAMILY_ALPHA, max(len(pool), 1)), 1)) + PENALTY
+    evaluated: dict[tuple[str, ...], tuple[float, list[float]]] = {}
+
+    def evaluate(names: tuple[str, ...]) -> tuple[float, list[float]]:
+        names = tuple(sorted(names))
+        if names not in evaluated:
+            mistakes = [n for n in names if n != SCALE_NAME]
+            terms = [pool[n] for n in mistakes]
+            if len(mistakes) > 1 and combine is not None:
+                made = combine(mistakes)
+                terms = [term("+".join(mistakes), *made)] if made is not None else None
+            if terms is None:  # they change one term: not one student's code
+                evaluated[names] = (math.inf, [])
+            else:
+                if SCALE_NAME in names:
+                    terms.append(pool[SCALE_NAME])
+                evaluated[names] = _joint_chi2(r, var_r, terms)
+        return evaluated[names]
+
+    def fits(chi2: float) -> bool:
+        return (chi2_0 - chi2) / excess >= EXPLAINED and chi2 <= MAX_CHI2_PER_BLOCK * nb
+
+    ref_b = comparison.reference_blocks[tested] if comparison.reference_blocks is not None else None
+
+    def screen(names: tuple[str, ...]) -> float:
+        """A cheap chi-square of a set, before it is rendered: the better of its members'
+        changes added and multiplied (factors of the reference: ``prod (1 + delta / ref) - 1``,
+        how slips that scale a term combine)."""
+        ts = [pool[n] for n in names]
+        add = _joint_chi2(r, var_r, ts)[0]
+        if ref_b is None:
+            return add
+        lit = ref_b > 1e-3
+        factor = np.ones_like(r)
+        for t in ts:
+            factor = factor * np.where(lit, 1 + t.delta / np.where(lit, ref_b, 1), 1)
+        mult = np.where(lit, ref_b * (factor - 1), sum(t.delta for t in ts))
+        var = var_r + sum(t.var for t in ts)
+        return min(add, float(np.sum((r - mult) ** 2 / var)))
+
+    singles = sorted(pool, key=lambda n: evaluate((n,))[0])
+    chosen: tuple[str, ...] = ()
+    chi2 = chi2_0
+    if singles and chi2_0 - evaluate((singles[0],))[0] >= threshold:
+        chosen, chi2 = (singles[0],), evaluate((singles[0],))[0]
+    while chosen and not fits(chi2) and len(chosen) < MAX_MISTAKES:
+        if len(chosen) == 1:
+            candidates = [(a, b) for i, a in enumerate(singles) for b in singles[i + 1 :]]
+        else:
+            candidates = [(*chosen, c) for c in singles if c not in chosen]
+        sets = sorted(candidates, key=screen)[:TOP]  # rendered: the most promising by the screen
+        scored = sorted((evaluate(x)[0], tuple(sorted(x))) for x in sets)
+        if not scored or chi2 - scored[0][0] < threshold:
+            break
+        chi2, chosen = scored[0]
+    if not chosen:
+        return Diagnosis([], 0.0, chi2_0, nb)
+    sizes = evaluate(chosen)[1]
+    named = []
+    for name in chosen:
+        alts = []
+        for names, (c2, _) in evaluated.items():
+            rest = tuple(n for n in chosen if n != name)
+            if len(names) == len(chosen) and set(rest) <= set(names) and name not in names:
+                if c2 - chi2 < AMBIGUOUS:
+                    alts.extend(n for n in names if n not in rest)
+        size = sizes[-1] if name == SCALE_NAME else sizes[0]  # a combination has one amplitude
+        if name == SCALE_NAME:
+            named.append(
+                Named(
+                    name,
+                    f"the whole image is {1 + size:.2f} times the reference: a uniform scale",
+                    1 + size,
+                    alts,
+                )
+            )
+        else:
+            named.append(Named(name, pool[name].mistake.description, size, alts))
+    return Diagnosis(named, float((chi2_0 - chi2) / excess), chi2, nb)

@@ -1,4 +1,5 @@
-"""A catalogue of common mistakes in CS184's Parts 3-5, each a small variant of the estimator.
+"""A catalogue of common mistakes in CS184 3-1 (Parts 1-5 as they show in Part 3-5 renders), each a
+small variant of the estimator (`variants`) or of the pixel loop.
 
 Every entry is a subclass of `EstimatorTerms` that overrides one term of the estimator (a
 sample weight, a ray's bounds, the light found on arrival, whether a path goes on) the way a
@@ -12,125 +13,16 @@ against a differing image; the tests render them as "student" images.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..accel import Hits
 from ..driver.settings import RenderSettings
-from ..integrators import EstimatorTerms, on_walk
-from ..integrators.common import Context, ShadingPoint, keeps
-from ..sampling import UNIFORM_HEMISPHERE_PDF
-
-#: The continuation probability the roulette mistake is rendered with (the handout suggests 0.6-0.7).
-STUDENT_RR = 0.65
-
-
-# -- Part 3: direct lighting --------------------------------------------------------------------
-class NoCosineDirect(EstimatorTerms):
-    def light_sample_weight(self, cos_theta, pdf, n):
-        return np.ones_like(cos_theta) / (n * pdf)
-
-    def hemisphere_sample_weight(self, cos_theta, n):
-        return np.ones_like(cos_theta) / (n * UNIFORM_HEMISPHERE_PDF)
-
-
-class NoLightPdf(EstimatorTerms):
-    def light_sample_weight(self, cos_theta, pdf, n):
-        return cos_theta / n
-
-
-class LightSamplesNotAveraged(EstimatorTerms):
-    def light_sample_weight(self, cos_theta, pdf, n):
-        return cos_theta / pdf
-
-
-class DividedByLightCount(EstimatorTerms):
-    def light_sample_weight(self, cos_theta, pdf, n):
-        return cos_theta / (n * pdf * len(self.ctx.lights))
-
-
-class HemispherePdfWrong(EstimatorTerms):
-    def hemisphere_sample_weight(self, cos_theta, n):
-        return cos_theta / (n / np.pi)  # the cosine-weighted normaliser 1/pi, not 1/(2 pi)
-
-
-class ShadowRayNoOffset(EstimatorTerms):
-    def shadow_ray(self, p, ng, wi, dist):
-        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
-        finite = np.isfinite(dist)
-        d = np.where(finite[:, None], d + (o - p), d).astype(np.float32)  # from p itself, min_t 0
-        return p.astype(np.float32), d, t_max
-
-
-class ShadowRayNotShortened(EstimatorTerms):
-    def shadow_ray(self, p, ng, wi, dist):
-        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
-        return o, d, np.where(np.isfinite(dist), np.float32(1), t_max).astype(np.float32)  # max_t = dist
-
-
-class NoZeroBounce(EstimatorTerms):
-    def emitted_toward_camera(self, isect, d):  # zero_bounce_radiance left out
-        return np.zeros((len(isect), 3), np.float32)
-
-
-# -- Part 4: global illumination ----------------------------------------------------------------
-class BsdfUniformPdf(EstimatorTerms):
-    def bsdf_sample_weight(self, cos_theta, pdf):
-        return cos_theta / np.float32(UNIFORM_HEMISPHERE_PDF)
-
-
-class NoBsdfPdf(EstimatorTerms):
-    def bsdf_sample_weight(self, cos_theta, pdf):
-        return cos_theta
-
-
-class RouletteNotDivided(EstimatorTerms):
-    def __init__(self, ctx: Context) -> None:
-        super().__init__(dataclasses.replace(ctx, rr=STUDENT_RR))
-
-    def roulette_weight(self, p_continue):
-        return np.ones_like(p_continue)
-
-
-class EmissionEveryBounce(EstimatorTerms):
-    def emission_on_arrival(self, hit, wi, is_delta, p_prev, bsdf_pdf):
-        # every bounce ray's hit adds its emission again (on top of what a delta bounce adds)
-        rows, Le = super().emission_on_arrival(hit, wi, is_delta, p_prev, bsdf_pdf)
-        out = np.zeros((len(hit), 3), np.float32)
-        out[rows] = Le
-        h = np.nonzero(hit.hit)[0]
-        out[h] += self.zero_bounce_radiance(hit.take(h), wi[h])
-        return np.arange(len(hit)), out
-
-
-class DirectOnly(EstimatorTerms):
-    def continues(self, sp, is_delta):  # no recursion: one_bounce_radiance only
-        return np.zeros(len(sp), bool)
-
-
-class OneBounceShort(EstimatorTerms):
-    def __init__(self, ctx: Context) -> None:
-        super().__init__(dataclasses.replace(ctx, max_depth=ctx.max_depth - 1))  # stops a bounce early
-
-
-class OneBounceExtra(EstimatorTerms):
-    def __init__(self, ctx: Context) -> None:
-        super().__init__(dataclasses.replace(ctx, max_depth=ctx.max_depth + 1))
-
-
-class BounceMaxTStale(EstimatorTerms):
-    def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
-        # the ray object reused: max_t still the length of the segment that arrived here
-        return self.ctx.accel.intersect(origin, wi, 0.0, sp.isect.t[keep])
-
-
-# -- Part 5 and -o 0 -------------------------------------------------------------------------------
-class OnlyBounceAccumulates(EstimatorTerms):
-    def __init__(self, ctx: Context) -> None:
-        super().__init__(dataclasses.replace(ctx, accumulate=True))
+from ..integrators import on_walk
+from ..integrators.common import keeps
+from . import variants as V
+from .variants import STUDENT_RR
 
 
 def _divided_by_spp(result) -> np.ndarray:
@@ -141,19 +33,38 @@ def _divided_by_spp(result) -> np.ndarray:
     return result.region_image * (counts / np.float32(result.settings.spp))[..., None]
 
 
+def _over_n_plus_1(result) -> np.ndarray:
+    """A pixel's sum divided by its count + 1 (an off-by-one in the average)."""
+    from ..driver.result import crop
+
+    n = crop(result.counts, result.settings.region).astype(np.float32)
+    return result.region_image * (n / (n + 1))[..., None]
+
+
+def _over_n_minus_1(result) -> np.ndarray:
+    """A pixel's sum divided by its count - 1 (the variance's denominator taken for the mean's)."""
+    from ..driver.result import crop
+
+    n = crop(result.counts, result.settings.region).astype(np.float32)
+    return result.region_image * (n / np.maximum(n - 1, 1))[..., None]
+
+
 @dataclass(frozen=True)
 class Mistake:
     """One catalogued mistake: its name, what a student would recognise, its estimator, and
     when it changes the expected image at all."""
 
     name: str
-    part: int  # the assignment part (3: direct lighting, 4: global illumination, 5: adaptive sampling)
+    part: int  # the assignment part (1 rays, 2 intersection, 3 direct lighting, 4 GI, 5 adaptive)
     description: str
     terms: type | None  # the variant estimator's terms (None: the slip is in the pixel loop)
     applies: Callable[[RenderSettings, int], bool] = lambda s, n_lights: True
     #: a slip in the pixel loop (raytrace_pixel): the pixel values from the correct render's
     #: result (its image and per-pixel sample counts)
     pixel_value: Callable | None = None
+    #: the range of sizes a student's version may have (None: the catalogue's size is the
+    #: mistake's own, fitted at amplitude 1); e.g. another roulette constant
+    sizes: tuple[float, float] | None = None
 
 
 def _light_sampling(s: RenderSettings, n: int) -> bool:
@@ -165,116 +76,205 @@ def _accumulating(s: RenderSettings, n: int) -> bool:
 
 
 CATALOGUE: tuple[Mistake, ...] = (
+    # -- Part 1: ray generation
+    Mistake(
+        "fov-without-tangent",
+        1,
+        "camera rays use the half field of view itself, not its tangent: the view is zoomed in",
+        V.FovWithoutTangent,
+        lambda s, n: s.lens_radius == 0,
+    ),
+    Mistake(
+        "fov-axes-swapped",
+        1,
+        "hFov is applied to the vertical axis and vFov to the horizontal one: the view is stretched",
+        V.FovAxesSwapped,
+        lambda s, n: s.lens_radius == 0,
+    ),
+    Mistake(
+        "sensor-not-centred",
+        1,
+        "the sensor point is x * 2 tan(hFov/2), without the -0.5: the view is shifted up and right",
+        V.SensorNotCentred,
+        lambda s, n: s.lens_radius == 0,
+    ),
+    Mistake(
+        "pixel-samples-at-corner",
+        1,
+        "every camera sample goes through the pixel's corner (no random offset inside the pixel)",
+        V.PixelCornerSamples,
+    ),
+    # -- Part 2: intersection
+    Mistake(
+        "sphere-far-root",
+        2,
+        "ray-sphere intersection takes the far root t2 where the near root t1 is valid",
+        V.SphereFarRoot,
+    ),
+    # -- Part 3: direct lighting and the BSDF
+    Mistake(
+        "diffuse-without-pi",
+        3,
+        "DiffuseBSDF::f returns the albedo, not albedo / pi: everything lit is pi times too bright",
+        V.DiffuseWithoutPi,
+        lambda s, n: s.max_depth >= 1,
+    ),
+    Mistake(
+        "diffuse-over-two-pi",
+        3,
+        "DiffuseBSDF::f returns albedo / (2 pi), not albedo / pi: everything lit is half as bright",
+        V.DiffuseOverTwoPi,
+        lambda s, n: s.max_depth >= 1,
+    ),
+    Mistake(
+        "cosine-in-world-frame",
+        3,
+        "cos(theta) is taken as the world direction's z, not in the local frame of the hit",
+        V.CosineInWorldFrame,
+        lambda s, n: s.max_depth >= 1,
+    ),
     Mistake(
         "no-cosine-direct",
         3,
         "the cosine term is missing in direct lighting (L * f / pdf instead of L * f * cos / pdf)",
-        NoCosineDirect,
+        V.NoCosineDirect,
     ),
     Mistake(
         "no-light-pdf",
         3,
         "direct lighting does not divide by the light sample's pdf",
-        NoLightPdf,
+        V.NoLightPdf,
         _light_sampling,
     ),
     Mistake(
         "light-samples-not-averaged",
         3,
         "direct lighting sums the -l light samples without dividing by their number",
-        LightSamplesNotAveraged,
+        V.LightSamplesNotAveraged,
         lambda s, n: not s.hemisphere and s.light_samples > 1,
     ),
     Mistake(
         "divided-by-light-count",
         3,
         "direct lighting also divides each light's estimate by the number of lights",
-        DividedByLightCount,
+        V.DividedByLightCount,
         lambda s, n: not s.hemisphere and n > 1,
     ),
     Mistake(
         "hemisphere-pdf",
         3,
         "-H: uniform hemisphere samples divided by 1/pi instead of the pdf 1/(2 pi)",
-        HemispherePdfWrong,
+        V.HemispherePdfWrong,
         lambda s, n: s.hemisphere,
     ),
     Mistake(
         "shadow-ray-no-offset",
         3,
         "shadow rays start on the surface (min_t 0, no EPS_F offset): surfaces shadow themselves",
-        ShadowRayNoOffset,
+        V.ShadowRayNoOffset,
         _light_sampling,
+        sizes=(0.25, 4.0),  # how much a surface shadows itself depends on the float precision
     ),
     Mistake(
         "shadow-ray-reaches-light",
         3,
         "shadow rays are not stopped short of the light (max_t = distance, not distance - EPS_F)",
-        ShadowRayNotShortened,
+        V.ShadowRayNotShortened,
         _light_sampling,
     ),
     Mistake(
         "no-zero-bounce",
         3,
         "est_radiance_global_illumination leaves out zero_bounce_radiance: light sources look black",
-        NoZeroBounce,
+        V.NoZeroBounce,
         lambda s, n: keeps(s.accumulate, s.max_depth, 0),
     ),
     Mistake(
         "bsdf-uniform-pdf",
         4,
         "the indirect bounce divides by the uniform pdf 1/(2 pi), not the pdf sample_f returned",
-        BsdfUniformPdf,
+        V.BsdfUniformPdf,
         lambda s, n: s.max_depth >= 2,
     ),
     Mistake(
         "no-bsdf-pdf",
         4,
         "the indirect bounce does not divide by the BSDF sample's pdf",
-        NoBsdfPdf,
+        V.NoBsdfPdf,
         lambda s, n: s.max_depth >= 2,
     ),
     Mistake(
         "roulette-not-divided",
         4,
         f"Russian roulette does not divide by the continuation probability (rendered with p = {STUDENT_RR})",
-        RouletteNotDivided,
+        V.RouletteNotDivided,
         lambda s, n: s.max_depth >= 3,
+        sizes=(0.25, 4.0),  # its size depends on the student's roulette constant
     ),
     Mistake(
         "emission-every-bounce",
         4,
         "emission is added at every bounce, counting the light twice (it is already in direct light)",
-        EmissionEveryBounce,
+        V.EmissionEveryBounce,
         lambda s, n: s.accumulate and s.max_depth >= 2,
     ),
     Mistake(
         "direct-only",
         4,
         "at_least_one_bounce_radiance returns only one_bounce_radiance: no indirect light",
-        DirectOnly,
+        V.DirectOnly,
         lambda s, n: s.accumulate and s.max_depth >= 2,
     ),
     Mistake(
         "one-bounce-short",
         4,
         "the bounce count is one short (recursion stops at depth 1 instead of 0)",
-        OneBounceShort,
+        V.OneBounceShort,
         lambda s, n: s.max_depth >= 3,
     ),
     Mistake(
         "one-bounce-extra",
         4,
         "the bounce count is one too many (-m k traces k + 1 bounces)",
-        OneBounceExtra,
+        V.OneBounceExtra,
         lambda s, n: s.max_depth >= 1,
     ),
     Mistake(
         "bounce-max-t-stale",
         4,
         "the bounce ray's max_t is left at the previous segment's length (far hits are missed)",
-        BounceMaxTStale,
+        V.BounceMaxTStale,
         lambda s, n: s.max_depth >= 2,
+    ),
+    Mistake(
+        "depth-unbounded",
+        4,
+        "the depth limit -m is ignored: paths end by Russian roulette only",
+        V.DepthUnbounded,
+        lambda s, n: s.accumulate and 2 <= s.max_depth < V.UNBOUNDED_DEPTH,
+    ),
+    Mistake(
+        "bounce-ray-no-offset",
+        4,
+        "the bounce ray starts on the surface (min_t 0, no EPS_F offset): surfaces shadow themselves",
+        V.BounceRayNoOffset,
+        lambda s, n: s.max_depth >= 2,
+        sizes=(0.25, 4.0),
+    ),
+    Mistake(
+        "average-over-n-plus-1",
+        5,
+        "a pixel's sum is divided by its sample count + 1",
+        None,
+        pixel_value=_over_n_plus_1,
+    ),
+    Mistake(
+        "average-over-n-minus-1",
+        5,
+        "a pixel's sum is divided by its sample count - 1",
+        None,
+        lambda s, n: s.spp >= 2,
+        pixel_value=_over_n_minus_1,
     ),
     Mistake(
         "adaptive-divides-by-spp",
@@ -288,7 +288,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         "o0-accumulates",
         4,
         "-o 0 returns the accumulated sum of bounces 0..m instead of only the m-th bounce",
-        OnlyBounceAccumulates,
+        V.OnlyBounceAccumulates,
         lambda s, n: not s.accumulate and s.max_depth >= 1,
     ),
 )
@@ -321,3 +321,91 @@ def render_mistake(scene, mistake: Mistake, walk: str = "wavefront", **settings)
 def applicable(settings: RenderSettings, n_lights: int) -> list[Mistake]:
     """The catalogued mistakes that change the expected image under `settings`."""
     return [m for m in CATALOGUE if m.applies(settings, n_lights)]
+
+
+#: Renders that change which mistakes apply: how a student can tell two candidates apart.
+PROBES = (
+    ("-m 0", {"max_depth": 0}),
+    ("-m 1", {"max_depth": 1}),
+    ("-m 5", {"max_depth": 5}),
+    ("-H", {"hemisphere": True}),
+    ("-l 1", {"light_samples": 1}),
+    ("-l 4", {"light_samples": 4}),
+    ("-o 0", {"accumulate": False}),
+    ("-a 8 0.05", {"adaptive": (8, 0.05)}),
+)
+
+
+def tell_apart(name: str, alternatives: list[str], settings: RenderSettings | None, n_lights: int = 1) -> str:
+    """Which render would tell `name` from each of `alternatives`: a change of the student's
+    settings under which one of the two changes the image and the other does not (a name not
+    in the catalogue, the uniform scale, changes every render)."""
+    import dataclasses
+
+    base = settings or RenderSettings()
+
+    def applies(n: str, s: RenderSettings) -> bool:
+        return n not in BY_NAME or BY_NAME[n].applies(s, n_lights)
+
+    found, left = [], []
+    for alt in alternatives:
+        for flag, change in PROBES:
+            try:
+                s = dataclasses.replace(base, **change).validate()
+            except ValueError:
+                continue
+            if applies(name, s) != applies(alt, s):
+                found.append(f"{flag} tells '{name}' from '{alt}'")
+                break
+        else:
+            left.append(alt)
+    if left:
+        found.append(
+            f"another view or scene tells '{name}' from {', '.join(repr(a) for a in left)} "
+            "(a mirror, spheres, a light in view, two lights)"
+        )
+    return "; ".join(found)
+
+
+def _overridden(terms: type) -> set[str]:
+    """The estimator terms (and the constructor) a variant class changes."""
+    from ..integrators import EstimatorTerms
+
+    out = set()
+    for cls in terms.__mro__:
+        if (
+            cls is EstimatorTerms
+            or not issubclass(cls, EstimatorTerms)
+            or cls.__module__.startswith("gi_pathtracer.integrators")
+        ):
+            continue
+        out |= {k for k, v in vars(cls).items() if callable(v) and not k.startswith("__") or k == "__init__"}
+    return out
+
+
+def combined(mistakes: list[Mistake] | tuple[Mistake, ...]) -> Mistake | None:
+    """The mistakes made at once, as one `Mistake` named ``a+b``: their variant classes joined
+    (each override in force; a constructor's change of the context passed on to the next), and
+    pixel-loop slips applied to that render. None when two change the same term, which one
+    class cannot hold (the student's code then has one wrong term, itself a catalogue entry)."""
+    mistakes = sorted(mistakes, key=lambda m: m.name)
+    terms = [m.terms for m in mistakes if m.terms is not None]
+    seen: set[str] = set()
+    for t in terms:
+        changed = _overridden(t) - {"__init__"}
+        if changed & seen:
+            return None
+        seen |= changed
+    pixel_rules = [m.pixel_value for m in mistakes if m.pixel_value is not None]
+    if len(pixel_rules) > 1:
+        return None
+    name = "+".join(m.name for m in mistakes)
+    joined = terms[0] if len(terms) == 1 else type(name, tuple(terms), {}) if terms else None
+    return Mistake(
+        name,
+        max(m.part for m in mistakes),
+        "; ".join(m.description for m in mistakes),
+        joined,
+        lambda s, n: all(m.applies(s, n) for m in mistakes),
+        pixel_value=pixel_rules[0] if pixel_rules else None,
+    )

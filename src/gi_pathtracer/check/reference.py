@@ -31,9 +31,9 @@ from ..output import atomic_path
 from ..renderer import render
 from ..scene.model import Scene
 from .compare import CLIP, block_labels, block_size
-from .mistakes import applicable, integrator_of
+from .mistakes import applicable, combined, integrator_of
 
-CACHE_VERSION = 4
+CACHE_VERSION = 5  # 5: the whole-assignment catalogue (Parts 1-5)
 #: The seed of the references (any seed would do; a student's own seed is never ours).
 REFERENCE_SEED = 184_2023
 
@@ -145,26 +145,48 @@ def add_catalogue(ref: Reference, scene: Scene, s: RenderSettings, progress=None
     if ref.has_catalogue:
         return
     start = time.monotonic()
-    cat = _catalogue_settings(s)
-    correct = ref.total  # the correct estimator at the catalogue's settings and seed
     for m in applicable(s, len(scene.lights)):
         _report(progress, f"catalogue: {m.name}")
-        if m.pixel_value is not None:  # a slip of the pixel loop: applied to the reference itself
-            full = RenderResult(ref.image, ref.counts, dataclasses.replace(s, region=None))
-            v, base = m.pixel_value(full), ref.image
-        else:
-            ms = _settings_for(cat, integrator=integrator_of(m))
-            if m.name == "light-samples-not-averaged":
-                ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
-            v, base = render(scene, ms).region_image, correct
-        ref.deltas[m.name] = {
-            "clipped": _delta_blocks(v, base, True),
-            "linear": _delta_blocks(v, base, False),
-            "white": (_near_white(v) | _near_white(base), None),
-        }
+        ref.deltas[m.name] = _mistake_delta(ref, scene, s, m)
     ref.has_catalogue = True
     ref.seconds += time.monotonic() - start
     ref.save()
+
+
+def add_combination(ref: Reference, scene: Scene, s: RenderSettings, mistakes, progress=None) -> str | None:
+    """The expected change of several mistakes made at once (`mistakes.combined`: their
+    overrides together, rendered, not added), stored in `ref` under their joined name; None
+    when they cannot be made together (they change the same term)."""
+    m = combined(mistakes)
+    if m is None:
+        return None
+    if m.name not in ref.deltas:
+        start = time.monotonic()
+        _report(progress, f"combination: {m.name}")
+        ref.deltas[m.name] = _mistake_delta(ref, scene, s, m)
+        ref.seconds += time.monotonic() - start
+        ref.save()
+    return m.name
+
+
+def _mistake_delta(ref: Reference, scene: Scene, s: RenderSettings, m) -> dict:
+    """A mistake's expected change of each block: its variant's render at the catalogue's
+    settings minus the correct estimator's (the reference's `total`, same settings and seed)."""
+    if m.pixel_value is not None and m.terms is None:  # a slip of the pixel loop: applied to the reference
+        full = RenderResult(ref.image, ref.counts, dataclasses.replace(s, region=None))
+        v, base = m.pixel_value(full), ref.image
+    else:
+        ms = _settings_for(_catalogue_settings(s), integrator=integrator_of(m))
+        if "light-samples-not-averaged" in m.name.split("+"):
+            ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
+        result = render(scene, ms)
+        v = m.pixel_value(result) if m.pixel_value is not None else result.region_image
+        base = ref.total
+    return {
+        "clipped": _delta_blocks(v, base, True),
+        "linear": _delta_blocks(v, base, False),
+        "white": (_near_white(v) | _near_white(base), None),
+    }
 
 
 def _catalogue_settings(s: RenderSettings) -> RenderSettings:

@@ -208,7 +208,7 @@ class TileRenderer:
         else:
             jitter = ctx.sampler.uniform(pid, stream_key(0, Purpose.PIXEL), 2)
         lens_u = ctx.sampler.uniform(pid, stream_key(0, Purpose.LENS), 2) if camera.lens_radius > 0 else None
-        o, d = camera.generate_rays(px, py, jitter, lens_u)
+        o, d = self.integrator.generate_camera_rays(camera, px, py, jitter, lens_u)
         first = {} if self.aov_names else None
         L = self.integrator.Li(o, d, pid, first_hit=first)
         bad = ~np.all(np.isfinite(L) & (L >= 0), axis=1)

@@ -72,7 +72,7 @@ class DirectLighting:
             u = ctx.sampler.uniform_samples(sp.path_id, stream, ctx.lights.dims(i))
             p = repeat_rows(sp.isect.p, n)
             Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
-            cos_theta = dot(wi, repeat_rows(sp.frame.z, n))
+            cos_theta = self.light_cosine(sp, wi, n)
             valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
             if not np.any(valid):
                 continue
@@ -122,6 +122,11 @@ class DirectLighting:
             L_out += self._apply_f(sp, wi, weighted, n)
         return L_out
 
+    def light_cosine(self, sp: ShadingPoint, wi: np.ndarray, n: int) -> np.ndarray:
+        """``cos(theta)`` of each of the n light samples `wi` (world) of every point: the cosine
+        with the shading normal, ``wi . n``."""
+        return dot(wi, repeat_rows(sp.frame.z, n))
+
     def light_sample_weight(self, cos_theta: np.ndarray, pdf: np.ndarray, n: int) -> np.ndarray:
         """Weight of one of the n light samples of a point: ``cos(theta) / (n pdf)`` (times Li and f)."""
         return cos_theta / (n * pdf)
@@ -131,7 +136,7 @@ class DirectLighting:
         return cos_theta / (n * UNIFORM_HEMISPHERE_PDF)
 
     def shadow_ray(self, p: np.ndarray, ng: np.ndarray, wi: np.ndarray, dist: np.ndarray):
-        """Shadow rays toward light samples (`common.shadow_ray`): pushed off the surface and
+        """Shadow rays toward light samples (`shadow_ray` below): pushed off the surface and
         stopped short of the light."""
         return shadow_ray(self.ctx, p, ng, wi, dist)
 

@@ -40,6 +40,14 @@ class EstimatorTerms(DirectLighting, RussianRoulette):
         """(K, dims) uniform numbers of the K paths at `sp` for one `purpose` at their vertex."""
         return self.ctx.sampler.uniform(sp.path_id, stream_key(sp.bounce, purpose), dims)
 
+    # -- camera rays (CS184 Part 1) -----------------------------------------------------------
+    def generate_camera_rays(
+        self, camera, px: np.ndarray, py: np.ndarray, jitter: np.ndarray, lens_u: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(origins, dirs) of the camera rays through the pixel samples (`Camera.generate_rays`);
+        the driver calls it, so a mistake in ray generation is one override here too."""
+        return camera.generate_rays(px, py, jitter, lens_u)
+
     # -- zero bounces -------------------------------------------------------------------------
     def zero_bounce_radiance(self, isect: Hits, d: np.ndarray) -> np.ndarray:
         """(K, 3) light emitted by the hit surfaces toward rays of directions `d` (spec 5.3)."""
@@ -65,12 +73,16 @@ class EstimatorTerms(DirectLighting, RussianRoulette):
         w_in, pdf, f = bsdfs.sample_f(
             ctx.scene.materials, sp.isect.material, sp.wo, u, exact=ctx.mode.exact_bsdfs
         )
-        cos_theta = np.abs(w_in[:, 2])
+        cos_theta = self.bsdf_cosine(sp, w_in)
         ok = (pdf > 0) & (channel_sum(f) > 0)  # f >= 0
         weight = scale(
             f, np.where(ok, self.bsdf_sample_weight(cos_theta, np.where(ok, pdf, 1)), 0).astype(np.float32)
         )
         return w_in, pdf, f, weight, ok
+
+    def bsdf_cosine(self, sp: ShadingPoint, w_in: np.ndarray) -> np.ndarray:
+        """``|cos(theta)|`` of the sampled directions `w_in`, in the local frame: ``|w_in.z|``."""
+        return np.abs(w_in[:, 2])
 
     def bsdf_sample_weight(self, cos_theta: np.ndarray, pdf: np.ndarray) -> np.ndarray:
         """Weight of the BSDF-sampled direction: ``|cos(theta)| / pdf`` (times f)."""

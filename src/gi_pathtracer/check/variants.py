@@ -1,0 +1,240 @@
+"""The variant estimators of gi-check's catalogue: each a subclass of `EstimatorTerms` that
+overrides one term (or one setting of the `Context`) the way a student's slip changes it.
+
+They are grouped by the part of CS184 3-1 where the slip is made: Part 1 ray generation
+(`generate_camera_rays`), Part 2 intersection (the scene's `Accel`, copied with one method
+changed), Part 3 direct lighting and the BSDF, Part 4 global illumination. Either walk renders
+any of them (`integrators.on_walk`). The catalogue (`mistakes.CATALOGUE`) says what each is.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+
+import numpy as np
+
+from ..accel import Accel, Hits
+from ..integrators import EstimatorTerms
+from ..integrators.common import Context, ShadingPoint
+from ..sampling import UNIFORM_HEMISPHERE_PDF
+from ..scene.model import BSDFKind
+from ..vec import normalize
+
+#: The continuation probability the roulette mistake is rendered with (the handout suggests 0.6-0.7).
+STUDENT_RR = 0.65
+#: The depth that stands for "no depth limit" (roulette alone ends paths: 0.65^60 ~ 6e-12).
+UNBOUNDED_DEPTH = 60
+
+
+# -- Part 1: ray generation ---------------------------------------------------------------------
+def pinhole_rays(camera, sx: np.ndarray, sy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rays of a pinhole `camera` through camera-space sensor points (sx, sy, -1)."""
+    d_cam = np.stack([sx, sy, -np.ones_like(sx, dtype=np.float64)], axis=1)
+    d = normalize(d_cam @ camera.c2w.T)
+    o = np.broadcast_to(camera.position, d.shape)
+    return np.ascontiguousarray(o, np.float32), d.astype(np.float32)
+
+
+def _sensor(camera, px, py, jitter):
+    return (px + jitter[:, 0]) / camera.width, (py + jitter[:, 1]) / camera.height
+
+
+class FovWithoutTangent(EstimatorTerms):
+    def generate_camera_rays(self, camera, px, py, jitter, lens_u):
+        x, y = _sensor(camera, px, py, jitter)  # the half angles themselves, not their tangents
+        return pinhole_rays(
+            camera, (2 * x - 1) * math.radians(camera.hfov) / 2, (2 * y - 1) * math.radians(camera.vfov) / 2
+        )
+
+
+class FovAxesSwapped(EstimatorTerms):
+    def generate_camera_rays(self, camera, px, py, jitter, lens_u):
+        x, y = _sensor(camera, px, py, jitter)  # hFov on the vertical axis and vFov on the horizontal
+        th, tv = math.tan(math.radians(camera.vfov) / 2), math.tan(math.radians(camera.hfov) / 2)
+        return pinhole_rays(camera, (2 * x - 1) * th, (2 * y - 1) * tv)
+
+
+class SensorNotCentred(EstimatorTerms):
+    def generate_camera_rays(self, camera, px, py, jitter, lens_u):
+        x, y = _sensor(camera, px, py, jitter)  # x * 2 tan instead of (x - 0.5) * 2 tan
+        th, tv = math.tan(math.radians(camera.hfov) / 2), math.tan(math.radians(camera.vfov) / 2)
+        return pinhole_rays(camera, 2 * x * th, 2 * y * tv)
+
+
+class PixelCornerSamples(EstimatorTerms):
+    def generate_camera_rays(self, camera, px, py, jitter, lens_u):
+        return super().generate_camera_rays(
+            camera, px, py, np.zeros_like(jitter), lens_u
+        )  # (x, y), no offset
+
+
+# -- Part 2: intersection ------------------------------------------------------------------------
+class _FarRootAccel(Accel):
+    def _sphere_roots(self, o, d, s, t_min, t_max):
+        # the far root whenever it is in range (t2 taken for t1): the back of every sphere
+        near = super()._sphere_roots(o, d, s, t_min, t_max)
+        oc = o.astype(np.float64) - self.sphere_center[s]
+        dd = d.astype(np.float64)
+        a, b = np.einsum("ij,ij->i", dd, dd), np.einsum("ij,ij->i", oc, dd)
+        c = np.einsum("ij,ij->i", oc, oc) - self.sphere_radius[s] ** 2
+        disc = b * b - a * c
+        with np.errstate(invalid="ignore", divide="ignore"):
+            far = (-b + np.sqrt(np.where(disc >= 0, disc, 0))) / a
+        ok = np.isfinite(near) & (far <= t_max.astype(np.float64))
+        return np.where(ok, np.maximum(near, far), near)
+
+
+class SphereFarRoot(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        accel = copy.copy(ctx.accel)  # the same Embree scene, one method changed
+        accel.__class__ = _FarRootAccel
+        super().__init__(dataclasses.replace(ctx, accel=accel))
+
+
+# -- Part 3: direct lighting and the BSDF ----------------------------------------------------------
+def _scaled_diffuse(ctx: Context, factor: float) -> Context:
+    """The context with every diffuse BSDF's f multiplied by `factor` (a wrong normalisation)."""
+    mats = ctx.scene.materials
+    diffuse = (mats.kind == int(BSDFKind.DIFFUSE))[:, None]
+    scaled = np.where(diffuse, mats.reflectance * np.float32(factor), mats.reflectance).astype(np.float32)
+    return dataclasses.replace(
+        ctx, scene=ctx.scene.replace(materials=dataclasses.replace(mats, reflectance=scaled))
+    )
+
+
+class DiffuseWithoutPi(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(_scaled_diffuse(ctx, math.pi))  # f = albedo, not albedo / pi
+
+
+class DiffuseOverTwoPi(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(_scaled_diffuse(ctx, 0.5))  # f = albedo / (2 pi)
+
+
+class CosineInWorldFrame(EstimatorTerms):
+    def light_cosine(self, sp, wi, n):
+        return wi[:, 2].copy()  # the world direction's z, not its cosine with the normal
+
+    def bsdf_cosine(self, sp, w_in):
+        return np.abs(sp.frame.to_world(w_in)[:, 2])
+
+
+# -- Part 3: direct lighting --------------------------------------------------------------------
+class NoCosineDirect(EstimatorTerms):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return np.ones_like(cos_theta) / (n * pdf)
+
+    def hemisphere_sample_weight(self, cos_theta, n):
+        return np.ones_like(cos_theta) / (n * UNIFORM_HEMISPHERE_PDF)
+
+
+class NoLightPdf(EstimatorTerms):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return cos_theta / n
+
+
+class LightSamplesNotAveraged(EstimatorTerms):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return cos_theta / pdf
+
+
+class DividedByLightCount(EstimatorTerms):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return cos_theta / (n * pdf * len(self.ctx.lights))
+
+
+class HemispherePdfWrong(EstimatorTerms):
+    def hemisphere_sample_weight(self, cos_theta, n):
+        return cos_theta / (n / np.pi)  # the cosine-weighted normaliser 1/pi, not 1/(2 pi)
+
+
+class ShadowRayNoOffset(EstimatorTerms):
+    def shadow_ray(self, p, ng, wi, dist):
+        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
+        finite = np.isfinite(dist)
+        d = np.where(finite[:, None], d + (o - p), d).astype(np.float32)  # from p itself, min_t 0
+        return p.astype(np.float32), d, t_max
+
+
+class ShadowRayNotShortened(EstimatorTerms):
+    def shadow_ray(self, p, ng, wi, dist):
+        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
+        return o, d, np.where(np.isfinite(dist), np.float32(1), t_max).astype(np.float32)  # max_t = dist
+
+
+class NoZeroBounce(EstimatorTerms):
+    def emitted_toward_camera(self, isect, d):  # zero_bounce_radiance left out
+        return np.zeros((len(isect), 3), np.float32)
+
+
+# -- Part 4: global illumination ----------------------------------------------------------------
+class BsdfUniformPdf(EstimatorTerms):
+    def bsdf_sample_weight(self, cos_theta, pdf):
+        return cos_theta / np.float32(UNIFORM_HEMISPHERE_PDF)
+
+
+class NoBsdfPdf(EstimatorTerms):
+    def bsdf_sample_weight(self, cos_theta, pdf):
+        return cos_theta
+
+
+class RouletteNotDivided(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(dataclasses.replace(ctx, rr=STUDENT_RR))
+
+    def roulette_weight(self, p_continue):
+        return np.ones_like(p_continue)
+
+
+class EmissionEveryBounce(EstimatorTerms):
+    def emission_on_arrival(self, hit, wi, is_delta, p_prev, bsdf_pdf):
+        # every bounce ray's hit adds its emission again (on top of what a delta bounce adds)
+        rows, Le = super().emission_on_arrival(hit, wi, is_delta, p_prev, bsdf_pdf)
+        out = np.zeros((len(hit), 3), np.float32)
+        out[rows] = Le
+        h = np.nonzero(hit.hit)[0]
+        out[h] += self.zero_bounce_radiance(hit.take(h), wi[h])
+        return np.arange(len(hit)), out
+
+
+class DirectOnly(EstimatorTerms):
+    def continues(self, sp, is_delta):  # no recursion: one_bounce_radiance only
+        return np.zeros(len(sp), bool)
+
+
+class OneBounceShort(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(dataclasses.replace(ctx, max_depth=ctx.max_depth - 1))  # stops a bounce early
+
+
+class OneBounceExtra(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(dataclasses.replace(ctx, max_depth=ctx.max_depth + 1))
+
+
+class BounceMaxTStale(EstimatorTerms):
+    def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
+        # the ray object reused: max_t still the length of the segment that arrived here
+        return self.ctx.accel.intersect(origin, wi, 0.0, sp.isect.t[keep])
+
+
+# -- Part 5 and -o 0 -------------------------------------------------------------------------------
+class OnlyBounceAccumulates(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(dataclasses.replace(ctx, accumulate=True))
+
+
+class DepthUnbounded(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(
+            dataclasses.replace(ctx, max_depth=max(ctx.max_depth, UNBOUNDED_DEPTH))
+        )  # -m ignored
+
+
+class BounceRayNoOffset(EstimatorTerms):
+    def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
+        # from the hit point itself with min_t 0 (no EPS_F): the surface shadows itself
+        return self.ctx.accel.intersect(np.take(sp.isect.p, keep, axis=0).astype(np.float32), wi)
