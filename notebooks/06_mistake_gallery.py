@@ -16,7 +16,9 @@
 # # A gallery of common mistakes, and `gi-check` on each
 #
 # Each entry of `gi_pathtracer.check.mistakes.CATALOGUE` is a small variant of the course estimator
-# (one overridden term of `WavefrontIntegrator`) that makes a mistake students make in Parts 3-5. Here
+# (one overridden term of `EstimatorTerms`, the terms both walks share) that makes a mistake students
+# make somewhere in the assignment -- ray generation (Part 1), intersection (Part 2), direct lighting
+# and the BSDF (Part 3), global illumination (Part 4), the pixel's average (Part 5). Here
 # each is rendered on the course Cornell box beside the correct image, and `gp.check` -- the Python
 # side of the `gi-check` command -- is asked about it: is the image right, where is it wrong, and which
 # mistake does it look like?
@@ -77,22 +79,52 @@ for m in shown:
     print("gi-check:", res.summary(), "\n")
 
 # %% [markdown]
-# Two entries need other settings to show at all: the wrong hemisphere pdf only matters with `-H`, and
-# `-o 0` returning the accumulated sum only with `-o 0`. (A third, dividing by the number of lights,
-# needs a scene with more than one light.)
+# Three entries need other settings or another scene to show at all: the wrong hemisphere pdf only
+# matters with `-H`, `-o 0` returning the accumulated sum only with `-o 0`, and dividing by the
+# number of lights only where there are two (here the lamp twice, each at its own power).
 
 # %%
-for name, extra in (("hemisphere-pdf", dict(hemisphere=True)), ("o0-accumulates", dict(accumulate=False))):
+two_lamps = scene.replace(lights=list(scene.lights) * 2)
+for name, extra, sc in (
+    ("hemisphere-pdf", dict(hemisphere=True), scene),
+    ("o0-accumulates", dict(accumulate=False), scene),
+    ("divided-by-light-count", {}, two_lamps),
+):
     m = next(m for m in CATALOGUE if m.name == name)
-    res = gp.check(student(m, **extra), scene, camera=view, **{**settings, **extra})
+    kw = dict(camera=view, seed=5, rr=0.7, sampler="independent", **{**settings, **extra})
+    res = gp.check(render_mistake(sc, m, **kw), sc, camera=view, **{**settings, **extra})
     print(f"{name}: {m.description}\ngi-check:", res.summary(), "\n")
+
+# %% [markdown]
+# Two slips at once are named as both: here no cosine in direct lighting *and* no recursion. The
+# joint fit renders the pair made at once (their overrides joined), because two slips interact: their
+# changes do not simply add.
+
+# %%
+from gi_pathtracer.check import variants
+from gi_pathtracer.integrators import on_walk
+
+both = type("NoCosineDirectOnly", (variants.NoCosineDirect, variants.DirectOnly), {})
+kw = dict(camera=view, seed=6, rr=0.7, sampler="independent", **settings)
+res = gp.check(gp.render(scene, integrator=on_walk(both), **kw).image, scene, camera=view, **settings)
+print(res.summary())
+
+# %% [markdown]
+# Every mistake runs on either walk: the recursion renders the very same paths (a small image here,
+# since the recursion is slow), equal to the wavefront's up to float rounding.
+
+# %%
+m = next(m for m in CATALOGUE if m.name == "no-cosine-direct")
+small = dict(camera="fit", resolution=(12, 9), spp=2, max_depth=3, seed=1)
+wave, rec = (render_mistake(scene, m, walk=w, **small) for w in ("wavefront", "recursive"))
+print("largest difference between the walks:", float(np.abs(wave - rec).max()))
 
 # %% [markdown]
 # How the ranking works: for every mistake the catalogue holds its expected change of each block (its
 # variant's render minus the correct estimator's, with the same random numbers). The student's block
-# residuals are fitted as `a x` that change (a weighted least-squares fit, `a` between 1/2 and 2); the
-# mistake with the smallest chi-square that explains most of the deviation is named. The ranking of the
-# last image:
+# residuals are fitted by that change at its own size (a few entries, such as the roulette constant,
+# have a fitted size); the joint fit then names the smallest set (up to three, or a uniform scale) that
+# leaves only noise. The single-mistake ranking of the last image:
 
 # %%
 for f in res.ranking[:5]:

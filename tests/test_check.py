@@ -157,8 +157,25 @@ def _mistake_case(name, cbox):
     raise AssertionError(f"{name} applies at no depth")
 
 
+#: The whole-assignment entries (Parts 1-2, and those of 3-5 added with them): tested small, below.
+WHOLE_ASSIGNMENT = {
+    "fov-without-tangent",
+    "fov-axes-swapped",
+    "sensor-not-centred",
+    "pixel-samples-at-corner",
+    "sphere-far-root",
+    "diffuse-without-pi",
+    "diffuse-over-two-pi",
+    "cosine-in-world-frame",
+    "depth-unbounded",
+    "bounce-ray-no-offset",
+    "average-over-n-plus-1",
+    "average-over-n-minus-1",
+}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [m.name for m in CATALOGUE])
+@pytest.mark.parametrize("name", [m.name for m in CATALOGUE if m.name not in WHOLE_ASSIGNMENT])
 def test_each_mistake_is_detected_and_named(cbox, view, name):
     scene, settings = _mistake_case(name, cbox)
     named = []
@@ -167,6 +184,55 @@ def test_each_mistake_is_detected_and_named(cbox, view, name):
         res = check(img, scene, camera=view, **settings)
         named.append(res.mistake.mistake.name if res.mistake else f"({res.verdict}, none named)")
     assert sum(n == name for n in named) >= 9, named
+
+
+SMALL = (120, 90)  # the whole-assignment entries render small: CI stays short
+
+
+@pytest.fixture(scope="module")
+def small_view(cbox):
+    return course_view(cbox, *SMALL)
+
+
+@pytest.mark.parametrize("name", sorted(WHOLE_ASSIGNMENT))
+def test_each_whole_assignment_mistake_is_named_small(cbox, small_view, name):
+    """Every entry of Parts 1-2 (and the Part 3-5 entries added with them) is detected and named
+    by the joint fit at the settings of its part, for three students (120 x 90, 64 spp)."""
+    scene, settings = _mistake_case(name, cbox)
+    settings = {**settings, "resolution": SMALL}
+    for seed in (121, 122, 123):
+        img = student(scene, small_view, seed, mistake=BY_NAME[name], **settings)
+        res = check(img, scene, camera=small_view, **settings)
+        named = [n.name for n in res.mistakes]
+        assert res.verdict == "differs" and name in named, (seed, res.summary())
+
+
+@pytest.mark.slow
+def test_two_mistakes_at_once_are_named_as_both(cbox, small_view):
+    """A build with two slips (no cosine in direct lighting, and no recursion) is named as both:
+    their variant classes made at once, not their changes added."""
+    from gi_pathtracer.check import variants as V
+    from gi_pathtracer.integrators import on_walk
+
+    both = type("NoCosineDirectOnly", (V.NoCosineDirect, V.DirectOnly), {})
+    settings = {**STUDENT, "resolution": SMALL}
+    img = gp.render(
+        cbox, integrator=on_walk(both), camera=small_view, seed=131, rr=0.7, sampler="independent", **settings
+    ).image
+    res = check(cs184_tonemap(img), cbox, camera=small_view, **settings)
+    assert sorted(n.name for n in res.mistakes) == ["direct-only", "no-cosine-direct"], res.summary()
+    assert "and" in res.summary().splitlines()[1]
+
+
+def test_a_uniform_scale_is_its_own_model(cbox, small_view):
+    """A render 0.9 times the reference's codes everywhere is a uniform scale of 0.9^2.2 in
+    radiance, reported with its factor, not named as a mistake of fixed size."""
+    settings = {**STUDENT, "resolution": SMALL}
+    img = student(cbox, small_view, 141, **settings)
+    img = np.clip(img.astype(np.float64) * 0.9, 0, 255).astype(np.uint8)
+    res = check(img, cbox, camera=small_view, **settings)
+    assert [n.name for n in res.mistakes] == ["uniform-scale"], res.summary()
+    assert res.mistakes[0].size == pytest.approx(0.9**2.2, abs=0.02)
 
 
 # -- the command line ---------------------------------------------------------------------------------
@@ -197,6 +263,7 @@ def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
     assert r.stdout.startswith("gi-check: match")
     data = json.loads((tmp_path / "c.json").read_text())
     assert data["verdict"] == "match" and data["mistake"] is None and data["input"] == "cs184-png"
+    assert data["mistakes"] == [] and data["ambiguous"] is False
     assert {"z_max", "regions"} <= set(data)
     assert (tmp_path / "r.png").stat().st_size > 10000
     again = gi_check(tmp_path / "student.png", *flags, SCENE)
@@ -256,3 +323,15 @@ def test_a_cell_rendered_with_p_is_checked_as_that_cell(cbox):
     assert check(cs184_tonemap(cell), cbox, **kw).verdict == "match"
     wrong = render_mistake(cbox, BY_NAME["direct-only"], seed=32, **kw)
     assert check(cs184_tonemap(wrong), cbox, **kw).verdict == "differs"
+
+
+def test_the_docs_catalogue_table_lists_every_entry_by_part():
+    """docs/check.md's catalogue table is the catalogue: every entry once, with its part."""
+    from support.paths import ROOT
+
+    text = (ROOT / "docs" / "check.md").read_text()
+    rows = [
+        line.split("|")[1:3] for line in text.splitlines() if line.startswith("| `") and line.count("|") == 5
+    ]
+    table = {name.strip().strip("`"): int(part) for name, part in rows}
+    assert table == {m.name: m.part for m in CATALOGUE}
