@@ -164,6 +164,8 @@ WHOLE_ASSIGNMENT = {
     "sensor-not-centred",
     "pixel-samples-at-corner",
     "sphere-far-root",
+    "normals-not-interpolated",
+    "barycentrics-swapped",
     "diffuse-without-pi",
     "diffuse-over-two-pi",
     "cosine-in-world-frame",
@@ -195,9 +197,13 @@ def small_view(cbox):
 
 
 @pytest.mark.parametrize("name", sorted(WHOLE_ASSIGNMENT))
-def test_each_whole_assignment_mistake_is_named_small(cbox, small_view, name):
+def test_each_whole_assignment_mistake_is_named_small(cbox, load, small_view, name):
     """Every entry of Parts 1-2 (and the Part 3-5 entries added with them) is detected and named
-    by the joint fit at the settings of its part, for three students (120 x 90, 64 spp)."""
+    by the joint fit at the settings of its part, for three students (120 x 90, 64 spp). The
+    normal-interpolation slips show only on a smooth mesh: the box with the mesh."""
+    if name in ("normals-not-interpolated", "barycentrics-swapped"):
+        cbox = load("cbox_mesh.dae")
+        small_view = course_view(cbox, *SMALL)
     scene, settings = _mistake_case(name, cbox)
     settings = {**settings, "resolution": SMALL}
     for seed in (121, 122, 123):
@@ -335,3 +341,10 @@ def test_the_docs_catalogue_table_lists_every_entry_by_part():
     ]
     table = {name.strip().strip("`"): int(part) for name, part in rows}
     assert table == {m.name: m.part for m in CATALOGUE}
+
+
+def test_a_black_image_is_its_own_plain_answer(cbox, small_view):
+    settings = {**STUDENT, "resolution": SMALL}
+    res = check(np.zeros((SMALL[1], SMALL[0], 3), np.uint8), cbox, camera=small_view, **settings)
+    assert res.verdict == "differs" and [n.name for n in res.mistakes] == ["black-image"]
+    assert "no light reaches the camera" in res.summary()

@@ -22,9 +22,15 @@ from ..driver.settings import RenderSettings
 from ..errors import SceneError
 from ..scene.model import Scene
 from .compare import REGION_ORDER, Comparison, account, code_radiance, compare
-from .fit import Diagnosis, Fit, best, diagnose, rank
+from .fit import Diagnosis, Fit, Named, best, diagnose, rank
 from .mistakes import BY_NAME, CATALOGUE, Mistake, combined
 from .reference import REFERENCE_SEED, Reference, add_catalogue, add_combination, build
+
+BLACK = "black-image"
+BLACK_TEXT = (
+    "the image is black: no light reaches the camera (is the radiance returned and added to the pixel? "
+    "does zero_bounce_radiance or one_bounce_radiance return anything?)"
+)
 
 __all__ = ["CATALOGUE", "CheckResult", "Mistake", "check", "read_student_image"]
 
@@ -227,7 +233,10 @@ def check(
                 *_expected_change(ref.deltas[joined], comparison, code_space),
             )
 
-        diagnosis = diagnose(comparison, catalogue, combine)
+        if not np.any(student > 0):  # an all-black image is its own, plain answer
+            diagnosis = Diagnosis([Named(BLACK, BLACK_TEXT, 0.0, [])], 1.0, 0.0, 1)
+        else:
+            diagnosis = diagnose(comparison, catalogue, combine)
     return CheckResult(
         "differs" if comparison.differs else "match",
         comparison,

@@ -111,6 +111,18 @@ CATALOGUE: tuple[Mistake, ...] = (
         "ray-sphere intersection takes the far root t2 where the near root t1 is valid",
         V.SphereFarRoot,
     ),
+    Mistake(
+        "normals-not-interpolated",
+        2,
+        "Triangle::intersect gives the face normal, not the interpolated vertex normals: meshes look faceted",
+        V.NormalsNotInterpolated,
+    ),
+    Mistake(
+        "barycentrics-swapped",
+        2,
+        "the vertex normals are interpolated with two barycentric weights swapped: smooth meshes shade wrong",
+        V.BarycentricsSwapped,
+    ),
     # -- Part 3: direct lighting and the BSDF
     Mistake(
         "diffuse-without-pi",

@@ -86,11 +86,37 @@ class _FarRootAccel(Accel):
         return np.where(ok, np.maximum(near, far), near)
 
 
+def _with_accel(ctx: Context, cls: type) -> Context:
+    """The context with the scene's `Accel` copied as `cls` (the same Embree scene, one method
+    changed: a slip in the student's intersection code)."""
+    accel = copy.copy(ctx.accel)
+    accel.__class__ = cls
+    return dataclasses.replace(ctx, accel=accel)
+
+
 class SphereFarRoot(EstimatorTerms):
     def __init__(self, ctx: Context) -> None:
-        accel = copy.copy(ctx.accel)  # the same Embree scene, one method changed
-        accel.__class__ = _FarRootAccel
-        super().__init__(dataclasses.replace(ctx, accel=accel))
+        super().__init__(_with_accel(ctx, _FarRootAccel))
+
+
+class _FlatNormalsAccel(Accel):
+    def _interpolated_normals(self, f, u, w, face_ng):
+        return np.take(self.face_flat_ns, f, axis=0)  # the face's one normal: no interpolation
+
+
+class NormalsNotInterpolated(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(_with_accel(ctx, _FlatNormalsAccel))
+
+
+class _SwappedBarycentricsAccel(Accel):
+    def _interpolated_normals(self, f, u, w, face_ng):
+        return super()._interpolated_normals(f, w, u, face_ng)  # n1 weighted by w, n2 by u
+
+
+class BarycentricsSwapped(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(_with_accel(ctx, _SwappedBarycentricsAccel))
 
 
 # -- Part 3: direct lighting and the BSDF ----------------------------------------------------------
