@@ -1,0 +1,109 @@
+"""gi-check on real students' builds: how often it names the build's real mistake, how often a wrong one.
+
+``python -m benchmarks.check_real_builds [--json FILE] [--only ID ...]`` reads the calibration set
+(``tests/data/calibration/manifest.json``: images the course renderer wrote, built from public
+student repositories, with each build's mistakes as diagnosed from its code *before* any check),
+runs `gi_pathtracer.check` on every image with its command's settings, and counts, over the
+images that differ from the reference:
+
+* **right**: the named set contains at least one of the build's real mistakes that show in that
+  image (a real mistake outside the catalogue never counts as right);
+* **wrong**: the named set contains a mistake the build does not have;
+* **none**: nothing named ("no catalogued mistake fits");
+
+and over the builds believed correct, how many images are judged consistent. The course scenes
+are read from ``../shared/scenes/cs184`` (never copied). Its cache is a temporary folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data" / "calibration"
+SHARED = ROOT.parent / "shared" / "scenes" / "cs184"
+
+
+def evaluate(entries: list[dict]) -> dict:
+    """Check every image of `entries` (the manifest's) and score the named sets."""
+    import warnings
+
+    import gi_pathtracer as gp
+    from gi_pathtracer.check import check
+
+    rows = []
+    scenes = {}
+    for e in entries:
+        name = e["scene"]
+        if name not in scenes:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                scenes[name] = gp.load_scene(SHARED / name)
+        start = time.monotonic()
+        res = check(str(DATA / e["image"]), scenes[name], **e["settings"])
+        named = [n.name for n in res.mistakes]
+        alternatives = [a for n in res.mistakes for a in n.alternatives]
+        real = set(e["mistakes"])  # catalogued mistakes of the build that show in this image
+        has = set(e.get("build_mistakes", e["mistakes"]))  # every catalogued mistake of the build
+        rows.append(
+            {
+                "image": e["image"],
+                "build": e["build"],
+                "verdict": res.verdict,
+                "named": named,
+                "alternatives": alternatives,
+                "real": sorted(real),
+                "outside": e.get("outside", []),
+                "right": bool(real & set(named + alternatives)),
+                "wrong": bool(set(named) - has - {"uniform-scale", "black-image"}),
+                "seconds": round(time.monotonic() - start, 1),
+            }
+        )
+        print(
+            f"{e['image']:40s} {res.verdict:8s} named {named or '-'} "
+            f"{'(or ' + ', '.join(alternatives) + ')' if alternatives else ''} real {sorted(real) or '-'}"
+        )
+    differing = [r for r in rows if r["verdict"] == "differs" and (r["real"] or r["outside"])]
+    correct = [r for r, e in zip(rows, entries, strict=True) if e.get("correct")]
+    out = {
+        "images": len(rows),
+        "differing": len(differing),
+        "right": sum(r["right"] for r in differing),
+        "wrong": sum(r["wrong"] for r in differing),
+        "none": sum(not r["named"] for r in differing),
+        "correct_images": len(correct),
+        "correct_consistent": sum(r["verdict"] == "match" for r in correct),
+        "rows": rows,
+    }
+    if differing:
+        out["right_share"] = out["right"] / len(differing)
+        out["wrong_share"] = out["wrong"] / len(differing)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", help="write the figures here")
+    ap.add_argument("--only", nargs="*", help="only these builds (ids)")
+    args = ap.parse_args()
+    manifest = json.loads((DATA / "manifest.json").read_text())
+    entries = [e for e in manifest["images"] if not args.only or e["build"] in args.only]
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["XDG_CACHE_HOME"] = cache
+        out = evaluate(entries)
+    print(
+        f"\n{out['differing']} differing images: named right {out['right']}, a mistake the build lacks "
+        f"{out['wrong']}, nothing named {out['none']}; correct builds: {out['correct_consistent']} of "
+        f"{out['correct_images']} images consistent"
+    )
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
