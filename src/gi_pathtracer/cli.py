@@ -50,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     a(*flags("max_depth"), type=int_arg("-m", 0), default=1, help="max ray depth = number of bounces [1]")
     a(
         *flags("accumulate"),
-        type=int,
+        type=int_arg("-o", 0),
         default=1,
         metavar="N",
         help="N > 0: sum bounces 0..m; 0: only light of exactly m bounces [1]",
@@ -252,6 +252,8 @@ def plan(args: argparse.Namespace, argv: list[str] | None) -> Job:
     (the checkpoint's on --resume; a plain mesh's default light and framing). Raises
     `SceneError` or `ValueError` with the one-line message."""
     from .cli_jobs import (
+        check_checkpoint_target,
+        check_render_paths,
         explicit_flags,
         is_plain_mesh,
         light_the_scene,
@@ -259,7 +261,6 @@ def plan(args: argparse.Namespace, argv: list[str] | None) -> Job:
         resumed_settings,
     )
     from .film import Film
-    from .output import check_output_path
 
     resume = Film.load(args.resume) if args.resume else None
     if resume is not None and not args.scene:  # the checkpoint knows its scene file
@@ -269,8 +270,8 @@ def plan(args: argparse.Namespace, argv: list[str] | None) -> Job:
     if not args.scene:
         raise ValueError("the scene file is missing (gi-render [options] scene.dae)")
     output = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".png"
-    check_output_path(output)
     settings = settings_from_args(args)
+    check_render_paths(args, output, settings)  # every file written, before any work (paths.py)
     if settings.aovs and not output.lower().endswith(".exr"):
         raise ValueError("--aov needs an .exr output")
     if args.denoise:  # the denoiser's inputs, traced in the camera pass (not written to a PNG)
@@ -294,6 +295,8 @@ def plan(args: argparse.Namespace, argv: list[str] | None) -> Job:
             raise ValueError(
                 f"the checkpoint has AOVs ({', '.join(settings.aovs)}): resume into an .exr output"
             )
+    if not args.export_mitsuba:  # an existing checkpoint's samples are rewritten only by its --resume
+        check_checkpoint_target(settings.checkpoint, settings, scene.content_hash(), args.resume)
     return Job(args, scene, settings, output, resume)
 
 

@@ -13,9 +13,11 @@ import warnings
 import numpy as np
 
 from ..errors import SceneError
+from ..paths import check_input, shown
 from .builder import SceneBuilder
 from .mesh_materials import geometries, materials_of
 from .model import CameraInfo, Light, Material, Scene
+from .numbers import LENGTH_LIMIT
 
 
 def load_mesh(
@@ -74,6 +76,10 @@ def load_mesh(
         parts.append((v, f, fm, mats, getattr(mesh, "metadata", {}).get("name") or f"{_stem(name)}{i}"))
     if not parts:
         raise SceneError(f"{name}: no triangles found")
+    if not any(_any_area(v, f) for v, f, *_ in parts):  # a .dae warns per mesh; a mesh file is all
+        raise SceneError(
+            f"{name}: no renderable triangles (all {sum(len(p[1]) for p in parts)} have zero area)"
+        )
     b = SceneBuilder(source=name)
     for v, f, fm, mats, mesh_name in parts:
         if transform is not None:
@@ -89,18 +95,64 @@ def load_mesh(
     return b.build(camera=camera)  # no camera: `framing_camera`
 
 
+def _any_area(v: np.ndarray, f: np.ndarray) -> bool:
+    if f.min() < 0 or f.max() >= len(v):
+        return True  # refused below, by index
+    return bool(
+        np.any(np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1) > 0)
+    )
+
+
 def _stem(name: str) -> str:
     return os.path.splitext(os.path.basename(name))[0] or "mesh"
+
+
+def _checked_resolver(source: str):
+    """trimesh's resolver of the files a mesh names (an OBJ's .mtl, textures), each checked by
+    the input policy first (a FIFO or device beside the mesh would block or never end)."""
+    from trimesh.resolvers import FilePathResolver
+
+    class Checked(FilePathResolver):
+        def get(self, name: str):
+            check_input(str(self.absolute(name)), "file the mesh references", "mesh")
+            return super().get(name)
+
+    return Checked(source)
 
 
 def _read(source: str):
     import trimesh
 
-    if not os.path.exists(source):
-        raise SceneError(f"{source}: no such file")
+    check_input(source, "mesh file", "mesh", missing="file")  # regular, not over the byte limit
     try:
         with warnings.catch_warnings():  # a damaged file's numeric warnings are not the user's business
             warnings.simplefilter("ignore")
-            return trimesh.load(source, process=True)  # merges duplicate vertices (STL soups)
+            # process=False: trimesh's processing drops the faces of NaN vertices, which must be
+            # refused instead; the vertices are merged (STL soups) once they are known finite.
+            loaded = trimesh.load(source, process=False, resolver=_checked_resolver(source))
+    except ModuleNotFoundError as e:  # a loader's optional import: the install, not the file
+        raise SceneError(
+            f"{shown(source)}: cannot load mesh: missing dependency '{e.name}' (pip install {e.name})"
+        ) from None
     except Exception as e:  # trimesh raises many types for bad files
-        raise SceneError(f"{source}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]) from None
+        raise SceneError(
+            f"{shown(source)}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]
+        ) from None
+    parts = loaded.geometry.values() if isinstance(loaded, trimesh.Scene) else [loaded]
+    for mesh in parts:
+        v = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), np.float64)
+        bad = ~np.isfinite(v).all(axis=1) | (np.abs(v) > LENGTH_LIMIT).any(axis=1) if v.size else []
+        if np.any(bad):  # before trimesh hashes the vertices (it overflows beyond ~1e10)
+            k = int(np.argmax(bad))
+            why = "is not finite" if not np.isfinite(v[k]).all() else f"is outside |x| <= {LENGTH_LIMIT:g}"
+            raise SceneError(f"{shown(source)}: vertex {k} {why} ({', '.join(f'{x:g}' for x in v[k])})")
+        if isinstance(mesh, trimesh.Trimesh):
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    mesh.process()  # what process=True does: merge duplicate vertices
+            except (ValueError, OverflowError, IndexError) as e:
+                raise SceneError(
+                    f"{shown(source)}: cannot load mesh ({type(e).__name__}: {e})".splitlines()[0]
+                ) from None
+    return loaded
