@@ -198,8 +198,12 @@ def test_matrix_is_row_major_and_nodes_compose(tmp_path):
 
 def test_short_matrix_zero_filled_with_warning(tmp_path):
     node = geometry_node(matrix="1 0 0 0 0 1 0 0 0 0 1 0 0 0 1")  # 15 numbers
-    with pytest.warns(gp.SceneWarning, match="15 numbers"):
+    with pytest.warns(gp.SceneWarning) as caught:  # every warning caught: none leaks into the run's summary
         load(tmp_path, document(mesh_geometry(), node))
+    messages = [str(w.message) for w in caught]
+    assert any("15 numbers" in m for m in messages), messages
+    # the zero-filled last row flattens the mesh, which the loader reports too
+    assert all("15 numbers" in m or "zero-area triangles" in m for m in messages), messages
 
 
 def test_translate_rotate_scale_follow_collada(tmp_path):
