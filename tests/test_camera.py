@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -95,3 +96,23 @@ def test_literal_camera_and_settings_file(tmp_path):
     settings.write_text("40 30 nonsense")
     with pytest.raises(gp.SceneError, match="non-number"):
         Camera.from_settings_file(settings, 320, 240)
+
+
+def test_course_camera_is_the_480x360_view_scaled(cbox_spheres):
+    """``--camera course``: at 480 x 360 CS184's framing exactly; at 240 x 180 the same view scaled
+    (the frame's corner rays agree), where CS184's own rule crops the centre."""
+    full, course = Camera.cs184(cbox_spheres, 480, 360), Camera.course(cbox_spheres, 480, 360)
+    assert (full.hfov, full.vfov) == (course.hfov, course.vfov)
+    small = Camera.course(cbox_spheres, 240, 180)
+    assert (small.hfov, small.vfov) == (full.hfov, full.vfov) and (small.width, small.height) == (240, 180)
+    crop = Camera.cs184(cbox_spheres, 240, 180)
+    assert crop.hfov < 0.6 * full.hfov  # CS184's own rule at 240 x 180: the centre only
+    # the frame's corners: the same directions at both sizes
+    corner = np.array([[0.0, 0.0]], np.float32)
+    _, d_small = small.generate_rays(np.array([0]), np.array([0]), corner)
+    _, d_full = full.generate_rays(np.array([0]), np.array([0]), corner)
+    np.testing.assert_allclose(d_small, d_full, atol=1e-6)
+    s = gp.RenderSettings(spp=2, resolution=(48, 36), camera="course", threads=1, adaptive=(2, 0.0))
+    a = gp.render(cbox_spheres, s)
+    b = gp.render(cbox_spheres, dataclasses.replace(s, camera=Camera.course(cbox_spheres, 48, 36)))
+    assert np.array_equal(a.image, b.image)

@@ -199,8 +199,38 @@ def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
     assert data["verdict"] == "match" and data["mistake"] is None and data["input"] == "cs184-png"
     assert {"z_max", "regions"} <= set(data)
     assert (tmp_path / "r.png").stat().st_size > 10000
+    assert longest_blank_band(tmp_path / "r.png") <= 40  # the headline sits on the panels
     again = gi_check(tmp_path / "student.png", *flags, SCENE)
     assert again.returncode == 0 and "reference cached" in again.stdout
+
+
+def longest_blank_band(png) -> int:
+    """The tallest run of all-white pixel rows between the report's first and last drawn rows."""
+    import OpenImageIO as oiio
+
+    white = (oiio.ImageBuf(str(png)).get_pixels(oiio.FLOAT)[..., :3] > 0.98).all(axis=(1, 2))
+    inside = white[np.argmin(white) : len(white) - np.argmin(white[::-1])]
+    runs = np.diff(np.flatnonzero(np.concatenate([[True], ~inside, [True]]))) - 1
+    return int(runs.max())
+
+
+def test_report_titles_name_every_setting_that_changes_the_image():
+    """Two reports of different settings never carry the same title (``-a`` included)."""
+    from gi_pathtracer.check.report import settings_flags
+
+    base = gp.RenderSettings(spp=64, light_samples=16, max_depth=5, resolution=(480, 360))
+    titles = {
+        settings_flags(base.__class__(**{**base.__dict__, **change}))
+        for change in (
+            {},
+            {"adaptive": (64, 0.05)},
+            {"adaptive": (32, 0.0)},
+            {"hemisphere": True},
+            {"accumulate": False},
+            {"resolution": (240, 180)},
+        )
+    }
+    assert len(titles) == 6 and "-a 32 0.05" in settings_flags(base)
 
 
 def test_cli_differs_and_names_the_mistake(tmp_path, cbox, view):

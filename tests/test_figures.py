@@ -19,6 +19,7 @@ from support.paths import SCENES
 
 SCENE = str(SCENES / "cbox_spheres.dae")
 RES = (40, 30)
+LAMP = 10.0  # radiance of the scene's visible lamp quad (scenes/generate.py)
 
 
 def pixels(path) -> np.ndarray:
@@ -58,8 +59,9 @@ def test_the_set_is_complete(whole):
 
 
 def test_every_figure_was_rendered_with_the_settings_of_its_caption(whole):
-    """Each caption's command, read back by gi-render's own parser, names the settings the image's
-    record holds (and the picture has the size it states)."""
+    """Each caption's commands, read back by gi-render's own parser, name the settings the image's
+    record holds: the gi-render one at the image's size with the course framing, the course
+    renderer's one at the 480 x 360 of the view it shows (its -r would crop a smaller one)."""
     from gi_pathtracer.cli import build_parser
 
     for f in whole.figures:
@@ -67,22 +69,70 @@ def test_every_figure_was_rendered_with_the_settings_of_its_caption(whole):
         if f.derived:
             assert rec["derived"] == list(f.derived)
             continue
-        words = shlex.split(rec["command"])
-        assert words[0] == "./pathtracer" and words[-1] == "cbox_spheres.dae"
-        args = build_parser().parse_args(words[1:])
         s = rec["settings"]
-        assert (args.spp, args.light_samples, args.max_depth) == (
-            rec["spp"],
-            s["light_samples"],
-            s["max_depth"],
+        course, ours = shlex.split(rec["command"]), shlex.split(rec["gi_render"])
+        assert course[0] == "./pathtracer" and ours[0] == "gi-render"
+        assert course[-1] == ours[-1] == "cbox_spheres.dae" and "-t" not in course
+        for words, size in ((course, [480, 360]), (ours, list(RES))):
+            args = build_parser().parse_args(words[1:])
+            assert (args.spp, args.light_samples, args.max_depth) == (
+                rec["spp"],
+                s["light_samples"],
+                s["max_depth"],
+            )
+            assert (args.accumulate > 0) == s["accumulate"] and args.hemisphere == s["hemisphere"]
+            assert [float(x) for x in args.adaptive] == [float(x) for x in s["adaptive"]]
+            assert list(args.resolution) == size and args.seed == s["seed"] == 2
+        assert build_parser().parse_args(ours[1:]).camera == s["camera"] == "course"
+        assert (
+            rec["ran_on"] == f"{build_parser().parse_args(ours[1:]).threads} threads"
+            or "1 thread" in rec["ran_on"]
         )
-        assert (args.accumulate > 0) == s["accumulate"] and args.hemisphere == s["hemisphere"]
-        assert [float(x) for x in args.adaptive] == [float(x) for x in s["adaptive"]]
-        assert list(args.resolution) == s["resolution"] == list(RES)
-        assert args.seed == s["seed"] == 2
+        assert list(s["resolution"]) == list(RES)
         assert pixels(f"{whole.out}/{f.key}.exr").shape[:2] == (RES[1], RES[0])
-        caption_spp = f.settings["spp"]
-        assert caption_spp == args.spp
+        assert f.settings["spp"] == rec["spp"]
+
+
+def test_a_captions_gi_render_command_reproduces_its_image_bit_for_bit(whole, tmp_path, monkeypatch):
+    from gi_pathtracer.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    for key in ("part3-hemisphere-cbox_spheres", "part4-bounce2-cbox_spheres"):
+        words = shlex.split(whole.records[key]["gi_render"])
+        words[-1] = SCENE
+        assert main(["-q", *words[1:]]) == 0
+        assert np.array_equal(pixels(tmp_path / f"{key}.png"), pixels(f"{whole.out}/{key}.png")), key
+
+
+def test_part3_images_show_the_lamp_and_the_room_it_lights(whole):
+    """Below course quality the set frames the course's whole 480 x 360 view scaled down: each
+    Part 3 image shows the lamp (pixels at its emitted radiance near the top) and the floor and
+    walls it lights. CS184's own -r rule would crop the middle of the box: no lamp, no floor."""
+    for f in (f for f in whole.figures if f.part == "Part 3"):
+        img = pixels(f"{whole.out}/{f.key}.exr")[..., :3].astype(np.float64)
+        h = img.shape[0]
+        top, floor = img[: h // 5].mean(axis=2), img[-h // 6 :].mean(axis=2)
+        assert top.max() >= 0.9 * LAMP, (f.key, top.max())  # a whole pixel of lamp
+        # the floor: its mean far above zero by its own standard error
+        se = floor.std(ddof=1) / np.sqrt(floor.size)
+        assert floor.mean() > 4 * se and floor.mean() > 0.02, (f.key, floor.mean(), se)
+        # the red wall on the left, the blue one on the right
+        left, right = img[:, : img.shape[1] // 8].reshape(-1, 3), img[:, -img.shape[1] // 8 :].reshape(-1, 3)
+        assert left.mean(axis=0)[0] > left.mean(axis=0)[2] and right.mean(axis=0)[2] > right.mean(axis=0)[0]
+
+
+def test_the_page_shows_rate_images_full_size_only_where_part_5_asks(whole):
+    page = open(whole.index).read()
+    for f in whole.figures:
+        rate = f"{f.key}_rate.png"
+        if rate not in whole.records[f.key]["files"]:
+            continue
+        full = f"<img src='{rate}'" in page
+        assert full == (f.part == "Part 5"), f.key
+        assert ("class='thumb'" in page.split(f"{f.key}.png")[1].split("</figure>")[0]) == (
+            f.part != "Part 5"
+        )
+    assert "scaled" in page and "gi-figures --quality draft -r 40 30 --seed 2" in page
 
 
 def test_the_indirect_image_is_the_difference_of_the_same_paths(whole):
@@ -165,3 +215,4 @@ def test_gi_figures_refuses_bad_input(tmp_path, capsys):
 def test_records_are_json_with_timing(whole):
     rec = json.load(open(f"{whole.out}/part4-gi-cbox_spheres.json"))
     assert rec["seconds"] > 0 and rec["samples_per_second"] > 0 and rec["command"].startswith("./pathtracer")
+    assert rec["gi_render"].startswith("gi-render -t ")

@@ -5,7 +5,8 @@ camera at 1.5 x the scene bounding-box diagonal from the box centre, and first c
 800x600 screen (widening the narrow field of view), then resizes to ``-r W H`` at a fixed focal
 length in pixels. A smaller ``-r`` is therefore a centred crop, not a rescaled image. Both
 rendering modes frame this way; ``camera="file"`` uses the COLLADA camera literally and
-``camera="fit"`` keeps CS184's placement with a field of view showing the whole 800x600 framing.
+``camera="fit"`` keeps CS184's placement with a field of view showing the whole 800x600 framing;
+``camera="course"`` shows CS184's 480x360 course view (the write-up's frame) at any size.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from .scene.model import CameraInfo, Scene
 from .vec import normalize
 
 CS184_SCREEN = (800, 600)  # the first configuration of every CS184 run (section 3.2)
+COURSE_FRAME = (480, 360)  # the write-up's -r: the whole Cornell box, lamp included
 
 
 @dataclass
@@ -127,6 +129,16 @@ class Camera:
         if (width, height) == CS184_SCREEN:
             hfov, vfov = base.hfov, base.vfov
         return cls(base.position, base.c2w, hfov, vfov, width, height, base.znear, base.zfar, **lens)
+
+    @classmethod
+    def course(
+        cls, scene: Scene, width: int, height: int, frame: tuple[int, int] = COURSE_FRAME, **lens
+    ) -> Camera:
+        """CS184's view of a `frame`-sized render (default 480 x 360, the write-up's) at `width` x
+        `height` (``--camera course``): that picture scaled, where a plain ``-r`` would crop it.
+        At the frame's own size it is `cs184` exactly."""
+        v = cls.cs184(scene, *frame, **lens)
+        return cls(v.position, v.c2w, v.hfov, v.vfov, width, height, v.znear, v.zfar, **lens)
 
     @classmethod
     def cs184(cls, scene: Scene, width: int, height: int, **lens) -> Camera:

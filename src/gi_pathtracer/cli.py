@@ -139,10 +139,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     a(
         "--camera",
-        choices=("cs184", "file", "fit"),
+        choices=("cs184", "file", "fit", "course"),
         default="cs184",
         help="cs184: CS184's framing (a smaller -r crops it); fit: the same placement showing the whole "
-        "800x600 framing at any -r; file: the scene's camera as written [cs184]",
+        "800x600 framing at any -r; course: CS184's 480x360 view (the write-up's) at any -r; "
+        "file: the scene's camera as written [cs184]",
     )
     a("--seed", type=_int("--seed", 0), default=0, help="random seed [0]")
     a(

@@ -15,8 +15,7 @@ from .stats import mean_se  # noqa: F401  (the notebooks' mean and standard erro
 def course_view(scene, width: int = 160, height: int = 120, course: tuple[int, int] = (480, 360)) -> Camera:
     """The CS184 view of a `course`-sized frame (default 480 x 360: the whole box) rendered at a
     smaller `width` x `height` (a plain ``-r 160 120`` would crop instead, as CS184 does)."""
-    v = Camera.cs184(scene, *course)
-    return Camera(v.position, v.c2w, v.hfov, v.vfov, width, height, v.znear, v.zfar)
+    return Camera.course(scene, width, height, frame=course)
 
 
 def path_samples(

@@ -26,6 +26,20 @@ def write_json(result: CheckResult, path: str) -> None:
             fh.write("\n")
 
 
+def settings_flags(s) -> str:
+    """The ``pathtracer`` flags that change the expected image (``-s -l -m -o -H -a -r``), so
+    that two reports of different settings never carry the same title."""
+    words = [f"-s {s.spp}", f"-l {s.light_samples}", f"-m {s.max_depth}"]
+    if not s.accumulate:
+        words.append("-o 0")
+    if s.hemisphere:
+        words.append("-H")
+    b, tol = s.adaptive
+    words.append(f"-a {b} {tol:g}")
+    words.append(f"-r {s.resolution[0]} {s.resolution[1]}")
+    return " ".join(words)
+
+
 def write_report(result: CheckResult, path: str) -> None:
     try:
         import matplotlib
@@ -41,14 +55,13 @@ def write_report(result: CheckResult, path: str) -> None:
     h, w = student.shape[:2]
     z = c.zmap
     lim = max(2 * c.z_threshold, float(np.nanmax(np.abs(np.clip(z, -50, 50)))) if np.isfinite(z).any() else 1)
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.9), dpi=100)
+    # constrained layout sizes the headline's band to its lines (a fixed band left an empty strip)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.9), dpi=100, layout="constrained")
     s = result.settings
     axes[0].imshow(student, interpolation="nearest")
-    axes[0].set_title("student", fontsize=11)
+    axes[0].set_title("student\n", fontsize=11)
     axes[1].imshow(reference, interpolation="nearest")
-    axes[1].set_title(
-        f"reference (gi_pathtracer {s.mode}, -s {s.spp} -l {s.light_samples} -m {s.max_depth})", fontsize=11
-    )
+    axes[1].set_title(f"reference: gi_pathtracer {s.mode}\n{settings_flags(s)}", fontsize=11)
     im = axes[2].imshow(
         np.clip(np.nan_to_num(z, nan=0.0), -lim, lim),
         cmap="RdBu_r",
@@ -66,10 +79,10 @@ def write_report(result: CheckResult, path: str) -> None:
     axes[2].set_xlim(0, w)
     axes[2].set_ylim(h, 0)
     axes[2].set_title(
-        f"z of {c.block}x{c.block} blocks (student - reference; |z| > {c.z_threshold:.1f} outlined)",
+        f"z of {c.block}x{c.block} blocks, student - reference\n(|z| > {c.z_threshold:.1f} outlined)",
         fontsize=11,
     )
-    fig.colorbar(im, ax=axes[2], fraction=0.035, pad=0.02, label="z")
+    fig.colorbar(im, ax=axes[2], fraction=0.035, pad=0.01, label="z")
     for ax in axes:
         ax.set_xticks([])
         ax.set_yticks([])
@@ -81,8 +94,12 @@ def write_report(result: CheckResult, path: str) -> None:
         ha="left",
         color="darkred" if result.verdict == "differs" else "darkgreen",
     )
-    fig.tight_layout(rect=(0, 0, 1, 0.9))
     ext = os.path.splitext(path)[1] or ".png"
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=ext.lstrip(".").lower() if ext.lower() in (".png", ".pdf", ".svg") else "png")
+        fig.savefig(
+            tmp,
+            format=ext.lstrip(".").lower() if ext.lower() in (".png", ".pdf", ".svg") else "png",
+            bbox_inches="tight",
+            pad_inches=0.1,
+        )
     plt.close(fig)

@@ -18,7 +18,7 @@ from ..modes import get_mode
 from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE
 from ..sobol import MAX_INDEX
 
-CAMERAS = ("cs184", "file", "fit")
+CAMERAS = ("cs184", "file", "fit", "course")
 MAX_SPP = PIXEL_STRIDE  # a path id keeps the sample index below PIXEL_STRIDE
 
 # Settings that must match for a checkpoint to be resumed (spp, threads, batch may change).
@@ -110,9 +110,10 @@ class RenderSettings:
         ``-t``: worker threads; 0 uses every usable core.
     integrator : "wavefront", "recursive" or an integrator class, default "wavefront"
         The vectorized wavefront, or the readable recursive reference (small images).
-    camera : "cs184", "fit", "file" or Camera, default "cs184"
+    camera : "cs184", "fit", "course", "file" or Camera, default "cs184"
         CS184's framing (a smaller ``-r`` crops the 800 x 600 view), the same placement with the
-        whole framing at any ``-r``, the scene's camera as written, or a `Camera` of your own
+        whole framing at any ``-r``, CS184's 480 x 360 view (the write-up's) scaled to any ``-r``,
+        the scene's camera as written, or a `Camera` of your own
         (e.g. `Camera.look_at`; its size must equal ``resolution``).
     camera_settings : str, optional
         ``-c``: a CS184 camera settings file (only with ``camera="cs184"``).

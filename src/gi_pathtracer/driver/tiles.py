@@ -92,6 +92,8 @@ def make_camera(scene: Scene, s: RenderSettings) -> Camera:
         return Camera.literal(scene, w, h, **lens)
     if s.camera == "fit":
         return Camera.fit(scene, w, h, **lens)
+    if s.camera == "course":
+        return Camera.course(scene, w, h, **lens)
     return Camera.cs184(scene, w, h, **lens)
 
 

@@ -17,7 +17,7 @@ import types
 import warnings
 from dataclasses import dataclass, field
 
-from .plan import QUALITIES, Figure, make_plan
+from .plan import FRAMING, QUALITIES, Figure, make_plan
 from .run import cost, figure_settings, is_done, render_dask, render_local, write_derived
 
 
@@ -145,8 +145,39 @@ def figures(
     records = _records(figs, out)
     from .page import write_page
 
-    write_page(figs, records, out, f"CS184 path tracer write-up figures ({quality}, {res[0]} x {res[1]})")
+    write_page(
+        figs,
+        records,
+        out,
+        f"CS184 path tracer write-up figures ({quality}, {res[0]} x {res[1]})",
+        ran=_ran_line(paths, out, quality, resolution, seed, threads, workers, scheduler),
+        framing=FRAMING[quality],
+    )
     return FigureSet(out, figs, records, time.perf_counter() - t0, complete=len(records) == len(figs))
+
+
+def _ran_line(paths, out, quality, resolution, seed, threads, workers, scheduler) -> str:
+    """The ``gi-figures`` command equivalent to this call, and where it ran."""
+    import shlex
+
+    from ..driver.cores import worker_threads
+
+    words = ["gi-figures", "--quality", quality]
+    if resolution:
+        words += ["-r", str(resolution[0]), str(resolution[1])]
+    if seed:
+        words += ["--seed", str(seed)]
+    if workers is not None:
+        words += ["--workers", str(workers)]
+        lanes = f"{workers} local Dask workers"
+    elif scheduler is not None:
+        words += ["--scheduler", scheduler]
+        lanes = "a Dask cluster"
+    else:
+        words += ["-t", str(threads)] if threads else []
+        lanes = f"{worker_threads(threads)} threads"
+    words += ["--out", out, *paths]
+    return f"{shlex.join(words)} (on {lanes})"
 
 
 def _by(figs: list[Figure], key: str) -> Figure:

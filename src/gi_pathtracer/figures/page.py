@@ -21,12 +21,27 @@ PARTS = {
 }
 
 
-def write_page(figs: list[Figure], records: dict[str, dict], out: str, title: str) -> str:
-    """Write ``out/index.html`` (and the plots beside it); returns its path."""
+#: What each framing shows, said under the page's title
+FRAMINGS = {
+    "cs184": "Framed as CS184 frames it (its -r rule): at 480 x 360 the whole Cornell box, lamp included.",
+    "course": "Every image shows CS184's 480 x 360 course view (the whole box, lamp included) scaled "
+    "down to this size: CS184's own -r rule would crop its centre (gi-render --camera course).",
+}
+
+
+def write_page(
+    figs: list[Figure], records: dict[str, dict], out: str, title: str, ran: str = "", framing: str = ""
+) -> str:
+    """Write ``out/index.html`` (and the plots beside it); returns its path. `ran` is the command
+    that made the set, `framing` a key of `FRAMINGS`."""
     from ..output import atomic_path
 
     plots = series_plots(figs, records, out)
     body = [f"<h1>{html.escape(title)}</h1>"]
+    if ran:
+        body.append(f"<p class='ran'>Made by <code>{html.escape(ran)}</code></p>")
+    if framing in FRAMINGS:
+        body.append(f"<p class='framing'>{html.escape(FRAMINGS[framing])}</p>")
     for part, blurb in PARTS.items():
         in_part = [f for f in figs if f.part == part]
         if not in_part:
@@ -60,18 +75,30 @@ def _figure_html(f: Figure, rec: dict | None) -> str:
         return f"<figure>{missing}<figcaption>{html.escape(f.label)}</figcaption></figure>"
     imgs = f"<img src='{f.key}.png' alt='{html.escape(f.label)}'>"
     rate = f"{f.key}_rate.png"
-    if rate in rec.get("files", []):
+    has_rate = rate in rec.get("files", [])
+    if has_rate and f.part == "Part 5":  # the write-up asks for the rate image here: full size
         imgs += f"<img src='{rate}' alt='sample rate of {html.escape(f.label)}'>"
     if f.derived:
         facts = "computed, not rendered"
+        commands = f"<code>{html.escape(rec['command'])}</code>"
     else:
+        ran_on = html.escape(rec.get("ran_on", "?"))
         facts = (
-            f"{rec['mean_spp']:g} spp (mean), {rec['seconds']:.1f} s, "
+            f"{rec['mean_spp']:g} spp (mean), {rec['seconds']:.1f} s on {ran_on}, "
             f"{rec['samples_per_second'] / 1e3:.1f} k samples/s"
+        )
+        if has_rate and f.part != "Part 5":
+            facts += (
+                f" <a href='{rate}' class='thumb' title='sample rate'>"
+                f"<img src='{rate}' alt='sample rate of {html.escape(f.label)}'></a>"
+            )
+        commands = (
+            f"reproduce: <code>{html.escape(rec.get('gi_render', ''))}</code><br>"
+            f"course renderer: <code>{html.escape(rec['command'])}</code>"
         )
     return (
         f"<figure>{imgs}<figcaption><b>{html.escape(f.label)}</b><br>"
-        f"<code>{html.escape(rec['command'])}</code><br>{facts}</figcaption></figure>"
+        f"{commands}<br>{facts}</figcaption></figure>"
     )
 
 
@@ -133,6 +160,8 @@ body { font-family: sans-serif; margin: 2em; max-width: 1400px; }
 .row { display: flex; flex-wrap: wrap; gap: 1em; }
 figure { margin: 0; width: 260px; }
 figure img { width: 100%; image-rendering: pixelated; }
+figure a.thumb img { width: 48px; vertical-align: middle; }
+.ran, .framing { font-size: 0.9em; color: #444; }
 figure.plot { width: 640px; }
 figcaption { font-size: 0.8em; }
 code { font-size: 0.85em; word-break: break-all; }

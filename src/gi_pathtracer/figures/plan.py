@@ -15,12 +15,19 @@ The write-up asks for (in substance):
 Quality levels scale that set: ``course`` renders the write-up's own sample counts at 480 x 360;
 ``preview`` renders at 240 x 180 with spp capped at 64 (minutes on a laptop); ``draft`` at
 160 x 120 with spp capped at 16 (the notebook and the tests).
+
+Framing (`FRAMING`): ``course`` frames as CS184 does (``-r 480 360``: the whole box, lamp
+included). Below it, CS184's rule would crop the centre of that view (no lamp, no walls, no
+floor at 240 x 180), so ``preview`` and ``draft`` show the same 480 x 360 view scaled down
+(``camera="course"``, ``gi-render --camera course``): every quality shows the same picture.
 """
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+
+from ..camera import COURSE_FRAME
 
 #: Quality level -> (resolution, spp cap, adaptive batch of Part 5)
 QUALITIES = {
@@ -36,6 +43,8 @@ BOUNCES = tuple(range(6))
 RR_DEPTHS = (0, 1, 2, 3, 4, 100)
 SPP_SERIES = (1, 2, 4, 8, 16, 64, 1024)
 PART5 = dict(spp=2048, light_samples=1, max_depth=5)
+#: Quality -> the camera its images use (see the module docstring)
+FRAMING = {"course": "cs184", "preview": "course", "draft": "course"}
 
 
 @dataclass
@@ -65,13 +74,30 @@ class Figure:
     derived: tuple[str, str] | None = None
 
     def command(self, resolution: tuple[int, int], seed: int = 0) -> str:
-        """The CS184 ``pathtracer`` command line this image corresponds to (``--seed`` is ours,
-        shown only when it is not 0)."""
+        """The CS184 ``pathtracer`` command of this image's view: the course renderer's image of
+        it has the same expectation. An image framed with ``camera="course"`` shows the 480 x 360
+        course view at a smaller size, which ``pathtracer`` renders only at 480 x 360 (its ``-r``
+        crops): the command says ``-r 480 360``. (``--seed`` is ours, shown when not 0.)"""
         if self.derived:
             return f"{self.derived[0]} minus {self.derived[1]} (same seed: the same camera paths)"
+        if self.settings.get("camera") == "course":
+            resolution = COURSE_FRAME
+        parts = ["./pathtracer", *self._flags(resolution, seed)]
+        return " ".join(parts + [os.path.basename(self.scene)])
+
+    def gi_render_command(self, resolution: tuple[int, int], seed: int = 0, threads: int = 0) -> str:
+        """The ``gi-render`` command that reproduces this image bit for bit (any ``-t``: the
+        threads change the time, not the bits); `threads` is the count it ran on."""
+        if self.derived:
+            return self.command(resolution, seed)
+        parts = ["gi-render", "-t", str(threads), *self._flags(resolution, seed)]
+        if self.settings.get("camera", "cs184") != "cs184":
+            parts += ["--camera", self.settings["camera"]]
+        return " ".join(parts + [os.path.basename(self.scene)])
+
+    def _flags(self, resolution: tuple[int, int], seed: int) -> list[str]:
         s = self.settings
-        parts = ["./pathtracer", "-t", "8", "-s", str(s["spp"]), "-l", str(s.get("light_samples", 1))]
-        parts += ["-m", str(s.get("max_depth", 1))]
+        parts = ["-s", str(s["spp"]), "-l", str(s.get("light_samples", 1)), "-m", str(s.get("max_depth", 1))]
         if not s.get("accumulate", True):
             parts += ["-o", "0"]
         if s.get("hemisphere"):
@@ -82,7 +108,7 @@ class Figure:
         parts += ["-r", str(resolution[0]), str(resolution[1]), "-f", f"{self.key}.png"]
         if seed:
             parts += ["--seed", str(seed)]
-        return " ".join(parts + [os.path.basename(self.scene)])
+        return parts
 
 
 def _stem(path: str) -> str:
@@ -247,6 +273,10 @@ def make_plan(
                 p5,
             )
         )
+    if FRAMING[quality] != "cs184":
+        for f in figs:
+            if not f.derived:
+                f.settings = {**f.settings, "camera": FRAMING[quality]}
     keys = [f.key for f in figs]
     if len(set(keys)) != len(keys):  # two scenes with the same file name
         raise ValueError("scene files must have different names (their figures are named after them)")

@@ -64,10 +64,20 @@ def cost(s: RenderSettings | None, n_lights: int = 1) -> float:
 
 
 def write_figure(
-    fig: Figure, s: RenderSettings, result: RenderResult, out: str, seconds: float, resumed: bool = False
+    fig: Figure,
+    s: RenderSettings,
+    result: RenderResult,
+    out: str,
+    seconds: float,
+    resumed: bool = False,
+    ran_on: str = "",
 ) -> dict:
     """Write a rendered figure's images, then its JSON (the done marker). `seconds` is the time
-    of this run (of its last part, for a figure resumed from a checkpoint)."""
+    of this run (of its last part, for a figure resumed from a checkpoint); `ran_on` says where
+    it ran (``"2 threads"``, ``"a Dask worker (1 thread)"``)."""
+    from ..driver.cores import worker_threads
+
+    threads = 1 if "Dask" in ran_on else worker_threads(s.threads)
     written = save(result, os.path.join(out, f"{fig.key}.exr"))
     written += save(result, os.path.join(out, f"{fig.key}.png"), rate=False)
     samples = int(result.counts.sum())
@@ -77,6 +87,8 @@ def write_figure(
         "series": fig.series,
         "label": fig.label,
         "command": fig.command(s.resolution, s.seed),
+        "gi_render": fig.gi_render_command(s.resolution, s.seed, threads),
+        "ran_on": ran_on or f"{threads} thread{'s' if threads > 1 else ''}",
         "seconds": round(seconds, 3),
         "resumed": bool(resumed),
         "samples_per_second": round(result.stats.camera_samples / max(seconds, 1e-9), 1),
@@ -203,7 +215,13 @@ def _run_queue(client, todo, scenes: dict, out: str, on_progress, stop) -> None:
         fig, s = futures[fut]
         result, seconds = fut.result()
         write_figure(
-            fig, s, result, out, seconds, resumed=bool(result.stats.camera_samples < result.counts.sum())
+            fig,
+            s,
+            result,
+            out,
+            seconds,
+            resumed=bool(result.stats.camera_samples < result.counts.sum()),
+            ran_on="a Dask worker (1 thread)",
         )
         ck = os.path.join(out, ".partial", f"{fig.key}.npz")
         if os.path.exists(ck):
