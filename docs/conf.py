@@ -2,25 +2,26 @@
 
 Build: ``pip install -e ".[docs]" && sphinx-build -W --keep-going -b html docs docs/_build/html``.
 
-The teaching notebooks are shown with their outputs. The committed notebooks carry none; the test
-run (nbmake, ``notebooks/conftest.py``) keeps each executed notebook in ``build/executed-notebooks``,
-and this file copies those into ``docs/_notebooks`` when their cells are the committed ones, so CI
-executes every notebook once. A notebook without a matching executed copy is executed here.
+Local extensions (``docs/_ext``): `notebook_staging` shows the teaching notebooks as the test run
+executed them (executing here, in ``notebooks/``, those it did not); `examples` makes the example
+outputs the pages show (a gi-check report, a screenshot of a figure page) by running the tools;
+`site_checks` fails the build on a broken internal link and looks at the pages in a headless
+browser when one is installed. Counts that the code defines (the catalogue of mistakes) come from
+the code as substitutions, so the pages cannot drift from it.
 """
 
 from __future__ import annotations
 
-import shutil
 import sys
 from pathlib import Path
-
-import nbformat
 
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(DOCS / "_ext"))
 
 import gi_pathtracer  # noqa: E402  (after the path, for a build from a plain clone)
+from gi_pathtracer.check.mistakes import CATALOGUE  # noqa: E402
 
 project = "gi_pathtracer"
 author = "the gi_pathtracer developers"
@@ -33,11 +34,21 @@ extensions = [
     "sphinx.ext.napoleon",  # numpydoc-style docstrings
     "sphinx.ext.viewcode",
     "sphinxarg.ext",  # the CLI references, from the argument parsers
+    "notebook_staging",
+    "examples",
+    "site_checks",
 ]
-exclude_patterns = ["_build", "Thumbs.db", ".DS_Store"]
+exclude_patterns = ["_build", "_generated", "Thumbs.db", ".DS_Store"]
+# site_checks: these pages are screenshot (where a headless Chromium is installed) and must not be empty
+site_check_pages = ["index", "getting-started", "cli", "check", "figures", "notebooks"]
+site_check_pages += ["_notebooks/06_mistake_gallery", "_notebooks/07_writeup_figures"]
+site_check_screenshots = str(ROOT / "build" / "docs-screenshots")
+html_static_path = ["_static"]
+html_css_files = ["site.css"]
 html_theme = "furo"
 html_title = f"gi_pathtracer {release}"
-myst_enable_extensions = ["colon_fence", "dollarmath"]
+myst_enable_extensions = ["colon_fence", "dollarmath", "substitution"]
+myst_substitutions = {"n_mistakes": str(len(CATALOGUE))}
 myst_heading_anchors = 3
 
 napoleon_google_docstring = False
@@ -52,38 +63,17 @@ suppress_warnings = ["mystnb.unknown_mime_type"]
 nitpicky = False
 
 
-# -- Notebooks: executed once, by the test run ------------------------------------------------
-NOTEBOOKS = ROOT / "notebooks"
-EXECUTED = ROOT / "build" / "executed-notebooks"
-SHOWN = DOCS / "_notebooks"
+# -- Notebooks: executed once (by the test run, else by notebook_staging), never by MyST-NB ---
+nb_execution_mode = "off"
+nb_output_stderr = "remove"  # progress bars and their warnings are not part of a notebook's story
 
 
-def _cells(nb) -> list[tuple[str, str]]:
-    return [(c.cell_type, c.source) for c in nb.cells]
+# -- The catalogue table of docs/check.md, from the catalogue itself ---------------------------
+def _catalogue_table() -> str:
+    rows = ["| mistake | part | what a student would recognise |", "|---|---|---|"]
+    rows += [f"| `{m.name}` | {m.part} | {m.description} |" for m in CATALOGUE]
+    return "\n".join(rows) + "\n"
 
 
-def _stage_notebooks() -> list[str]:
-    """Copy the notebooks into ``docs/_notebooks``; return the docnames that still need executing."""
-    shutil.rmtree(SHOWN, ignore_errors=True)
-    SHOWN.mkdir()
-    to_execute = []
-    for committed in sorted(NOTEBOOKS.glob("[0-9][0-9]_*.ipynb")):
-        executed = EXECUTED / committed.name
-        source = committed
-        if executed.exists():
-            fresh = _cells(nbformat.read(str(executed), 4)) == _cells(nbformat.read(str(committed), 4))
-            source = executed if fresh else committed
-        if source is committed:
-            to_execute.append(f"_notebooks/{committed.stem}")
-        shutil.copyfile(source, SHOWN / committed.name)
-    return to_execute
-
-
-_to_execute = _stage_notebooks()
-nb_execution_mode = "force" if _to_execute else "off"
-nb_execution_excludepatterns = [
-    f"_notebooks/{p.stem}.ipynb" for p in SHOWN.glob("*.ipynb") if f"_notebooks/{p.stem}" not in _to_execute
-]
-nb_execution_raise_on_error = True
-nb_execution_timeout = 900
-nb_execution_in_temp = False
+(DOCS / "_generated").mkdir(exist_ok=True)
+(DOCS / "_generated" / "catalogue.md").write_text(_catalogue_table(), encoding="utf-8")

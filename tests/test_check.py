@@ -204,6 +204,18 @@ def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
     assert again.returncode == 0 and "reference cached" in again.stdout
 
 
+def test_the_docs_count_the_catalogue_as_it_is():
+    """The README states the catalogue's size; the site's pages take it from the catalogue
+    (a substitution of docs/conf.py), never as a number of their own."""
+    import re
+
+    from support.paths import ROOT
+
+    assert f"which of {len(CATALOGUE)} common mistakes" in (ROOT / "README.md").read_text()
+    for page in (ROOT / "docs").glob("*.md"):
+        assert not re.search(r"\b\d+ (catalogued|common) mistakes", page.read_text()), page.name
+
+
 def longest_blank_band(png) -> int:
     """The tallest run of all-white pixel rows between the report's first and last drawn rows."""
     import OpenImageIO as oiio

@@ -127,3 +127,21 @@ def test_live_rounds_end_bit_identical_to_a_plain_render(cbox, monkeypatch):
     assert np.array_equal(plain.image, shown_result.image) and np.array_equal(
         plain.counts, shown_result.counts
     )
+
+
+def test_live_bar_is_tqdms_text_bar_without_ipywidgets(monkeypatch):
+    """In a notebook without ipywidgets, ``tqdm.auto`` warns "IProgress not found" (notebook 07's
+    page showed it); the live display picks the text bar there instead, the widget where it can."""
+    import importlib.util
+
+    import tqdm.notebook
+    import tqdm.std
+
+    from gi_pathtracer.driver import live
+
+    real = importlib.util.find_spec
+    for spec, bar in ((None, tqdm.std.tqdm), (object(), tqdm.notebook.tqdm)):
+        monkeypatch.setattr(
+            importlib.util, "find_spec", lambda n, *a, spec=spec: spec if n == "ipywidgets" else real(n, *a)
+        )
+        assert live._progress_bar() is bar

@@ -32,8 +32,8 @@ def rounds(s: RenderSettings) -> list[int]:
 def render_live(scene: Scene, s: RenderSettings, render_once, resume: Film | None = None) -> RenderResult:
     """Render `scene` round by round with `render_once(scene, settings, resume)`, showing each."""
     from IPython.display import Image, display
-    from tqdm.auto import tqdm
 
+    tqdm = _progress_bar()
     targets = rounds(s)
     handle = display(Image(data=_blank_png(s)), display_id=True)
     bar = tqdm(total=s.spp, desc="spp", unit="spp")
@@ -61,6 +61,18 @@ def render_live(scene: Scene, s: RenderSettings, render_once, resume: Film | Non
     if result.settings.spp != s.spp:  # stopped before the last round
         result.interrupted = True
     return result
+
+
+def _progress_bar():
+    """tqdm's notebook bar where ipywidgets is installed, else its text bar: ``tqdm.auto`` would
+    warn "IProgress not found" in every notebook without ipywidgets."""
+    import importlib.util
+
+    if importlib.util.find_spec("ipywidgets") is not None:
+        from tqdm.notebook import tqdm
+    else:
+        from tqdm.std import tqdm
+    return tqdm
 
 
 def _blank_png(s: RenderSettings) -> bytes:
