@@ -272,8 +272,50 @@ def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
     assert data["mistakes"] == [] and data["ambiguous"] is False
     assert {"z_max", "regions"} <= set(data)
     assert (tmp_path / "r.png").stat().st_size > 10000
+    assert longest_blank_band(tmp_path / "r.png") <= 40  # the headline sits on the panels
     again = gi_check(tmp_path / "student.png", *flags, SCENE)
     assert again.returncode == 0 and "reference cached" in again.stdout
+
+
+def test_the_docs_count_the_catalogue_as_it_is():
+    """The README states the catalogue's size; the site's pages take it from the catalogue
+    (a substitution of docs/conf.py), never as a number of their own."""
+    import re
+
+    from support.paths import ROOT
+
+    assert f"which of {len(CATALOGUE)} common mistakes" in (ROOT / "README.md").read_text()
+    for page in (ROOT / "docs").glob("*.md"):
+        assert not re.search(r"\b\d+ (catalogued|common) mistakes", page.read_text()), page.name
+
+
+def longest_blank_band(png) -> int:
+    """The tallest run of all-white pixel rows between the report's first and last drawn rows."""
+    import OpenImageIO as oiio
+
+    white = (oiio.ImageBuf(str(png)).get_pixels(oiio.FLOAT)[..., :3] > 0.98).all(axis=(1, 2))
+    inside = white[np.argmin(white) : len(white) - np.argmin(white[::-1])]
+    runs = np.diff(np.flatnonzero(np.concatenate([[True], ~inside, [True]]))) - 1
+    return int(runs.max())
+
+
+def test_report_titles_name_every_setting_that_changes_the_image():
+    """Two reports of different settings never carry the same title (``-a`` included)."""
+    from gi_pathtracer.check.report import settings_flags
+
+    base = gp.RenderSettings(spp=64, light_samples=16, max_depth=5, resolution=(480, 360))
+    titles = {
+        settings_flags(base.__class__(**{**base.__dict__, **change}))
+        for change in (
+            {},
+            {"adaptive": (64, 0.05)},
+            {"adaptive": (32, 0.0)},
+            {"hemisphere": True},
+            {"accumulate": False},
+            {"resolution": (240, 180)},
+        )
+    }
+    assert len(titles) == 6 and "-a 32 0.05" in settings_flags(base)
 
 
 def test_cli_differs_and_names_the_mistake(tmp_path, cbox, view):
@@ -329,18 +371,6 @@ def test_a_cell_rendered_with_p_is_checked_as_that_cell(cbox):
     assert check(cs184_tonemap(cell), cbox, **kw).verdict == "match"
     wrong = render_mistake(cbox, BY_NAME["direct-only"], seed=32, **kw)
     assert check(cs184_tonemap(wrong), cbox, **kw).verdict == "differs"
-
-
-def test_the_docs_catalogue_table_lists_every_entry_by_part():
-    """docs/check.md's catalogue table is the catalogue: every entry once, with its part."""
-    from support.paths import ROOT
-
-    text = (ROOT / "docs" / "check.md").read_text()
-    rows = [
-        line.split("|")[1:3] for line in text.splitlines() if line.startswith("| `") and line.count("|") == 5
-    ]
-    table = {name.strip().strip("`"): int(part) for name, part in rows}
-    assert table == {m.name: m.part for m in CATALOGUE}
 
 
 def test_a_black_image_is_its_own_plain_answer(cbox, small_view):
