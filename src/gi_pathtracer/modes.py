@@ -21,14 +21,16 @@ directional direction (4.2)  ``normalize(M [0,0,-1,1])`` (w = 1)     the node's 
 ambient light (4.2)          sampled only; misses see black          also seen by rays that escape
                                                                      (camera, after delta bounces, -H)
 spot light (2.4)             emits nothing                           ``I cos^e / dist^2`` inside the cone
-shading side (1.5)           normals never flipped: back faces       frame flipped toward wo (two-sided
-                             shade as if lit from the front side     diffuse surfaces)
+shading side (1.5)           CS184 files: normals never flipped,     the geometric normal decides the
+                             back faces shade as if lit from the     side (pbrt, Mitsuba): no light
+                             front side; other scenes: as physical   crosses a surface (`geometric_sides`)
 -H sample count (4.4)        lights x l (0 lights: no direct light)  max(1, lights) x l
 ===========================  ======================================  =====================================
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +44,13 @@ class Mode:
 
     name: str
     physical: bool
+    #: The geometric normal (the winding) decides which side of a surface the viewer is on; the
+    #: shading normal is turned to that side, and light arriving from the other side (a light
+    #: sample, a BSDF or hemisphere sample leaving below the geometric surface) counts nothing at
+    #: a surface that does not transmit. So smooth normals and inconsistent windings never let
+    #: light through a closed surface. Physical mode always; cs184 mode for every scene but the
+    #: course's COLLADA files (`for_scene`), which keep CS184's rule (spec 1.5).
+    geometric_sides: bool = False
 
     # -- lights ------------------------------------------------------------------------------
     def area_light_pdf(self, dist: np.ndarray, cos_light: np.ndarray, area: float) -> np.ndarray:
@@ -79,10 +88,13 @@ class Mode:
         that escape see it (CS184 only reaches it through light sampling)."""
         return self.physical
 
-    @property
-    def flip_normals_to_wo(self) -> bool:
-        """Quirk (spec 1.5): CS184 never flips a normal toward the incoming ray."""
-        return self.physical
+    def for_scene(self, scene: Scene) -> Mode:
+        """The mode as it renders `scene`: cs184 mode keeps CS184's shading-side rule only for
+        the course's files (`Scene.cs184_rules`); meshes and scenes built in code, which the
+        course renderer cannot load, get `geometric_sides`."""
+        if self.geometric_sides or scene.cs184_rules:
+            return self
+        return dataclasses.replace(self, geometric_sides=True)
 
     def hemisphere_sample_count(self, n_lights: int, ns_area_light: int) -> int:
         """Spec 4.4: CS184 draws lights x l uniform-hemisphere samples."""
@@ -100,7 +112,7 @@ class Mode:
 
 
 CS184 = Mode("cs184", physical=False)
-PHYSICAL = Mode("physical", physical=True)
+PHYSICAL = Mode("physical", physical=True, geometric_sides=True)
 
 
 def get_mode(name: str | Mode) -> Mode:

@@ -12,6 +12,8 @@ import warnings
 from collections.abc import Callable
 from dataclasses import fields
 
+import numpy as np
+
 from .driver.result import RenderResult, save
 from .driver.settings import RenderSettings
 from .errors import SceneWarning
@@ -90,5 +92,14 @@ def render(
     if display:
         from .driver.live import render_live
 
-        return render_live(scene, s, once, resume)
-    return once(scene, s, resume)
+        result = render_live(scene, s, once, resume)
+    else:
+        result = once(scene, s, resume)
+    if not result.interrupted and result.counts.min() > 0 and not np.any(result.region_image):
+        warnings.warn(
+            f"{scene.source}: the image renders black: the camera sees nothing lit (nothing in view, "
+            "or the lights shut off from what it sees, e.g. inside a closed mesh)",
+            SceneWarning,
+            stacklevel=2,
+        )
+    return result

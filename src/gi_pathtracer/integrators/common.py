@@ -60,6 +60,7 @@ def make_context(
     (the self-test, the notebooks' path samples) rely on it; renders pass their settings' sampler.
     """
     prepared = mode.prepare_scene(scene)
+    mode = mode.for_scene(scene)
     return Context(
         prepared,
         Accel(prepared),
@@ -74,20 +75,38 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Fra
     """Local shading frames at hits of rays with directions `d`.
 
     Returns (frame, wo_local, ng) where `wo = -d` in the frame. CS184 uses the interpolated
-    shading normal as is, even when the ray arrives from behind (spec 1.5); physical mode turns
-    the frame to the side the ray came from. `ng` is only used to push new rays off the surface,
-    which works with either orientation.
+    shading normal as is, even when the ray arrives from behind (spec 1.5). With
+    `Mode.geometric_sides` (physical mode, and cs184 mode outside the course's files) the
+    geometric normal decides the side: `ng` is returned turned toward the viewer, and the
+    shading normal is turned to that side too (dielectrics keep theirs: it tells inside from
+    outside). `ng` pushes new rays off the surface (`Accel.spawn`, either orientation works) and
+    tells which samples stay on the viewer's side (`on_viewer_side`).
     """
     n, ng = hits.ns, hits.ng
     wo_world = -d
-    if mode.flip_normals_to_wo:
-        # Turn by the shading normal: triangle winding (hence ng) is arbitrary in the course
-        # files -- the CB walls are wound outward and only CS184's normal rule turns them inward.
-        # Dielectrics keep their normal: it tells inside from outside.
-        back = (dot(n, wo_world) < 0) & ~bsdfs.is_refractive(materials, hits.material)
+    if mode.geometric_sides:
+        ng = scale(ng, np.where(dot(ng, wo_world) < 0, np.float32(-1), np.float32(1)))
+        back = (dot(n, ng) < 0) & ~bsdfs.is_refractive(materials, hits.material)
         n = scale(n, np.where(back, np.float32(-1), np.float32(1)))
     frame = Frame(n)
     return frame, frame.to_local(wo_world), ng
+
+
+def on_viewer_side(
+    ctx: Context, ng: np.ndarray, wi: np.ndarray, material: np.ndarray | None = None
+) -> np.ndarray:
+    """(K,) bool: may light arrive along world directions `wi` at points whose viewer-side
+    geometric normals are `ng` (from `shading_frame`)? Not from below the geometric surface of a
+    surface that does not transmit (`material`: the points' materials; None for light and
+    hemisphere samples, which only non-delta, hence non-refractive, points draw). This is what
+    keeps light out of closed surfaces whatever their shading normals. Always True when the mode
+    lets the shading normal decide (the course's files in cs184 mode)."""
+    if not ctx.mode.geometric_sides:
+        return np.ones(len(wi), bool)
+    side = dot(ng, wi) > 0
+    if material is not None:
+        side |= bsdfs.is_refractive(ctx.scene.materials, material)
+    return side
 
 
 @dataclass

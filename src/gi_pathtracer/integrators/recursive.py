@@ -17,6 +17,7 @@ from ..sampling import UNIFORM_HEMISPHERE_PDF, Purpose, light_sample_index, stre
 from .common import (
     Context,
     continuation_probability,
+    on_viewer_side,
     power_heuristic,
     shading_frame,
     shadow_ray,
@@ -109,6 +110,8 @@ class RecursiveIntegrator:
         for k in range(num_samples):
             w_in = uniform_hemisphere(u_set[k : k + 1])  # local, pdf 1/(2 pi)
             wi = frame.to_world(w_in)
+            if not on_viewer_side(ctx, ng, wi)[0]:
+                continue
             o = ctx.accel.spawn(hit_p, ng, wi)
             light_hit = ctx.accel.intersect(o, wi)
             if light_hit.hit[0]:
@@ -135,7 +138,7 @@ class RecursiveIntegrator:
                 u = u_set[k : k + 1]
                 Li, wi, dist, pdf = ctx.lights.sample_L(i, hit_p, u)
                 cos_theta = frame.cos_theta(wi)[0]
-                if cos_theta <= 0 or not np.any(Li) or not pdf[0] > 0:
+                if cos_theta <= 0 or not np.any(Li) or not pdf[0] > 0 or not on_viewer_side(ctx, ng, wi)[0]:
                     continue  # light below the surface (CS184 skips wi.z < 0)
                 o, d, t_max = shadow_ray(ctx, hit_p, ng, wi, dist)
                 if ctx.accel.occluded(o, d, t_max)[0]:
@@ -174,6 +177,8 @@ class RecursiveIntegrator:
         pdf, f = pdf[0], f[0]
         cos_theta = abs(w_in[0, 2])
         if not pdf > 0 or not np.any(f):
+            return L_out
+        if not on_viewer_side(ctx, ng, frame.to_world(w_in), isect.material)[0]:
             return L_out
         weight = f * cos_theta / pdf
 

@@ -23,6 +23,7 @@ from .common import (
     Context,
     ShadingPoint,
     continuation_probability,
+    on_viewer_side,
     power_heuristic,
     shading_point,
     shadow_ray,
@@ -130,6 +131,8 @@ class WavefrontIntegrator:
         w_in, pdf, f = bsdfs.sample_f(mats, sp.isect.material, sp.wo, u, exact=ctx.mode.physical)
         cos_theta = np.abs(w_in[:, 2])
         ok = (pdf > 0) & (channel_sum(f) > 0)  # f >= 0
+        if ctx.mode.geometric_sides:  # no sample through the surface (`on_viewer_side`)
+            ok &= on_viewer_side(ctx, sp.ng, sp.frame.to_world(w_in), sp.isect.material)
         weight = scale(
             f, np.where(ok, self.bsdf_sample_weight(cos_theta, np.where(ok, pdf, 1)), 0).astype(np.float32)
         )
@@ -240,6 +243,7 @@ class WavefrontIntegrator:
             Le[h] = zero_bounce_radiance(ctx, light_hit.take(h), wi[h])
         if np.any(~h):
             Le[~h] = ctx.lights.escaped(wi[~h])
+        Le[~on_viewer_side(ctx, repeat_rows(sp.ng, num_samples), wi)] = 0
         weighted = Le * self.hemisphere_sample_weight(w_in[:, 2], num_samples)[:, None]
         return self._apply_f(sp, wi, weighted, num_samples)
 
@@ -266,6 +270,7 @@ class WavefrontIntegrator:
             Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
             cos_theta = dot(wi, repeat_rows(sp.frame.z, n))
             valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
+            valid &= on_viewer_side(ctx, repeat_rows(sp.ng, n), wi)
             if not np.any(valid):
                 continue
             weighted = scale(

@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ArgumentTypeError
 from .material import Material, MaterialTable
-from .mesh_materials import DEFAULT_MATERIAL, geometries, materials_of
+from .mesh_materials import DEFAULT_MATERIAL, file_normals, geometries, materials_of
 from .model import CameraInfo, Light, Scene
-from .normals import cs184_vertex_normals
+from .normals import CREASE_ANGLE, crease_normals, cs184_vertex_normals
 
 #: A file camera for plain meshes and code-built scenes without one (CS184 framing fits it).
 MESH_HFOV, MESH_VFOV = 49.13434, 37.849
@@ -83,7 +84,15 @@ class SceneBuilder:
             self._materials.append(material)
         return self._mat_index[id(material)]
 
-    def add_mesh(self, mesh, material=None, name: str | None = None, face_material=None) -> SceneBuilder:
+    def add_mesh(
+        self,
+        mesh,
+        material=None,
+        name: str | None = None,
+        face_material=None,
+        normals=None,
+        smooth: bool | float | None = None,
+    ) -> SceneBuilder:
         """Add a triangle mesh.
 
         Parameters
@@ -98,8 +107,20 @@ class SceneBuilder:
             The mesh's name in `Scene.mesh_ranges`.
         face_material : (F,) int array, optional
             Each face's index into a list `material`.
+        normals : (V, 3) array or "cs184", optional
+            Shading normals, one per vertex (normalised here). ``"cs184"``: CS184's half-edge
+            rule (`normals.cs184_vertex_normals`; it inverts the normals of open meshes' rims,
+            which only the course's COLLADA files expect). Default: the normals the mesh came
+            with (a trimesh object read from OBJ ``vn``, glTF or PLY normals), else computed as
+            `smooth` says.
+        smooth : bool or float, optional
+            How computed normals treat edges (`normals.crease_normals`): a crease angle in degrees
+            (faces meeting at more than it stay sharp), ``True`` smooth everywhere, ``False`` flat.
+            Default 30 degrees: a box is flat-shaded, a tessellated sphere smooth. Giving it
+            computes normals even for a mesh that has its own.
 
-        Shading normals are CS184's area-weighted vertex normals (`normals.cs184_vertex_normals`).
+        Whatever the normals, light never passes through a surface: the geometric normal (the
+        winding) decides which side a ray is on (`modes.Mode.geometric_sides`).
         """
         import trimesh
 
@@ -107,12 +128,23 @@ class SceneBuilder:
             for i, g in enumerate(geometries(mesh)):
                 label = name or g.metadata.get("name") or f"mesh{len(self._meshes)}"
                 mats, fm = ([material], None) if isinstance(material, Material) else materials_of(g, label)
-                self.add_mesh((g.vertices, g.faces), material or mats, label if i == 0 else f"{label}{i}", fm)
+                own = normals if normals is not None else (file_normals(g) if smooth is None else None)
+                self.add_mesh(
+                    (g.vertices, g.faces),
+                    material or mats,
+                    label if i == 0 else f"{label}{i}",
+                    fm,
+                    normals=own,
+                    smooth=smooth,
+                )
             return self
         try:
             vertices, faces = mesh
         except (TypeError, ValueError):
-            raise ValueError("add_mesh: expected a trimesh object or a (vertices, faces) pair") from None
+            raise ArgumentTypeError(
+                f"add_mesh: mesh must be a trimesh object or a (vertices, faces) pair (expected a trimesh "
+                f"object or arrays), got {type(mesh).__name__}"
+            ) from None
         v = np.asarray(vertices, np.float64)
         f = np.asarray(faces)
         label = name or f"mesh{len(self._meshes)}"
@@ -127,7 +159,8 @@ class SceneBuilder:
         fm = np.zeros(len(f), np.int64) if face_material is None else np.asarray(face_material, np.int64)
         if fm.shape != (len(f),) or fm.min() < 0 or fm.max() >= len(mats):
             raise ValueError(f"mesh '{label}': face_material must give each face an index into `material`")
-        self._meshes.append((label, v, f.astype(np.int64), cs184_vertex_normals(v, f), ids[fm]))
+        v, f, n = _mesh_normals(label, v, f.astype(np.int64), normals, smooth)
+        self._meshes.append((label, v, f, n, ids[fm]))
         return self
 
     def add_sphere(self, center, radius: float, material: Material | None = None, name: str | None = None):
@@ -191,6 +224,37 @@ class SceneBuilder:
         if scene.camera is None:
             scene = scene.replace(camera=framing_camera(scene))
         return scene
+
+
+def _mesh_normals(label: str, v: np.ndarray, f: np.ndarray, normals, smooth):
+    """(vertices, faces, normals) of a mesh as `SceneBuilder.add_mesh` documents them."""
+    if isinstance(normals, str):
+        if normals != "cs184":
+            raise ValueError(f"mesh '{label}': normals must be a (V, 3) array or 'cs184', got {normals!r}")
+        return v, f, cs184_vertex_normals(v, f)
+    if normals is not None:
+        if smooth is not None:
+            raise ValueError(f"mesh '{label}': give normals or smooth, not both")
+        n = np.asarray(normals, np.float64)
+        if n.shape != v.shape or not np.all(np.isfinite(n)):
+            raise ValueError(
+                f"mesh '{label}': normals must be a finite {v.shape} array (one per vertex), not {n.shape}"
+            )
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        if not np.all(length[np.unique(f)] > 0):
+            raise ValueError(f"mesh '{label}': a vertex normal is (0, 0, 0)")
+        return v, f, (n / np.where(length > 0, length, 1)).astype(np.float32)
+    if smooth is None:
+        angle = CREASE_ANGLE
+    elif isinstance(smooth, (bool, np.bool_)):
+        angle = 180.0 if smooth else 0.0
+    elif isinstance(smooth, (int, float)) and 0 <= smooth <= 180:
+        angle = float(smooth)
+    else:
+        raise ValueError(
+            f"mesh '{label}': smooth must be True, False or a crease angle in degrees (0-180), got {smooth!r}"
+        )
+    return crease_normals(v, f, angle)
 
 
 def _cat(parts: list[np.ndarray], empty: tuple[int, ...], dtype) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import SceneError
 from .builder import SceneBuilder
-from .mesh_materials import geometries, materials_of
+from .mesh_materials import file_normals, geometries, materials_of
 from .model import CameraInfo, Light, Material, Scene
 
 
@@ -46,7 +46,9 @@ def load_mesh(
     Returns
     -------
     Scene
-        One mesh per geometry of the file, in its own materials.
+        One mesh per geometry of the file, in its own materials, with the file's normals (OBJ
+        ``vn``, glTF and PLY normals) or, where it has none, angle-weighted normals with a 30
+        degree crease angle (`SceneBuilder.add_mesh`).
 
     Raises
     ------
@@ -61,7 +63,7 @@ def load_mesh(
         name = os.fspath(source)
         loaded = _read(name)
     meshes = geometries(loaded)
-    parts = []  # (vertices, faces, face_material_local, materials, mesh name)
+    parts = []  # (vertices, faces, face_material_local, materials, mesh name, the file's normals)
     for i, mesh in enumerate(meshes):
         v = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=np.float64)
         f = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
@@ -71,19 +73,23 @@ def load_mesh(
             mats, fm = [material], np.zeros(len(f), np.int32)
         else:
             mats, fm = materials_of(mesh, f"{_stem(name)}:{i}")
-        parts.append((v, f, fm, mats, getattr(mesh, "metadata", {}).get("name") or f"{_stem(name)}{i}"))
+        label = getattr(mesh, "metadata", {}).get("name") or f"{_stem(name)}{i}"
+        parts.append((v, f, fm, mats, label, file_normals(mesh)))
     if not parts:
         raise SceneError(f"{name}: no triangles found")
     b = SceneBuilder(source=name)
-    for v, f, fm, mats, mesh_name in parts:
+    for v, f, fm, mats, mesh_name, normals in parts:
         if transform is not None:
-            h = np.c_[v, np.ones(len(v))] @ np.asarray(transform, float).T
+            t = np.asarray(transform, float)
+            h = np.c_[v, np.ones(len(v))] @ t.T
             v = h[:, :3] / h[:, 3:4]
+            if normals is not None:  # normals transform by the inverse transpose
+                normals = normals @ np.linalg.inv(t[:3, :3])
         if not np.all(np.isfinite(v)):
             raise SceneError(f"{name}: NaN or infinite vertex positions")
         if f.min() < 0 or f.max() >= len(v):
             raise SceneError(f"{name}: face index out of range")
-        b.add_mesh((v, f), mats, name=mesh_name, face_material=fm)
+        b.add_mesh((v, f), mats, name=mesh_name, face_material=fm, normals=normals)
     for light in lights or []:
         b.add_light(light)
     return b.build(camera=camera)  # no camera: `framing_camera`

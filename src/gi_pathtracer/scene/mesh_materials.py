@@ -20,10 +20,29 @@ def geometries(loaded) -> list:
     import trimesh
 
     if isinstance(loaded, trimesh.Scene):
+        out = []  # (not `dump`: its copies lose the normals a file gave, see `file_normals`)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return [g for g in loaded.dump(concatenate=False) if isinstance(g, trimesh.Trimesh)]
+            for node in loaded.graph.nodes_geometry:
+                transform, name = loaded.graph[node]
+                g = loaded.geometry.get(name)
+                if isinstance(g, trimesh.Trimesh):
+                    g = g.copy(include_cache=True)
+                    g.apply_transform(transform)
+                    g.metadata.setdefault("name", name)
+                    out.append(g)
+        return out
     return [loaded] if isinstance(loaded, trimesh.Trimesh) else []
+
+
+def file_normals(mesh) -> np.ndarray | None:
+    """The vertex normals a trimesh mesh was loaded with (OBJ ``vn``, glTF/PLY normals), or None
+    when it has none (trimesh would compute corner averages on first access: not the file's)."""
+    if "vertex_normals" not in mesh._cache:
+        return None
+    n = np.asarray(mesh.vertex_normals, np.float64)
+    usable = n.shape == np.shape(mesh.vertices) and np.all(np.isfinite(n))
+    return n if usable and np.all(np.linalg.norm(n, axis=1) > 0) else None  # else computed
 
 
 def materials_of(mesh, name: str) -> tuple[list[Material], np.ndarray]:

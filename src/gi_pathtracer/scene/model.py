@@ -205,6 +205,9 @@ class Scene:
     #: (name, first face, face count) of each mesh instance, in load order.
     mesh_ranges: list[tuple[str, int, int]] = field(default_factory=list)
     sphere_names: list[str] = field(default_factory=list)
+    #: A CS184 COLLADA scene: in cs184 mode the course's shading-side rule holds (normals never
+    #: flipped, the shading normal alone decides the side). Other scenes: `Mode.for_scene`.
+    cs184_rules: bool = False
 
     @property
     def n_triangles(self) -> int:
@@ -280,6 +283,8 @@ class Scene:
                     [self.camera.hfov, self.camera.vfov, self.camera.znear, self.camera.zfar], np.float64
                 )
             )
+        if not self.cs184_rules:  # (COLLADA scenes keep their hashes: checkpoints stay valid)
+            h.update(b"geometric sides")
         return h.hexdigest()[:16]
 
     def summary(self) -> str:

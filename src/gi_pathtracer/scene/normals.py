@@ -1,4 +1,5 @@
-"""Per-vertex shading normals by the CS184 half-edge rule (scene-format.md section 1.5).
+"""Per-vertex shading normals: the CS184 half-edge rule (scene-format.md section 1.5), for the
+course's COLLADA files only, and angle-weighted normals with a crease angle for every other mesh.
 
 The file's NORMAL arrays are not used by CS184: it recomputes vertex normals from its half-edge
 mesh. Interior vertices get the area-weighted sum of the face normals around them. Boundary
@@ -92,3 +93,76 @@ def cs184_vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     still_bad = np.linalg.norm(result, axis=1) < 0.5
     result[still_bad] = (0.0, 1.0, 0.0)
     return result.astype(np.float32)
+
+
+#: Faces meeting at more than this angle (degrees) keep separate normals: a box is flat-shaded.
+CREASE_ANGLE = 30.0
+
+
+def crease_normals(
+    vertices: np.ndarray, faces: np.ndarray, crease_angle: float = CREASE_ANGLE
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Angle-weighted vertex normals with a crease angle, for meshes that are not CS184 files.
+
+    At each corner of a face the normal is the sum of the unit normals of the faces around the
+    corner's *position* (vertices at the same place count as one, so an unwelded STL soup is
+    smoothed too) that turn by at most `crease_angle` from this face, each weighted by its angle
+    at that position (Thürmer and Wüthrich's weights: independent of how a surface is
+    triangulated). ``crease_angle=0`` is flat shading, ``180`` smooth everywhere. Corners whose
+    normals differ get their own vertices, so the result may have more vertices than the input.
+
+    Parameters
+    ----------
+    vertices : (V, 3) array
+    faces : (F, 3) int array
+        Counter-clockwise seen from the front: the normals point to the winding side.
+    crease_angle : float
+        Degrees.
+
+    Returns
+    -------
+    (vertices (V', 3) float64, faces (F, 3) int64, normals (V', 3) float32)
+        ``vertices[i]`` is an input vertex for every output i (only copies are added).
+    """
+    p = np.asarray(vertices, np.float64)
+    f = np.asarray(faces, np.int64)
+    fn = face_normals(p, f)
+    corner_v = f.reshape(-1)  # corner c = 3 face + k
+    corner_f = np.repeat(np.arange(len(f)), 3)
+    # the angle of each face at each of its corners
+    a, b, c = p[f[:, 0]], p[f[:, 1]], p[f[:, 2]]
+    angles = np.stack([_angle(b - a, c - a), _angle(c - b, a - b), _angle(a - c, b - c)], axis=1).reshape(-1)
+    _, pos = np.unique(p, axis=0, return_inverse=True)
+    corner_pos = pos.reshape(-1)[corner_v]
+    # every ordered pair of corners sharing a position (sum of valence^2 pairs)
+    order = np.argsort(corner_pos, kind="stable")
+    sorted_pos = corner_pos[order]
+    starts = np.searchsorted(sorted_pos, sorted_pos, side="left")
+    counts = np.searchsorted(sorted_pos, sorted_pos, side="right") - starts
+    first = np.repeat(order, counts)  # the corner whose normal is summed
+    offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    second = order[np.repeat(starts, counts) + offsets]  # a corner at the same position
+    cos_limit = np.cos(np.radians(min(max(float(crease_angle), 0.0), 180.0))) - 1e-6
+    near = np.einsum("ij,ij->i", fn[corner_f[first]], fn[corner_f[second]]) >= cos_limit
+    first, second = first[near], second[near]
+    summed = np.zeros((len(corner_v), 3))
+    np.add.at(summed, first, fn[corner_f[second]] * angles[second, None])
+    n = _normalize_rows(summed)
+    bad = np.linalg.norm(n, axis=1) < 0.5  # degenerate faces: their own (or any) normal
+    n[bad] = fn[corner_f[bad]]
+    n[np.linalg.norm(n, axis=1) < 0.5] = (0.0, 1.0, 0.0)
+    # one output vertex per distinct (input vertex, normal)
+    key = np.concatenate([corner_v[:, None].astype(np.float64), np.round(n, 6)], axis=1)
+    uniq, first_corner, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return (
+        p[corner_v[first_corner]],
+        inverse.reshape(-1, 3).astype(np.int64),
+        n[first_corner].astype(np.float32),
+    )
+
+
+def _angle(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    nu, nw = np.linalg.norm(u, axis=1), np.linalg.norm(w, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.einsum("ij,ij->i", u, w) / (nu * nw)
+    return np.where((nu > 0) & (nw > 0), np.arccos(np.clip(c, -1, 1)), 0.0)

@@ -61,6 +61,7 @@ def build(
         CameraInfo(matrix=np.eye(4)),
         source=name,
         mesh_ranges=ranges,
+        cs184_rules=True,  # corner quads with CS184 normals, as the course files are
     )
 
 

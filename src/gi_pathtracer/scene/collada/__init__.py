@@ -184,4 +184,5 @@ def _assemble(ctx: _Context) -> Scene:
         source=ctx.source,
         mesh_ranges=ctx.mesh_ranges,
         sphere_names=[s[3] for s in ctx.spheres],
+        cs184_rules=True,
     )
