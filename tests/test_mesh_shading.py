@@ -37,7 +37,8 @@ def test_open_mesh_lit_from_its_front_shows_albedo_over_pi_everywhere(mode, n):
         _quad_scene(n), spp=1, max_depth=1, resolution=(16, 12), mode=mode, camera="file", aovs=("normal",)
     )
     np.testing.assert_allclose(r.image, 0.7 / np.pi, rtol=1e-5)
-    np.testing.assert_allclose(r.aovs["normal"], np.broadcast_to([0, 1, 0], r.aovs["normal"].shape), atol=1e-6)
+    up = np.broadcast_to([0, 1, 0], r.aovs["normal"].shape)
+    np.testing.assert_allclose(r.aovs["normal"], up, atol=1e-6)
 
 
 def test_crease_angle_keeps_a_box_flat_and_a_sphere_smooth():
@@ -63,7 +64,8 @@ def test_add_mesh_normals_and_smooth_choose_the_shading_normals():
     assert flat.n_triangles == 12 and len(flat.vertices) == 24
     assert len(smooth.vertices) == 8 and np.allclose(np.abs(smooth.normals), 1 / np.sqrt(3), atol=1e-6)
     assert len(cs184.vertices) == 8
-    np.testing.assert_allclose(given.normals, box.vertices / np.linalg.norm(box.vertices, axis=1)[:, None], atol=1e-6)
+    radial = box.vertices / np.linalg.norm(box.vertices, axis=1)[:, None]
+    np.testing.assert_allclose(given.normals, radial, atol=1e-6)
     with pytest.raises(ValueError, match="normals must be a finite"):
         gp.SceneBuilder().add_mesh((box.vertices, box.faces), normals=np.ones((3, 3)))
     with pytest.raises(ValueError, match="smooth must be True, False or a crease angle"):
@@ -72,7 +74,7 @@ def test_add_mesh_normals_and_smooth_choose_the_shading_normals():
 
 def test_mesh_files_keep_their_own_normals(tmp_path):
     box = trimesh.creation.box()
-    box.vertex_normals  # corner averages, written as OBJ vn: the file asks for a smooth box
+    assert box.vertex_normals.shape == (8, 3)  # corner averages, as OBJ vn: the file asks for smooth
     box.export(tmp_path / "smooth.obj", include_normals=True)
     scene = gp.load_mesh(tmp_path / "smooth.obj")
     assert len(scene.vertices) == 8 and np.allclose(np.abs(scene.normals), 1 / np.sqrt(3), atol=1e-6)
@@ -121,7 +123,12 @@ def test_no_light_leaves_a_sealed_box(mode, box_kind, hemisphere):
 def test_the_recursive_integrator_keeps_the_box_sealed_too(integrator):
     with pytest.warns(gp.SceneWarning):
         r = gp.render(
-            _sealed("smooth"), spp=2, max_depth=3, resolution=(12, 9), mode="physical", camera="file",
+            _sealed("smooth"),
+            spp=2,
+            max_depth=3,
+            resolution=(12, 9),
+            mode="physical",
+            camera="file",
             integrator=integrator,
         )
     assert float(r.image.max()) == 0.0
