@@ -37,6 +37,31 @@ _ARRAYS = {
 }
 
 
+#: What a file that is no checkpoint may be, by its first bytes (NumPy would call any of them
+#: "pickled data", since it tries pickle for what is neither .npy nor .npz).
+_MAGIC = {
+    b"v/1\x01": "an OpenEXR image",
+    b"\x89PNG": "a PNG image",
+    b"\xff\xd8\xff": "a JPEG image",
+    b"\x80": "a Python pickle",
+}
+
+
+def _not_npz(path: str) -> str | None:
+    """None for a file that starts like a zip (.npz) or .npy; else what it seems to be."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError:
+        return None  # np.load reports it
+    if head.startswith((b"PK", b"\x93NUMPY")):
+        return None
+    for magic, what in _MAGIC.items():
+        if head.startswith(magic):
+            return what
+    return "an empty file" if not head else "unknown content"
+
+
 def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
     """The validated ``(meta, arrays)`` of a checkpoint: arrays ``sum, sum_illum, sum_illum_sq``
     (float64), ``count`` (int64), ``converged`` (bool) and ``aov_<name>`` (float64).
@@ -51,6 +76,9 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
         raise SceneError(f"{p}: no such checkpoint")
     if os.path.isdir(p):
         raise SceneError(f"{p}: is a directory, not a checkpoint")
+    kind = _not_npz(p)
+    if kind:
+        raise SceneError(f"{p}: not a gi_pathtracer checkpoint ({kind}, not an .npz archive)")
     try:
         z = np.load(p, allow_pickle=False)
         if not isinstance(z, np.lib.npyio.NpzFile):

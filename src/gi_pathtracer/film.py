@@ -164,7 +164,7 @@ class Film:
         return film
 
 
-def merge(films: list[Film], check: bool = False) -> Film:
+def merge(films: list[Film], check: bool = True) -> Film:
     """Merge independent runs into a new film; the films given do not change.
 
     Parameters
@@ -174,21 +174,35 @@ def merge(films: list[Film], check: bool = False) -> Film:
     check : bool
         Refuse films that do not belong together, with every reason at once: another size,
         scene or setting that changes the estimator (all but the seed), the same seed twice or
-        the same film twice (those samples are not independent).
+        the same film twice (those samples are not independent). Default True. ``check=False``
+        is for experts and **unsafe**: it adds any films of the same size, and the mean of
+        correlated or mismatched samples is wrong without a word.
 
     Returns
     -------
     Film
         Sums and counts added (exact up to float64 rounding); its `image()` is the merged mean.
     """
+    from .errors import expect
+
+    if isinstance(films, Film) or not isinstance(films, (list, tuple)):
+        expect(films, (list, tuple), "merge: films", "a list of Film (checkpoints or RenderResult.film)")
+    for i, f in enumerate(films, start=1):
+        expect(f, Film, f"merge: films[{i - 1}]", "a Film (load_checkpoint, or a RenderResult's .film)")
     if not films:
         raise ValueError("nothing to merge")
+    sizes = {(f.width, f.height) for f in films}
+    if len(sizes) > 1:  # never mergeable, checked or not
+        raise ValueError(
+            "cannot merge: "
+            + "; ".join(
+                f"film {i} is {f.width}x{f.height}, film 1 {films[0].width}x{films[0].height}"
+                for i, f in enumerate(films[1:], start=2)
+                if (f.width, f.height) != (films[0].width, films[0].height)
+            )
+        )
     if check:
-        reasons = [
-            f"film {i} is {f.width}x{f.height}, film 1 {films[0].width}x{films[0].height}"
-            for i, f in enumerate(films[1:], start=2)
-            if (f.width, f.height) != (films[0].width, films[0].height)
-        ]
+        reasons = []
         for i, f in enumerate(films[1:], start=2):
             diff = mismatches(films[0].meta, f.meta, ignore=("seed",))
             if diff:

@@ -57,7 +57,8 @@ def render(
     display : bool
         In Jupyter: show the image refining round by round with a progress bar; the kernel's
         interrupt stops the render and returns the samples taken (`driver.live`). The image is
-        bit-identical to a render without display.
+        bit-identical to a render without display. Outside a notebook: a progress bar on
+        stderr (tqdm), unless `progress` is given.
 
     Returns
     -------
@@ -89,12 +90,22 @@ def render(
         def once(scene, s, resume):
             return render_threads(scene, s, progress=progress, stop=stop, resume=resume)
 
+    bar = None
     if display:
-        from .driver.live import render_live
+        from .driver.live import in_notebook, render_live
 
-        result = render_live(scene, s, once, resume)
-    else:
-        result = once(scene, s, resume)
+        if not in_notebook():  # plain Python: no image to update; tqdm's bar on stderr instead
+            display = False
+            if progress is None:
+                from .progress import TerminalBar
+
+                bar = TerminalBar()
+                progress = bar.update
+    try:
+        result = render_live(scene, s, once, resume) if display else once(scene, s, resume)
+    finally:
+        if bar is not None:
+            bar.close()
     if not result.interrupted and result.counts.min() > 0 and not np.any(result.region_image):
         warnings.warn(
             f"{scene.source}: the image renders black: the camera sees nothing lit (nothing in view, "

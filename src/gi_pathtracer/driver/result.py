@@ -77,14 +77,16 @@ class RenderResult:
                 return fh.read()
 
     def show(self):
-        """Display in Jupyter (an IPython Image), or return the PNG bytes elsewhere."""
+        """The image tone-mapped as a PNG: an IPython ``Image`` in Jupyter (shown when it is a
+        cell's value), the PNG file's bytes elsewhere (plain Python, the IPython terminal)."""
+        from .live import in_notebook
+
         data = self._repr_png_()
-        try:
+        if in_notebook():
             from IPython.display import Image
 
             return Image(data=data)
-        except ImportError:
-            return data
+        return data
 
 
 def crop(img: np.ndarray, region: tuple[int, int, int, int] | None) -> np.ndarray:
@@ -121,7 +123,7 @@ def start_film(
                 f"cannot resume: -s {s.spp} is below the checkpoint's -s {resume.meta['spp']} "
                 "(a resume may only raise -s)"
             )
-        film = merge([resume])  # a copy: the caller's checkpoint stays as it was
+        film = merge([resume], check=False)  # a copy: the caller's checkpoint stays as it was
     for a in traced_aovs(s.aovs):
         film.add_aov(a)
     film.meta = meta

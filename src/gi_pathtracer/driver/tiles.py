@@ -290,6 +290,8 @@ class TileTracker:
         self.film, self.settings, self.n_tiles, self.progress = film, s, n_tiles, progress
         self.done = 0
         self.next_checkpoint = time.monotonic() + s.checkpoint_every
+        if progress is not None:  # (0, total) at once: a one-tile render would report only at its end
+            progress(0, n_tiles)
 
     def timeout(self) -> float | None:
         """How long to wait for the next tile before a checkpoint is due (None: no checkpoints)."""
