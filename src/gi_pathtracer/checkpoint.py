@@ -71,7 +71,9 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
     SceneError
         One line naming the file and what is wrong with it.
     """
-    p = os.fspath(path)
+    from .errors import expect
+
+    p = os.fspath(expect(path, (str, os.PathLike), "load_checkpoint: path", "a file name (str or path-like)"))
     if not os.path.exists(p):
         raise SceneError(f"{p}: no such checkpoint")
     if os.path.isdir(p):

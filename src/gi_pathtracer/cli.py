@@ -158,7 +158,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="camera paths per wavefront batch; 0 = auto, about 2^20 rays per bounce [0]",
     )
     a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
-    a("--aov", default="", metavar="LIST", help="extra EXR channels: comma list of albedo,normal,depth,spp")
+    a(
+        "--aov",
+        default="",
+        metavar="LIST",
+        help="extra EXR channels: comma list of albedo,normal,depth,coverage,spp",
+    )
     a(
         "--checkpoint",
         metavar="NPZ",
@@ -303,14 +308,16 @@ def main(argv: list[str] | None = None) -> int:
 
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", SceneWarning)
-            scene = load_scene(args.scene)
+            scene = load_scene(
+                args.scene, lights=[] if envmap is not None and is_plain_mesh(args.scene) else None
+            )
         for w in caught:
             if issubclass(w.category, SceneWarning):
                 sys.stderr.write(f"gi-render: warning: {w.message}\n")
         scene = light_the_scene(args.scene, scene, settings)
         explicit = explicit_flags(argv, build_parser)
-        if is_plain_mesh(args.scene) and "camera" not in explicit:
-            settings.camera = "fit"  # no course image to match: show the whole object at any -r
+        if scene.framing and "camera" not in explicit:
+            settings.camera = scene.framing  # a plain mesh: the whole object at any -r (`default_lights`)
 
         if resume is not None:  # the checkpoint's settings, with the flags that may change
             settings = resumed_settings(resume, settings, explicit, args.resume, scene.content_hash())
@@ -343,7 +350,7 @@ def main(argv: list[str] | None = None) -> int:
             return interrupted_early(received)
         asked = [a for a in args.aov.split(",") if a]  # --denoise's own AOVs are inputs, not outputs
         shown = dataclasses.replace(result, aovs={k: v for k, v in result.aovs.items() if k in asked})
-        written = save(shown if args.denoise else result, output, tonemap=args.tonemap)
+        written = save(shown if args.denoise else result, output, tonemap=args.tonemap, aovs=bool(asked))
         if args.denoise:
             from .denoising import denoise, denoised_path
             from .output import write_image

@@ -120,16 +120,11 @@ def is_plain_mesh(path: str) -> bool:
 
 
 def light_the_scene(path: str, scene, settings):
-    """A plain mesh without lights gets the default sky and key light (one note on stderr); any
-    other scene without light or environment map gets a warning that the image will be black."""
-    from .scene.default_lights import default_lights, describe
-
+    """A scene without light or environment map gets a warning that the image will be black (a
+    plain mesh has the default lights already: `load_mesh` adds them and says so)."""
     if scene.emits_light() or settings.envmap:
         return scene
     name = os.path.basename(path)
-    if is_plain_mesh(path):
-        sys.stderr.write(f"gi-render: {name} has no light: {describe()}\n")
-        return scene.replace(lights=default_lights(scene))
     sys.stderr.write(
         f"gi-render: warning: {name} has no light and no environment map (-e): the image will be black\n"
     )

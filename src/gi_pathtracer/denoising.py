@@ -45,10 +45,13 @@ def denoise(result, quality: str = "high") -> np.ndarray:
     ValueError
         The ``denoise`` extra (pyoidn) is not installed, or the quality is unknown.
     """
+    from .driver.result import RenderResult, crop
+    from .errors import expect
+
+    expect(result, RenderResult, "denoise: result", "a RenderResult (what gp.render returns)")
     if quality not in ("high", "balanced", "fast"):
         raise ValueError(f"denoise quality must be high, balanced or fast, got {quality!r}")
     pyoidn = _pyoidn()
-    from .driver.result import crop
 
     color = np.ascontiguousarray(result.region_image, np.float32)
     region = result.settings.region

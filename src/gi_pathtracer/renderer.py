@@ -16,7 +16,7 @@ import numpy as np
 
 from .driver.result import RenderResult, save
 from .driver.settings import RenderSettings
-from .errors import SceneWarning
+from .errors import SceneWarning, expect
 from .film import Film
 from .scene.model import Scene
 
@@ -39,7 +39,9 @@ def render(
     Parameters
     ----------
     scene : Scene
-        From `load_scene`.
+        From `load_scene` or `SceneBuilder`. A plain mesh's scene is framed with ``camera="fit"``
+        (`Scene.framing`, the same as ``gi-render``) unless a camera is given: ``camera="cs184"``
+        as a keyword for CS184's crop.
     settings : RenderSettings, optional
         All settings; keyword arguments override its fields (``render(scene, spp=16, max_depth=5)``).
     progress : callable(done_tiles, total_tiles), optional
@@ -69,7 +71,14 @@ def render(
     ValueError
         A setting is out of range. `SceneError` if the scene cannot be rendered as asked.
     """
+    expect(scene, Scene, "render: scene", "a Scene (gp.load_scene(path) or gp.SceneBuilder().build())")
+    if settings is not None:
+        expect(
+            settings, RenderSettings, "render: settings", "a RenderSettings (or give its fields as keywords)"
+        )
     base = {f.name: getattr(settings, f.name) for f in fields(RenderSettings)} if settings else {}
+    if scene.framing and "camera" not in kwargs and base.get("camera", "cs184") == "cs184":
+        kwargs["camera"] = scene.framing  # a plain mesh: `default_lights.FRAMING` unless a camera is given
     s = RenderSettings(**{**base, **kwargs}).validate()
     if not scene.emits_light() and s.envmap is None:
         warnings.warn(

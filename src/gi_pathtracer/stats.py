@@ -85,9 +85,13 @@ class Result:
 
     def __str__(self) -> str:
         verdict = "ok  " if self.passed else "FAIL"
+        # chi-square tests judge a distribution's shape, not a mean: they state no bias (inf)
+        power = (
+            "a test of shape" if math.isinf(self.min_bias) else f"detects a {100 * self.min_bias:.2g} % bias"
+        )
         return (
             f"{verdict} {self.name}: |z|max {self.z_max:.2f} <= {self.threshold:.2f} ({self.n} comparisons), "
-            f"p {self.p:.3g}, detects a {100 * self.min_bias:.2g} % bias"
+            f"p {self.p:.3g}, {power}"
         )
 
 

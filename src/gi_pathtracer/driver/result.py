@@ -51,7 +51,10 @@ class RenderResult:
         s = self.settings
         w, h = s.resolution
         n = self.counts
-        spp = f"{int(n.max())} spp" if n.min() == n.max() else f"{float(n.mean()):.1f} spp (adaptive)"
+        spp = f"{int(n.max())} spp"
+        if n.min() != n.max():  # pixels stopped early by the adaptive test, or by an interrupt
+            why = "adaptive" if s.adaptive_on and not self.interrupted else "stopped early"
+            spp = f"{float(n.mean()):.1f} spp ({why})"
         region = f", region {s.region}" if s.region else ""
         aovs = f", AOVs {', '.join(self.aovs)}" if self.aovs else ""
         stop = ", interrupted" if self.interrupted else ""
@@ -144,7 +147,11 @@ def finish(
 
 
 def save(
-    result: RenderResult, path: str | os.PathLike, tonemap: str = "cs184", rate: bool | None = None
+    result: RenderResult,
+    path: str | os.PathLike,
+    tonemap: str = "cs184",
+    rate: bool | None = None,
+    aovs: bool = True,
 ) -> list[str]:
     """Write a render to `path` and, for adaptive renders, CS184's sample-rate image.
 
@@ -160,16 +167,34 @@ def save(
         The 8-bit conversion for PNG and other 8-bit formats.
     rate : bool, optional
         Write ``<name>_rate.png`` (CS184's sample-rate image); default: when adaptive sampling ran.
+    aovs : bool
+        Write the result's AOVs (EXR only: another format keeps the colour alone and says so in
+        a `SceneWarning`, as ``gi-render`` refuses ``--aov`` without an ``.exr``). ``False``:
+        the colour image alone, without a word.
 
     Returns
     -------
     list of str
         The files written. The file appears complete or not at all (temporary file + rename).
     """
+    import warnings
+
+    from ..errors import SceneWarning, expect
     from ..output import rate_path, write_image, write_rate_image
 
+    expect(result, RenderResult, "save: result", "a RenderResult (what gp.render returns)")
+    expect(path, (str, os.PathLike), "save: path", "a file name (str or path-like)")
     p = os.fspath(path)
-    extra = {k: crop(v, result.settings.region) for k, v in result.aovs.items()}
+    keep = result.aovs if aovs else {}
+    if keep and not p.lower().endswith(".exr"):
+        warnings.warn(
+            f"{p} holds the colour image only: the AOVs ({', '.join(keep)}) need an .exr file "
+            "(save(result, 'name.exr'); aovs=False says you want the colour alone)",
+            SceneWarning,
+            stacklevel=2,
+        )
+        keep = {}
+    extra = {k: crop(v, result.settings.region) for k, v in keep.items()}
     window = None
     if result.settings.region is not None:  # EXR: the cell's data window inside the whole frame
         x, y, dx, dy = result.settings.region

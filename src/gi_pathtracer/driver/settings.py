@@ -76,7 +76,9 @@ class RenderSettings:
     """All knobs of a render; CLI flags map one to one (see ``gi-render --help``).
 
     Pass them to `render` as keywords (``render(scene, spp=16, max_depth=5)``) or as a
-    `RenderSettings` object; `validate` checks every value and names the one that is wrong.
+    `RenderSettings` object. The numbers (spp, light samples, depth, threads, batch, seed,
+    resolution) are checked when it is created; `validate` (which `render` calls) checks the
+    rest -- combinations, files, memory -- and names the setting that is wrong.
 
     Attributes
     ----------
@@ -163,6 +165,18 @@ class RenderSettings:
     envmap: str | EnvironmentMap | None = None  # -e: an environment map (path or loaded map)
     checkpoint: str | None = None  # write the film here periodically and at the end
     checkpoint_every: float = 60.0  # seconds between checkpoints
+
+    def __post_init__(self) -> None:
+        need_int("spp (-s)", self.spp, 1, MAX_SPP)
+        need_int("light samples (-l)", self.light_samples, 1, LIGHT_STRIDE - 1)
+        need_int("max depth (-m)", self.max_depth, 0, 10000)
+        need_int("threads (-t)", self.threads, 0, 4096)
+        need_int("batch", self.batch, 0)
+        need_int("seed", self.seed, 0)
+        if not (isinstance(self.resolution, (tuple, list)) and len(self.resolution) == 2):
+            raise ValueError(f"resolution (-r) must be (width, height), got {self.resolution!r}")
+        need_int("width (-r)", self.resolution[0], 1, 65536)
+        need_int("height (-r)", self.resolution[1], 1, 65536)
 
     def validate(self) -> RenderSettings:
         """Check every value; raises `ValueError` naming the offending setting."""

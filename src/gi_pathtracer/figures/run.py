@@ -69,7 +69,7 @@ def write_figure(
     """Write a rendered figure's images, then its JSON (the done marker). `seconds` is the time
     of this run (of its last part, for a figure resumed from a checkpoint)."""
     written = save(result, os.path.join(out, f"{fig.key}.exr"))
-    written += save(result, os.path.join(out, f"{fig.key}.png"), rate=False)
+    written += save(result, os.path.join(out, f"{fig.key}.png"), rate=False, aovs=False)
     samples = int(result.counts.sum())
     meta = {
         **record(fig, s),

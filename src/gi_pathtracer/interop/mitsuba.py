@@ -190,6 +190,8 @@ def scene_spec(
             }
         elif light.kind in (LightKind.AREA, LightKind.MESH):
             pass  # already geometry with an area emitter
+        elif light.kind == LightKind.ENVIRONMENT and light.envmap is None:  # a uniform sky
+            d[f"light_{i}"] = {"type": "constant", "radiance": _rgb(light.color)}
         elif light.kind == LightKind.ENVIRONMENT:
             d[f"light_{i}"] = _envmap(light.envmap.image, os.path.join(folder, f"envmap{i}.exr"), name)
         elif light.kind == LightKind.AMBIENT:

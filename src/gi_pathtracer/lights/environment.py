@@ -154,7 +154,10 @@ class EnvironmentEmitter(Emitter):
 
     def __init__(self, light, scene, mode) -> None:
         super().__init__(light, scene, mode)
-        self.envmap: EnvironmentMap = light.envmap
+        # no map: a uniform sky of radiance `color` all around (the plain-mesh default sky)
+        self.envmap: EnvironmentMap = light.envmap or EnvironmentMap(
+            np.broadcast_to(np.asarray(light.color, np.float32), (2, 4, 3)), name=light.name or "sky"
+        )
 
     def sample_L(self, p: np.ndarray, u: np.ndarray):
         k = p.shape[0]

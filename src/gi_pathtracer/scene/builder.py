@@ -33,15 +33,22 @@ def look_at_matrix(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     eye, target, up = (np.asarray(x, np.float64).reshape(3) for x in (eye, target, up))
     back = eye - target
     if not (np.all(np.isfinite(back)) and np.linalg.norm(back) > 0):
-        raise ValueError(f"look-at: eye {tuple(eye)} and target {tuple(target)} must differ (finite points)")
+        raise ValueError(
+            f"look-at: eye {_point(eye)} and target {_point(target)} must differ (finite points)"
+        )
     back /= np.linalg.norm(back)
     right = np.cross(up, back)
     if not np.linalg.norm(right) > 1e-9:
-        raise ValueError(f"look-at: up {tuple(up)} is parallel to the view direction")
+        raise ValueError(f"look-at: up {_point(up)} is parallel to the view direction")
     right /= np.linalg.norm(right)
     m = np.eye(4)
     m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, np.cross(back, right), back, eye
     return m
+
+
+def _point(v: np.ndarray) -> str:
+    """(0, 1.5, 5): numbers as a user writes them (not np.float64(0.0))."""
+    return "(" + ", ".join(f"{float(x):g}" for x in v) + ")"
 
 
 def framing_camera(scene: Scene, c_dir=(0.0, 0.0, 1.0)) -> CameraInfo:

@@ -1,11 +1,21 @@
-"""Default lights for a plain mesh that brings none (`gi-render model.glb` should not be black).
+"""The defaults of a plain mesh (OBJ, PLY, STL, glTF, OFF, a trimesh object) that brings no light:
+the same for ``gi-render model.obj`` and ``gp.load_scene("model.obj")`` + ``gp.render`` (stated
+once, here; docs/api.md "Plain meshes are framed and lit").
 
-Two lights, as a studio preview would have: a uniform sky (CS184's ambient light, radiance 0.4
-over the +Y hemisphere) and a key light, a directional "sun" of irradiance 1.5 arriving from
-above, in front (+Z, the camera's side) and to the right. Both are independent of the model's
-size and give the same light in both modes (an area or point key would not: CS184's area-light
-pdf and its point lights without falloff make them scale with the distance). An object of albedo
-0.5 then shows its shape: lit side about 3x the shadowed side, nothing clipped at CS184's tone map.
+* **Lights** (`default_lights`), as a studio product shot would have: a soft sky all around (a
+  uniform environment of radiance 0.4 in every direction, so the background behind the object is
+  a light gray in both modes and there is no horizon) and a key light, a directional "sun" of
+  irradiance 1.5 arriving from above, in front (+Z, the camera's side) and to the right. Both are
+  independent of the model's size and give the same light in both modes (an area or point key
+  would not: CS184's area-light pdf and its point lights without falloff make them scale with the
+  distance). An object of albedo 0.5 then shows its shape: lit side about twice the shadowed side,
+  nothing clipped at CS184's tone map.
+* **Framing** (`FRAMING`): ``camera="fit"``, CS184's placement showing the whole 800 x 600 view at
+  any resolution (there is no course image to match, and CS184's crop at a small ``-r`` would show
+  a part of the object).
+
+`load_mesh` adds the lights with a `SceneWarning` saying so (``lights=[]`` for none, or your own);
+`render` uses the framing unless a ``camera`` is given.
 """
 
 from __future__ import annotations
@@ -18,18 +28,20 @@ SKY_RADIANCE = 0.4
 KEY_IRRADIANCE = 1.5
 #: Where the key light comes from (toward the light): up, front, right.
 KEY_DIRECTION = np.array([0.5, 1.0, 0.8]) / np.linalg.norm([0.5, 1.0, 0.8])
+#: The ``camera`` setting a plain mesh is rendered with unless one is given.
+FRAMING = "fit"
 
 
-def default_lights(scene: Scene) -> list[Light]:
+def default_lights(scene: Scene | None = None) -> list[Light]:
     """The sky and the key light (the same for any `scene`: neither depends on its size)."""
     key = Light(LightKind.DIRECTIONAL, (KEY_IRRADIANCE,) * 3, "default-key", direction=KEY_DIRECTION)
-    sky = Light(LightKind.AMBIENT, (SKY_RADIANCE,) * 3, "default-sky")
+    sky = Light(LightKind.ENVIRONMENT, (SKY_RADIANCE,) * 3, "default-sky")  # no map: uniform
     return [sky, key]
 
 
 def describe() -> str:
-    """The line gi-render prints when it adds them."""
+    """The sentence that says what was added (gi-render's note, `load_mesh`'s SceneWarning)."""
     return (
-        f"added a sky (ambient light, radiance {SKY_RADIANCE:g}) and a key light (directional, "
-        f"irradiance {KEY_IRRADIANCE:g}, from above and in front); give lights in a .dae or -e for others"
+        f"added a sky (radiance {SKY_RADIANCE:g} from every direction: the background is light gray) and a "
+        f"key light (directional, irradiance {KEY_IRRADIANCE:g}, from above and in front)"
     )

@@ -108,6 +108,17 @@ class Material:
         if self.kind == BSDFKind.MICROFACET and not 0 < self.alpha < float("inf"):
             raise ValueError(f"{what}: microfacet alpha must be > 0, got {self.alpha}")
         self.two_sided_emission = bool(self.two_sided_emission)
+        if self.kind in (BSDFKind.DIFFUSE, BSDFKind.MIRROR, BSDFKind.GLASS) and max(self.reflectance) > 1:
+            import warnings
+
+            from ..errors import SceneWarning
+
+            warnings.warn(
+                f"{what}: reflectance {tuple(round(x, 4) for x in self.reflectance)} is above 1: the "
+                "surface reflects more light than it receives (albedos are fractions, 0 to 1)",
+                SceneWarning,
+                stacklevel=3,
+            )
 
 
 @dataclass

@@ -1,7 +1,8 @@
 """Plain meshes (OBJ, PLY, STL, GLB, ...) and `trimesh` objects into a `Scene`.
 
-Such files carry no CS184 lights or camera, so the caller provides them (or gets defaults: no
-lights, a camera framing the object from +Z). Materials come from the file where trimesh reads
+Such files carry no CS184 lights or camera, so the caller provides them or gets the plain-mesh
+defaults (`default_lights`: a sky and a key light, said in a `SceneWarning`; a camera framing the
+object from +Z, rendered with ``camera="fit"``). Materials come from the file where trimesh reads
 them (`materials_of`): glTF PBR materials, OBJ/MTL diffuse colours, PLY face or vertex colours.
 """
 
@@ -12,8 +13,9 @@ import warnings
 
 import numpy as np
 
-from ..errors import SceneError
+from ..errors import ArgumentTypeError, SceneError, SceneWarning
 from .builder import SceneBuilder
+from .default_lights import FRAMING, default_lights, describe
 from .mesh_materials import file_normals, geometries, materials_of
 from .model import CameraInfo, Light, Material, Scene
 
@@ -36,7 +38,9 @@ def load_mesh(
         One material for every triangle. By default each mesh gets the material its file
         describes (`materials_of`), or diffuse 0.5 gray where it describes none.
     lights : list of Light, optional
-        Lights of the scene; default none (``gi-render`` warns that the image will be black).
+        Lights of the scene. Default: when the file brings no light (no emissive material), the
+        plain-mesh defaults (`default_lights`: a uniform sky and a key light, also what
+        ``gi-render`` adds), with a `SceneWarning` saying so. ``lights=[]``: none.
     camera : CameraInfo, optional
         Default: a camera on +Z of the object looking down -Z, at the distance CS184's framing
         rule places it, so that ``camera="file"`` and ``"cs184"`` give the same view.
@@ -90,9 +94,17 @@ def load_mesh(
         if f.min() < 0 or f.max() >= len(v):
             raise SceneError(f"{name}: face index out of range")
         b.add_mesh((v, f), mats, name=mesh_name, face_material=fm, normals=normals)
-    for light in lights or []:
-        b.add_light(light)
-    return b.build(camera=camera)  # no camera: `framing_camera`
+    scene = b.build(camera=camera)  # no camera: `framing_camera`
+    if lights is None and not scene.emits_light():
+        warnings.warn(
+            f"{os.path.basename(name)} has no light: {describe()} (lights=[] for none)",
+            SceneWarning,
+            stacklevel=3,
+        )
+        lights = default_lights(scene)
+    if lights is not None and (isinstance(lights, Light) or not all(isinstance(x, Light) for x in lights)):
+        raise ArgumentTypeError(f"load_mesh: lights must be a list of Light, got {lights!r}"[:200])
+    return scene.replace(lights=list(lights or []), framing=FRAMING)
 
 
 def _stem(name: str) -> str:

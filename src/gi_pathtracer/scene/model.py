@@ -41,6 +41,8 @@ class Light:
       (edge vectors, not normalised: the light is ``P + s*dim_x + t*dim_y`` for s, t in [-1/2, 1/2]).
     * POINT: `position`. DIRECTIONAL: `direction` (unit, from the shading point toward the light).
     * AMBIENT: only `color` (uniform radiance over the +Y hemisphere).
+    * ENVIRONMENT: `envmap` (a `lights.environment.EnvironmentMap`), or none: a uniform sky of
+      radiance `color` in every direction.
     * SPOT: `position`, `direction` (the cone axis), `falloff_angle` (degrees), `falloff_exponent`.
     * MESH: `triangles` (indices into `Scene.faces`) and `spheres` (indices into the sphere
       arrays) of emissive surfaces -- created by `--physical` mode only. In physical mode an AREA
@@ -208,6 +210,9 @@ class Scene:
     #: A CS184 COLLADA scene: in cs184 mode the course's shading-side rule holds (normals never
     #: flipped, the shading normal alone decides the side). Other scenes: `Mode.for_scene`.
     cs184_rules: bool = False
+    #: The ``camera`` setting `render` uses when none is given (plain meshes: "fit",
+    #: `default_lights.FRAMING`); None: the settings' default, CS184's framing.
+    framing: str | None = None
 
     @property
     def n_triangles(self) -> int:
