@@ -120,7 +120,7 @@ def test_load_mesh_takes_trimesh_objects_and_keeps_gltf_materials(tmp_path):
     )
     trimesh.Scene([red, blue]).export(tmp_path / "two.glb")
     for source in (tmp_path / "two.glb", trimesh.load(tmp_path / "two.glb")):
-        scene = gp.load_mesh(source)
+        scene = gp.load_mesh(source, lights=[])
         refl = {tuple(round(float(x), 3) for x in m) for m in scene.materials.reflectance}
         assert refl == {(0.784, 0.078, 0.078), (0.078, 0.078, 0.784)}, refl
         assert scene.materials.emission.max() == pytest.approx(0.5)
@@ -144,7 +144,7 @@ def test_face_colours_become_materials(tmp_path):
     colours[:6] = [30, 200, 30, 255]
     box.visual.face_colors = colours
     box.export(tmp_path / "two.ply")
-    scene = gp.load_mesh(tmp_path / "two.ply")
+    scene = gp.load_mesh(tmp_path / "two.ply", lights=[])
     assert len(scene.materials) == 2
     assert len(set(scene.face_material.tolist())) == 2
 
@@ -179,9 +179,8 @@ def test_camera_fit_shows_the_whole_800x600_framing_at_any_size(cbox):
 
 def test_plain_mesh_file_camera_sees_the_object(tmp_path):
     trimesh.creation.icosphere().export(tmp_path / "ball.stl")
-    scene = gp.load_mesh(tmp_path / "ball.stl")
     sky = gp.Light("ambient", (1, 1, 1))
-    scene = scene.replace(lights=[sky])
+    scene = gp.load_mesh(tmp_path / "ball.stl", lights=[sky])
     lit = gp.render(scene, spp=2, max_depth=1, camera="file", aovs="coverage", **SMALL)
     assert np.allclose(Camera.literal(scene, 32, 24).position, Camera.cs184(scene, 32, 24).position)
     cov = lit.aovs["coverage"]

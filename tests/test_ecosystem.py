@@ -81,11 +81,25 @@ def test_a_plain_mesh_without_lights_is_lit_by_default(tmp_path, capsys):
 
     trimesh.creation.icosphere(subdivisions=2).export(tmp_path / "ball.obj")
     out = tmp_path / "ball.exr"
-    assert main(["-s", "4", "-m", "2", "-r", "48", "36", "-f", str(out), str(tmp_path / "ball.obj")]) == 0
+    argv = [
+        "-s",
+        "4",
+        "-m",
+        "2",
+        "-r",
+        "48",
+        "36",
+        "--aov",
+        "coverage",
+        "-f",
+        str(out),
+        str(tmp_path / "ball.obj"),
+    ]
+    assert main(argv) == 0
     err = capsys.readouterr().err
     assert "ball.obj has no light: added a sky" in err and err.count("\n") == 1
     img = oiio.ImageBuf(str(out)).get_pixels(oiio.FLOAT)
-    ball = img[img.sum(axis=2) > 0]
+    ball = img[img[..., 3] == 1][:, :3]  # (the sky is behind it: coverage tells the ball)
     assert 0.05 < len(ball) / (48 * 36) < 0.8  # the whole ball framed (--camera fit), not a crop
     assert 0.1 < ball.mean() and np.percentile(ball, 99) < 1.0  # lit, not clipped
     lit, shadowed = np.percentile(ball.mean(axis=1), [90, 10])
