@@ -43,15 +43,15 @@ def test_open_mesh_lit_from_its_front_shows_albedo_over_pi_everywhere(mode, n):
 
 def test_crease_angle_keeps_a_box_flat_and_a_sphere_smooth():
     box = trimesh.creation.box()
-    v, f, n = crease_normals(box.vertices, box.faces)
+    v, f, n, _ = crease_normals(box.vertices, box.faces)
     assert len(v) == 24  # each corner split in three: one vertex per face it borders
     np.testing.assert_allclose(n[f].reshape(-1, 3), np.repeat(box.face_normals, 3, axis=0), atol=1e-6)
     sphere = trimesh.creation.icosphere(3)
-    v, f, n = crease_normals(sphere.vertices, sphere.faces)
+    v, f, n, _ = crease_normals(sphere.vertices, sphere.faces)
     assert len(v) == len(sphere.vertices)  # nothing split
     cos = np.einsum("ij,ij->i", n, v / np.linalg.norm(v, axis=1, keepdims=True))
     assert np.degrees(np.arccos(cos.min())) < 0.5  # a tessellation's normals: within half a degree
-    _, _, smooth = crease_normals(box.vertices, box.faces, 180)
+    _, _, smooth, _ = crease_normals(box.vertices, box.faces, 180)
     assert np.allclose(np.abs(smooth), 1 / np.sqrt(3), atol=1e-6)  # corner averages
 
 

@@ -60,10 +60,13 @@ class Accel:
     ----------
     scene : Scene
         The scene whose triangles go into Embree and whose spheres are intersected analytically.
+    texels : textures.Texels, optional
+        Where the texels of textured materials are (`textures.with_texels`).
     """
 
-    def __init__(self, scene: Scene) -> None:
+    def __init__(self, scene: Scene, texels=None) -> None:
         self.scene = scene
+        self.texels = texels  # textures.Texels: hits on textured faces get a texel's material
         self.n_tri = scene.n_triangles
         self.vertices = np.ascontiguousarray(scene.vertices, np.float32)
         self.faces = np.ascontiguousarray(scene.faces, np.int32)
@@ -146,6 +149,8 @@ class Accel:
             t = np.where(got, r["tfar"] + t_min, np.float32(np.inf)).astype(np.float32, copy=False)
             prim = np.where(got, tri, -1).astype(np.int32, copy=False)
             material = np.where(got, np.take(self.face_material, f), -1).astype(np.int32, copy=False)
+            if self.texels is not None:
+                material = self.texels.pick(material, f, r["u"], r["v"], o, d).astype(np.int32, copy=False)
             ng = np.take(self.face_ng, f, axis=0)
             ns = np.take(self.face_flat_ns, f, axis=0)
             curved = np.nonzero(got & np.take(self.face_curved, f))[0]

@@ -17,6 +17,7 @@ from ..modes import Mode
 from ..sampling import Frame, Sampler, illum
 from ..scene.model import Scene
 from ..sobol import SobolSampler
+from ..textures import with_texels
 from ..vec import dot, scale, take
 
 
@@ -59,11 +60,11 @@ def make_context(
     The sampler defaults to the independent one: callers that treat paths as independent samples
     (the self-test, the notebooks' path samples) rely on it; renders pass their settings' sampler.
     """
-    prepared = mode.prepare_scene(scene)
+    prepared, texels = with_texels(mode.prepare_scene(scene))  # a material per texel, if textured
     mode = mode.for_scene(scene)
     return Context(
         prepared,
-        Accel(prepared),
+        Accel(prepared, texels),
         LightSet(prepared, mode),
         mode,
         SAMPLERS[check_sampler(sampler)](seed),

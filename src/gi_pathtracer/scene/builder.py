@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import ArgumentTypeError
 from .material import Material, MaterialTable
-from .mesh_materials import DEFAULT_MATERIAL, file_normals, geometries, materials_of
+from .mesh_materials import DEFAULT_MATERIAL, file_normals, geometries, materials_of, mesh_uv
 from .model import CameraInfo, Light, Scene
 from .normals import CREASE_ANGLE, crease_normals, cs184_vertex_normals
 
@@ -77,7 +77,7 @@ class SceneBuilder:
         self.source = source
         self._materials: list[Material] = []
         self._mat_index: dict[int, int] = {}
-        self._meshes: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self._meshes: list[tuple] = []  # (name, vertices, faces, normals, face materials, uv or None)
         self._spheres: list[tuple[str, np.ndarray, float, int]] = []
         self._lights: list[Light] = []
         self._camera: CameraInfo | None = None
@@ -99,6 +99,7 @@ class SceneBuilder:
         face_material=None,
         normals=None,
         smooth: bool | float | None = None,
+        uv=None,
     ) -> SceneBuilder:
         """Add a triangle mesh.
 
@@ -125,6 +126,9 @@ class SceneBuilder:
             (faces meeting at more than it stay sharp), ``True`` smooth everywhere, ``False`` flat.
             Default 30 degrees: a box is flat-shaded, a tessellated sphere smooth. Giving it
             computes normals even for a mesh that has its own.
+        uv : (V, 2) array, optional
+            Texture coordinates per vertex, for materials with a ``texture`` (OpenGL convention:
+            (0, 0) is the image's bottom-left). A trimesh object brings its own.
 
         Whatever the normals, light never passes through a surface: the geometric normal (the
         winding) decides which side a ray is on (`modes.Mode.geometric_sides`).
@@ -143,6 +147,7 @@ class SceneBuilder:
                     fm,
                     normals=own,
                     smooth=smooth,
+                    uv=uv if uv is not None else mesh_uv(g),
                 )
             return self
         try:
@@ -166,8 +171,14 @@ class SceneBuilder:
         fm = np.zeros(len(f), np.int64) if face_material is None else np.asarray(face_material, np.int64)
         if fm.shape != (len(f),) or fm.min() < 0 or fm.max() >= len(mats):
             raise ValueError(f"mesh '{label}': face_material must give each face an index into `material`")
-        v, f, n = _mesh_normals(label, v, f.astype(np.int64), normals, smooth)
-        self._meshes.append((label, v, f, n, ids[fm]))
+        if uv is not None:
+            uv = np.asarray(uv, np.float64)
+            if uv.shape != (len(v), 2) or not np.all(np.isfinite(uv)):
+                raise ValueError(
+                    f"mesh '{label}': uv must be a finite ({len(v)}, 2) array (per vertex), not {uv.shape}"
+                )
+        v, f, n, src = _mesh_normals(label, v, f.astype(np.int64), normals, smooth)
+        self._meshes.append((label, v, f, n, ids[fm], None if uv is None else uv[src].astype(np.float32)))
         return self
 
     def add_sphere(self, center, radius: float, material: Material | None = None, name: str | None = None):
@@ -207,6 +218,14 @@ class SceneBuilder:
         self._camera = CameraInfo(**fovs, znear=1e-3, zfar=1e5, matrix=m, name="camera", view_dir=m[:3, 2])
         return self
 
+    def _textures(self) -> dict:
+        """`Scene.uvs` and `Scene.textures` (empty when no material has a texture)."""
+        textures = {i: m.texture for i, m in enumerate(self._materials) if m.texture is not None}
+        if not textures:
+            return {}
+        uvs = [m[5] if m[5] is not None else np.zeros((len(m[1]), 2), np.float32) for m in self._meshes]
+        return {"uvs": _cat(uvs, (0, 2), np.float32), "textures": textures}
+
     def build(self, camera: CameraInfo | None = None) -> Scene:
         """The `Scene` (arrays copied; the builder may go on and build another)."""
         if not self._meshes and not self._spheres:
@@ -227,6 +246,7 @@ class SceneBuilder:
             source=self.source,
             mesh_ranges=[(m[0], int(face_counts[i]), len(m[2])) for i, m in enumerate(self._meshes)],
             sphere_names=[s[0] for s in self._spheres],
+            **self._textures(),
         )
         if scene.camera is None:
             scene = scene.replace(camera=framing_camera(scene))
@@ -238,7 +258,7 @@ def _mesh_normals(label: str, v: np.ndarray, f: np.ndarray, normals, smooth):
     if isinstance(normals, str):
         if normals != "cs184":
             raise ValueError(f"mesh '{label}': normals must be a (V, 3) array or 'cs184', got {normals!r}")
-        return v, f, cs184_vertex_normals(v, f)
+        return v, f, cs184_vertex_normals(v, f), np.arange(len(v))
     if normals is not None:
         if smooth is not None:
             raise ValueError(f"mesh '{label}': give normals or smooth, not both")
@@ -250,7 +270,7 @@ def _mesh_normals(label: str, v: np.ndarray, f: np.ndarray, normals, smooth):
         length = np.linalg.norm(n, axis=1, keepdims=True)
         if not np.all(length[np.unique(f)] > 0):
             raise ValueError(f"mesh '{label}': a vertex normal is (0, 0, 0)")
-        return v, f, (n / np.where(length > 0, length, 1)).astype(np.float32)
+        return v, f, (n / np.where(length > 0, length, 1)).astype(np.float32), np.arange(len(v))
     if smooth is None:
         angle = CREASE_ANGLE
     elif isinstance(smooth, (bool, np.bool_)):

@@ -4,7 +4,7 @@ struct-of-arrays `MaterialTable` the integrators index by material id."""
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -76,6 +76,11 @@ class Material:
         Beckmann roughness of the microfacet conductor.
     eta, k : 3 floats >= 0
         The conductor's complex index of refraction per channel (microfacet).
+    texture : image file name, PIL image or (H, W, 3) array, optional
+        Diffuse albedo map (diffuse materials): the albedo at a hit is `reflectance` times the
+        texel at its UV (give the mesh UVs: `SceneBuilder.add_mesh(..., uv=...)`), filtered
+        bilinearly (`gi_pathtracer.textures`). Files are read with OpenImageIO; 8-bit images are
+        sRGB and decoded, float images and arrays linear. Stored as a float32 linear array.
 
     Values are checked and converted when the material is created: a bad one raises
     `ValueError` naming the material and the field.
@@ -92,6 +97,7 @@ class Material:
     alpha: float = 0.0
     eta: tuple[float, float, float] = (0.0, 0.0, 0.0)
     k: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    texture: object | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         what = f"material '{self.name}'"
@@ -108,6 +114,14 @@ class Material:
         if self.kind == BSDFKind.MICROFACET and not 0 < self.alpha < float("inf"):
             raise ValueError(f"{what}: microfacet alpha must be > 0, got {self.alpha}")
         self.two_sided_emission = bool(self.two_sided_emission)
+        if self.texture is not None:
+            if self.kind != BSDFKind.DIFFUSE:
+                raise ValueError(
+                    f"{what}: a texture is a diffuse albedo map; this material is {self.kind.name.lower()}"
+                )
+            from .texture_image import read_texture
+
+            self.texture = read_texture(self.texture, f"{what} texture")
         if self.kind in (BSDFKind.DIFFUSE, BSDFKind.MIRROR, BSDFKind.GLASS) and max(self.reflectance) > 1:
             import warnings
 

@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import ArgumentTypeError, SceneError, SceneWarning
 from .builder import SceneBuilder
 from .default_lights import FRAMING, default_lights, describe
-from .mesh_materials import file_normals, geometries, materials_of
+from .mesh_materials import file_normals, geometries, materials_of, mesh_uv
 from .model import CameraInfo, Light, Material, Scene
 
 
@@ -78,11 +78,11 @@ def load_mesh(
         else:
             mats, fm = materials_of(mesh, f"{_stem(name)}:{i}")
         label = getattr(mesh, "metadata", {}).get("name") or f"{_stem(name)}{i}"
-        parts.append((v, f, fm, mats, label, file_normals(mesh)))
+        parts.append((v, f, fm, mats, label, file_normals(mesh), mesh_uv(mesh)))
     if not parts:
         raise SceneError(f"{name}: no triangles found")
     b = SceneBuilder(source=name)
-    for v, f, fm, mats, mesh_name, normals in parts:
+    for v, f, fm, mats, mesh_name, normals, uv in parts:
         if transform is not None:
             t = np.asarray(transform, float)
             h = np.c_[v, np.ones(len(v))] @ t.T
@@ -93,7 +93,7 @@ def load_mesh(
             raise SceneError(f"{name}: NaN or infinite vertex positions")
         if f.min() < 0 or f.max() >= len(v):
             raise SceneError(f"{name}: face index out of range")
-        b.add_mesh((v, f), mats, name=mesh_name, face_material=fm, normals=normals)
+        b.add_mesh((v, f), mats, name=mesh_name, face_material=fm, normals=normals, uv=uv)
     scene = b.build(camera=camera)  # no camera: `framing_camera`
     if lights is None and not scene.emits_light():
         warnings.warn(

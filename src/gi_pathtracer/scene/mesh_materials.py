@@ -35,6 +35,15 @@ def geometries(loaded) -> list:
     return [loaded] if isinstance(loaded, trimesh.Trimesh) else []
 
 
+def mesh_uv(mesh) -> np.ndarray | None:
+    """A trimesh mesh's per-vertex texture coordinates, or None."""
+    uv = getattr(getattr(mesh, "visual", None), "uv", None)
+    if uv is None:
+        return None
+    uv = np.asarray(uv, np.float64)
+    return uv if uv.shape == (len(mesh.vertices), 2) and np.all(np.isfinite(uv)) else None
+
+
 def file_normals(mesh) -> np.ndarray | None:
     """The vertex normals a trimesh mesh was loaded with (OBJ ``vn``, glTF/PLY normals), or None
     when it has none (trimesh would compute corner averages on first access: not the file's)."""
@@ -48,11 +57,13 @@ def file_normals(mesh) -> np.ndarray | None:
 def materials_of(mesh, name: str) -> tuple[list[Material], np.ndarray]:
     """The materials a trimesh mesh describes, and each face's index into them.
 
-    * glTF PBR (`PBRMaterial`): base colour (factor x the mean of the texture, decoded from
-      sRGB) -> diffuse reflectance; metallic >= 0.5 -> the microfacet conductor with Beckmann
-      alpha = roughness^2 and, per channel, the real index of refraction whose normal-incidence
-      Fresnel equals the base colour (k = 0); emissive factor -> emission.
-    * OBJ/MTL (`SimpleMaterial`): the diffuse colour ``Kd`` -> diffuse reflectance.
+    * glTF PBR (`PBRMaterial`): base colour -> diffuse reflectance, its texture (with UVs) -> the
+      material's albedo map (without UVs: the factor times the texture's mean, decoded from
+      sRGB); metallic >= 0.5 -> the microfacet conductor with Beckmann alpha = roughness^2 and,
+      per channel, the real index of refraction whose normal-incidence Fresnel equals the base
+      colour (k = 0); emissive factor -> emission.
+    * OBJ/MTL (`SimpleMaterial`): the diffuse colour ``Kd`` -> diffuse reflectance; a ``map_Kd``
+      image (with UVs) -> the albedo map, alone.
     * Face or vertex colours (PLY, OFF): decoded from sRGB; each distinct face colour becomes a
       diffuse material (up to 64; more are averaged into one, with a warning).
     * Nothing: diffuse 0.5 gray.
@@ -63,7 +74,10 @@ def materials_of(mesh, name: str) -> tuple[list[Material], np.ndarray]:
     zeros = np.zeros(n_faces, np.int32)
     if kind == "texture" or type(visual).__name__ == "TextureVisuals":
         mat = getattr(visual, "material", None)
-        return ([_from_trimesh_material(mat, name)] if mat is not None else [DEFAULT_MATERIAL]), zeros
+        textured = mesh_uv(mesh) is not None
+        return (
+            [_from_trimesh_material(mat, name, textured)] if mat is not None else [DEFAULT_MATERIAL]
+        ), zeros
     if kind in ("face", "vertex"):
         rgb = np.asarray(visual.face_colors, np.float64)[:, :3] / 255.0
         colours, inverse = np.unique(np.round(rgb, 4), axis=0, return_inverse=True)
@@ -79,12 +93,15 @@ def materials_of(mesh, name: str) -> tuple[list[Material], np.ndarray]:
     return [DEFAULT_MATERIAL], zeros
 
 
-def _from_trimesh_material(mat, name: str) -> Material:
+def _from_trimesh_material(mat, name: str, textured: bool = False) -> Material:
     from trimesh.visual.material import PBRMaterial
 
+    texture = None
     if isinstance(mat, PBRMaterial):
         base = np.ones(3) if mat.baseColorFactor is None else np.asarray(mat.baseColorFactor, float)[:3] / 255
-        if mat.baseColorTexture is not None:  # a texture tints the factor: its mean colour, linear
+        if mat.baseColorTexture is not None and textured:  # the map, times the factor
+            texture = mat.baseColorTexture
+        elif mat.baseColorTexture is not None:  # no UVs: the map's mean colour tints the factor
             tex = np.asarray(mat.baseColorTexture.convert("RGB"), np.float64) / 255.0
             base = base * _srgb_to_linear(tex.reshape(-1, 3)).mean(axis=0)
         emission = np.zeros(3) if mat.emissiveFactor is None else np.asarray(mat.emissiveFactor, float)[:3]
@@ -102,12 +119,16 @@ def _from_trimesh_material(mat, name: str) -> Material:
                 k=(0, 0, 0),
                 emission=emission,
             )
-        return Material(label, "diffuse", reflectance=tuple(np.clip(base, 0, 1)), emission=emission)
+        return Material(
+            label, "diffuse", reflectance=tuple(np.clip(base, 0, 1)), emission=emission, texture=texture
+        )
+    label = f"{name}:{getattr(mat, 'name', None) or 'mtl'}"
+    image = getattr(mat, "image", None)
+    if image is not None and textured:  # OBJ/MTL map_Kd: the map alone is the albedo
+        return Material(label, reflectance=(1.0, 1.0, 1.0), texture=image)
     diffuse = getattr(mat, "diffuse", None)
     if diffuse is not None:
-        return Material(
-            f"{name}:{getattr(mat, 'name', None) or 'mtl'}", reflectance=np.asarray(diffuse)[:3] / 255
-        )
+        return Material(label, reflectance=np.asarray(diffuse)[:3] / 255)
     return DEFAULT_MATERIAL
 
 

@@ -213,6 +213,10 @@ class Scene:
     #: The ``camera`` setting `render` uses when none is given (plain meshes: "fit",
     #: `default_lights.FRAMING`); None: the settings' default, CS184's framing.
     framing: str | None = None
+    #: Per-vertex texture coordinates (V, 2) float32 (OpenGL: v = 0 at the image's bottom), or
+    #: None; `textures` maps a material id to its albedo map (H, W, 3) float32 linear.
+    uvs: np.ndarray | None = None
+    textures: dict[int, np.ndarray] = field(default_factory=dict)
 
     @property
     def n_triangles(self) -> int:
@@ -290,6 +294,11 @@ class Scene:
             )
         if not self.cs184_rules:  # (COLLADA scenes keep their hashes: checkpoints stay valid)
             h.update(b"geometric sides")
+        if self.textures:
+            add(self.uvs if self.uvs is not None else np.zeros(0))
+            for mid, image in sorted(self.textures.items()):
+                add(np.asarray([mid]))
+                add(image)
         return h.hexdigest()[:16]
 
     def summary(self) -> str:

@@ -121,8 +121,9 @@ def crease_normals(
 
     Returns
     -------
-    (vertices (V', 3) float64, faces (F, 3) int64, normals (V', 3) float32)
-        ``vertices[i]`` is an input vertex for every output i (only copies are added).
+    (vertices (V', 3) float64, faces (F, 3) int64, normals (V', 3) float32, source (V',) int64)
+        ``vertices[i]`` is input vertex ``source[i]`` (only copies are added; per-vertex data
+        such as UVs follow with ``uv[source]``).
     """
     p = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64)
@@ -153,12 +154,9 @@ def crease_normals(
     n[np.linalg.norm(n, axis=1) < 0.5] = (0.0, 1.0, 0.0)
     # one output vertex per distinct (input vertex, normal)
     key = np.concatenate([corner_v[:, None].astype(np.float64), np.round(n, 6)], axis=1)
-    uniq, first_corner, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    return (
-        p[corner_v[first_corner]],
-        inverse.reshape(-1, 3).astype(np.int64),
-        n[first_corner].astype(np.float32),
-    )
+    _, first_corner, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    source = corner_v[first_corner]
+    return p[source], inverse.reshape(-1, 3).astype(np.int64), n[first_corner].astype(np.float32), source
 
 
 def _angle(u: np.ndarray, w: np.ndarray) -> np.ndarray:
