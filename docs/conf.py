@@ -2,6 +2,10 @@
 
 Build: ``pip install -e ".[docs]" && sphinx-build -W --keep-going -b html docs docs/_build/html``.
 
+docs/api.md's example images are rendered by this file, from the scripts in ``docs/examples``
+(the page shows each script beside its image), into ``docs/_generated``; a script runs again
+when it changed.
+
 The teaching notebooks are shown with their outputs. The committed notebooks carry none; the test
 run (nbmake, ``notebooks/conftest.py``) keeps each executed notebook in ``build/executed-notebooks``,
 and this file copies those into ``docs/_notebooks`` when their cells are the committed ones, so CI
@@ -10,6 +14,8 @@ executes every notebook once. A notebook without a matching executed copy is exe
 
 from __future__ import annotations
 
+import os
+import runpy
 import shutil
 import sys
 from pathlib import Path
@@ -87,3 +93,25 @@ nb_execution_excludepatterns = [
 nb_execution_raise_on_error = True
 nb_execution_timeout = 900
 nb_execution_in_temp = False
+
+
+# -- The example images of docs/api.md: rendered here from docs/examples/*.py ------------------
+GENERATED = DOCS / "_generated"
+
+
+def _render_examples() -> None:
+    GENERATED.mkdir(exist_ok=True)
+    for script in sorted((DOCS / "examples").glob("*.py")):
+        done = GENERATED / f"{script.stem}.done"
+        if done.exists() and done.stat().st_mtime >= script.stat().st_mtime:
+            continue
+        here = os.getcwd()
+        os.chdir(GENERATED)
+        try:
+            runpy.run_path(str(script), run_name="__main__")
+        finally:
+            os.chdir(here)
+        done.touch()
+
+
+_render_examples()

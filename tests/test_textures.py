@@ -4,6 +4,8 @@ modes, with the exact albedo inside each square and bilinear filtering in expect
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import trimesh
@@ -141,3 +143,25 @@ def test_code_built_texture_and_obj_map_kd(tmp_path):
     obj = gp.load_scene(tmp_path / "quad.obj", lights=[])
     (tex,) = obj.textures.values()
     np.testing.assert_allclose(tex, m.texture, rtol=1e-6)
+
+
+@pytest.mark.parametrize("script", ["textured_gltf.py", "code_scene.py"])
+def test_the_documented_examples_run(script, tmp_path, monkeypatch):
+    """docs/api.md shows these scripts and the images the docs build renders from them; here
+    they run at a tiny size (the renderer's `render` wrapped), so that they never rot."""
+    import runpy
+
+    from support.paths import ROOT
+
+    real = gp.render
+
+    def small(scene, **kw):
+        kw.update(spp=1, max_depth=1, resolution=(24, 18), threads=1)
+        return real(scene, **kw)
+
+    monkeypatch.setattr(gp, "render", small)
+    monkeypatch.chdir(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gp.SceneWarning)  # the defaults' note
+        runpy.run_path(str(ROOT / "docs" / "examples" / script), run_name="__main__")
+    assert (tmp_path / script.replace(".py", ".png")).exists()

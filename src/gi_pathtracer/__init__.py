@@ -37,6 +37,7 @@ _PUBLIC = {
     "load_checkpoint": "film",
     "FigureSet": "figures",
     "denoise": "denoising",
+    "default_lights": "scene.default_lights",
 }
 #: Callable subpackages of the API: ``gp.check(image, scene, ...)`` (gi-check in Python) and
 #: ``gp.figures(scenes, out, ...)`` (gi-figures).
