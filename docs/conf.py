@@ -18,6 +18,7 @@ import os
 import runpy
 import shutil
 import sys
+import warnings
 from pathlib import Path
 
 import nbformat
@@ -108,7 +109,9 @@ def _render_examples() -> None:
         here = os.getcwd()
         os.chdir(GENERATED)
         try:
-            runpy.run_path(str(script), run_name="__main__")
+            with warnings.catch_warnings():  # (a plain mesh's note on its default lights)
+                warnings.simplefilter("ignore", gi_pathtracer.SceneWarning)
+                runpy.run_path(str(script), run_name="__main__")
         finally:
             os.chdir(here)
         done.touch()

@@ -166,3 +166,11 @@ def test_a_camera_that_sees_nothing_warns(cbox):
             max_depth=1,
             **SMALL,
         )
+
+
+def test_a_chi_square_row_of_the_self_test_states_no_bias_percentage():
+    from gi_pathtracer.stats import Result
+
+    row = str(Result("shape", np.zeros(3), 3.0, 0.5, float("inf"), 3))
+    assert "inf %" not in row and "a test of shape" in row
+    assert "detects a 1.5 % bias" in str(Result("mean", np.zeros(3), 3.0, 0.5, 0.015, 3))

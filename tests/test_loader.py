@@ -479,10 +479,10 @@ def test_load_mesh_formats(tmp_path):
     for ext in ("obj", "ply", "stl", "glb"):
         path = tmp_path / f"box.{ext}"
         box.export(path)
-        s = gp.load_scene(path)
+        s = gp.load_scene(path, lights=[])
         assert s.n_triangles == 12, ext
         assert s.camera is not None
-        # A closed box gets outward normals from the CS184 rule.
+        # A closed box gets outward normals (the file's, or flat ones at its 90-degree creases).
         p = s.vertices
         assert np.all(np.einsum("ij,ij->i", s.normals, p - p.mean(axis=0)) > 0), ext
     with pytest.raises(gp.SceneError, match="no such file"):

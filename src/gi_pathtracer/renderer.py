@@ -80,7 +80,8 @@ def render(
     if scene.framing and "camera" not in kwargs and base.get("camera", "cs184") == "cs184":
         kwargs["camera"] = scene.framing  # a plain mesh: `default_lights.FRAMING` unless a camera is given
     s = RenderSettings(**{**base, **kwargs}).validate()
-    if not scene.emits_light() and s.envmap is None:
+    unlit = not scene.emits_light() and s.envmap is None
+    if unlit:
         warnings.warn(
             f"{scene.source}: no light, no emissive surface and no environment map: the image will be black",
             SceneWarning,
@@ -115,7 +116,7 @@ def render(
     finally:
         if bar is not None:
             bar.close()
-    if not result.interrupted and result.counts.min() > 0 and not np.any(result.region_image):
+    if not (unlit or result.interrupted) and result.counts.min() > 0 and not np.any(result.region_image):
         warnings.warn(
             f"{scene.source}: the image renders black: the camera sees nothing lit (nothing in view, "
             "or the lights shut off from what it sees, e.g. inside a closed mesh)",

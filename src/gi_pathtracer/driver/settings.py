@@ -167,25 +167,24 @@ class RenderSettings:
     checkpoint_every: float = 60.0  # seconds between checkpoints
 
     def __post_init__(self) -> None:
+        self._check_numbers()
+
+    def _check_numbers(self) -> None:
+        """The checks that need no other setting (run on creation and by `validate`)."""
         need_int("spp (-s)", self.spp, 1, MAX_SPP)
         need_int("light samples (-l)", self.light_samples, 1, LIGHT_STRIDE - 1)
         need_int("max depth (-m)", self.max_depth, 0, 10000)
         need_int("threads (-t)", self.threads, 0, 4096)
         need_int("batch", self.batch, 0)
         need_int("seed", self.seed, 0)
-        if not (isinstance(self.resolution, (tuple, list)) and len(self.resolution) == 2):
+        if not (isinstance(self.resolution, (tuple, list, np.ndarray)) and len(self.resolution) == 2):
             raise ValueError(f"resolution (-r) must be (width, height), got {self.resolution!r}")
         need_int("width (-r)", self.resolution[0], 1, 65536)
         need_int("height (-r)", self.resolution[1], 1, 65536)
 
     def validate(self) -> RenderSettings:
         """Check every value; raises `ValueError` naming the offending setting."""
-        need_int("spp (-s)", self.spp, 1, MAX_SPP)
-        need_int("light samples (-l)", self.light_samples, 1, LIGHT_STRIDE - 1)
-        need_int("max depth (-m)", self.max_depth, 0, 10000)
-        need_int("threads (-t)", self.threads, 0, 4096)
-        need_int("batch", self.batch, 0)
-        need_int("seed", self.seed, 0)
+        self._check_numbers()
         if (
             check_sampler(self.sampler) == "sobol"
             and self.spp * (1 << (self.light_samples - 1).bit_length()) > MAX_INDEX
@@ -195,8 +194,6 @@ class RenderSettings:
                 f"-l {self.light_samples}"
             )
         w, h = self.resolution
-        need_int("width (-r)", w, 1, 65536)
-        need_int("height (-r)", h, 1, 65536)
         get_mode(self.mode)
         self.rr = check_rr(self.rr)
         if self.mis and (get_mode(self.mode).name != "physical" or self.hemisphere):

@@ -97,6 +97,7 @@ def cs184_vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 #: Faces meeting at more than this angle (degrees) keep separate normals: a box is flat-shaded.
 CREASE_ANGLE = 30.0
+PAIR_BLOCK = 1 << 22
 
 
 def crease_normals(
@@ -140,14 +141,22 @@ def crease_normals(
     sorted_pos = corner_pos[order]
     starts = np.searchsorted(sorted_pos, sorted_pos, side="left")
     counts = np.searchsorted(sorted_pos, sorted_pos, side="right") - starts
-    first = np.repeat(order, counts)  # the corner whose normal is summed
-    offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    second = order[np.repeat(starts, counts) + offsets]  # a corner at the same position
     cos_limit = np.cos(np.radians(min(max(float(crease_angle), 0.0), 180.0))) - 1e-6
-    near = np.einsum("ij,ij->i", fn[corner_f[first]], fn[corner_f[second]]) >= cos_limit
-    first, second = first[near], second[near]
     summed = np.zeros((len(corner_v), 3))
-    np.add.at(summed, first, fn[corner_f[second]] * angles[second, None])
+    ends = np.cumsum(counts)
+    lo = 0
+    while lo < len(order):  # blocks of about 2^22 pairs bound the memory of large meshes
+        hi = max(lo + 1, int(np.searchsorted(ends, ends[lo] - counts[lo] + PAIR_BLOCK, side="right")))
+        c, st = counts[lo:hi], starts[lo:hi]
+        first = np.repeat(order[lo:hi], c)  # the corner whose normal is summed
+        offsets = np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c)
+        second = order[np.repeat(st, c) + offsets]  # a corner at the same position
+        near = np.einsum("ij,ij->i", fn[corner_f[first]], fn[corner_f[second]]) >= cos_limit
+        first, second = first[near], second[near]
+        contrib = fn[corner_f[second]] * angles[second, None]
+        for k in range(3):  # (bincount: many times faster than np.add.at)
+            summed[:, k] += np.bincount(first, weights=contrib[:, k], minlength=len(summed))
+        lo = hi
     n = _normalize_rows(summed)
     bad = np.linalg.norm(n, axis=1) < 0.5  # degenerate faces: their own (or any) normal
     n[bad] = fn[corner_f[bad]]
