@@ -129,7 +129,7 @@ def test_live_rounds_end_bit_identical_to_a_plain_render(cbox, monkeypatch):
     from gi_pathtracer.driver import live
 
     shown = []
-    monkeypatch.setattr(live, "in_notebook", lambda: True)  # as in a Jupyter kernel
+    monkeypatch.setattr("gi_pathtracer.progress.in_notebook", lambda: True)  # as in a Jupyter kernel
     monkeypatch.setattr(
         "IPython.display.display",
         lambda *a, **k: type("H", (), {"update": lambda self, x: shown.append(x)})(),

@@ -76,11 +76,11 @@ def test_mesh_files_keep_their_own_normals(tmp_path):
     box = trimesh.creation.box()
     assert box.vertex_normals.shape == (8, 3)  # corner averages, as OBJ vn: the file asks for smooth
     box.export(tmp_path / "smooth.obj", include_normals=True)
-    scene = gp.load_mesh(tmp_path / "smooth.obj")
+    scene = gp.load_mesh(tmp_path / "smooth.obj", lights=[])
     assert len(scene.vertices) == 8 and np.allclose(np.abs(scene.normals), 1 / np.sqrt(3), atol=1e-6)
     plain = trimesh.creation.box()
     plain.export(tmp_path / "box.stl")  # STL has no vertex normals: computed, flat at the creases
-    assert len(gp.load_mesh(tmp_path / "box.stl").vertices) == 24
+    assert len(gp.load_mesh(tmp_path / "box.stl", lights=[]).vertices) == 24
 
 
 def _sealed(box_kind: str, light_inside: bool = True) -> gp.Scene:

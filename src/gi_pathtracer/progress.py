@@ -1,4 +1,5 @@
-"""The terminal progress bar of `gi-render`: tiles done, with tqdm's rate and ETA, on stderr."""
+"""The terminal progress bar of `gi-render` (tiles done, with tqdm's rate and ETA, on stderr), and
+whether a render runs in a notebook."""
 
 from __future__ import annotations
 
@@ -21,6 +22,17 @@ class TerminalBar:
 
     def close(self) -> None:
         self._bar.close()
+
+
+def in_notebook() -> bool:
+    """Is this a Jupyter kernel (where an image can be shown and updated)? Plain Python and the
+    IPython terminal are not: `render(display=True)` falls back to `TerminalBar` there."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return False
+    shell = get_ipython()
+    return shell is not None and getattr(shell, "kernel", None) is not None
 
 
 def terminal_progress_bar(quiet: bool) -> TerminalBar | None:

@@ -102,7 +102,8 @@ def render(
 
     bar = None
     if display:
-        from .driver.live import in_notebook, render_live
+        from .driver.live import render_live
+        from .progress import in_notebook
 
         if not in_notebook():  # plain Python: no image to update; tqdm's bar on stderr instead
             display = False

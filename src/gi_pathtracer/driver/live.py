@@ -19,17 +19,6 @@ from .result import RenderResult
 from .settings import RenderSettings
 
 
-def in_notebook() -> bool:
-    """Is this a Jupyter kernel (where an image can be shown and updated)? Plain Python and the
-    IPython terminal are not: `render` falls back to the terminal progress bar there."""
-    try:
-        from IPython import get_ipython
-    except ImportError:
-        return False
-    shell = get_ipython()
-    return shell is not None and getattr(shell, "kernel", None) is not None
-
-
 def rounds(s: RenderSettings) -> list[int]:
     """The spp reached after each round: multiples of the pass size, doubling, ending at spp."""
     step = s.adaptive[0] if s.adaptive_on else min(s.adaptive[0], s.spp)

@@ -82,7 +82,7 @@ class RenderResult:
     def show(self):
         """The image tone-mapped as a PNG: an IPython ``Image`` in Jupyter (shown when it is a
         cell's value), the PNG file's bytes elsewhere (plain Python, the IPython terminal)."""
-        from .live import in_notebook
+        from ..progress import in_notebook
 
         data = self._repr_png_()
         if in_notebook():

@@ -94,17 +94,21 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Fra
 
 
 def on_viewer_side(
-    ctx: Context, ng: np.ndarray, wi: np.ndarray, material: np.ndarray | None = None
+    ctx: Context,
+    ng: np.ndarray,
+    wi: np.ndarray,
+    material: np.ndarray | None = None,
+    frame: Frame | None = None,
 ) -> np.ndarray:
-    """(K,) bool: may light arrive along world directions `wi` at points whose viewer-side
-    geometric normals are `ng` (from `shading_frame`)? Not from below the geometric surface of a
-    surface that does not transmit (`material`: the points' materials; None for light and
-    hemisphere samples, which only non-delta, hence non-refractive, points draw). This is what
-    keeps light out of closed surfaces whatever their shading normals. Always True when the mode
-    lets the shading normal decide (the course's files in cs184 mode)."""
+    """(K,) bool: may light arrive along directions `wi` (world, or local to `frame`) at points
+    whose viewer-side geometric normals are `ng` (from `shading_frame`)? Not from below the
+    geometric surface of a surface that does not transmit (`material`: the points' materials;
+    None for light and hemisphere samples, which only non-delta, hence non-refractive, points
+    draw). This is what keeps light out of closed surfaces whatever their shading normals.
+    Always True when the mode lets the shading normal decide (the course's files in cs184 mode)."""
     if not ctx.mode.geometric_sides:
         return np.ones(len(wi), bool)
-    side = dot(ng, wi) > 0
+    side = dot(ng, wi if frame is None else frame.to_world(wi)) > 0
     if material is not None:
         side |= bsdfs.is_refractive(ctx.scene.materials, material)
     return side

@@ -178,7 +178,7 @@ class RecursiveIntegrator:
         cos_theta = abs(w_in[0, 2])
         if not pdf > 0 or not np.any(f):
             return L_out
-        if not on_viewer_side(ctx, ng, frame.to_world(w_in), isect.material)[0]:
+        if not on_viewer_side(ctx, ng, w_in, isect.material, frame=frame)[0]:
             return L_out
         weight = f * cos_theta / pdf
 

@@ -131,8 +131,7 @@ class WavefrontIntegrator:
         w_in, pdf, f = bsdfs.sample_f(mats, sp.isect.material, sp.wo, u, exact=ctx.mode.physical)
         cos_theta = np.abs(w_in[:, 2])
         ok = (pdf > 0) & (channel_sum(f) > 0)  # f >= 0
-        if ctx.mode.geometric_sides:  # no sample through the surface (`on_viewer_side`)
-            ok &= on_viewer_side(ctx, sp.ng, sp.frame.to_world(w_in), sp.isect.material)
+        ok &= on_viewer_side(ctx, sp.ng, w_in, sp.isect.material, frame=sp.frame)  # not through it
         weight = scale(
             f, np.where(ok, self.bsdf_sample_weight(cos_theta, np.where(ok, pdf, 1)), 0).astype(np.float32)
         )
