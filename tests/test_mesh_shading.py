@@ -119,16 +119,16 @@ def test_no_light_leaves_a_sealed_box(mode, box_kind, hemisphere):
     assert float((lit.image.mean(axis=2) > 0).mean()) > (0.01 if hemisphere else 0.5)
 
 
-@pytest.mark.parametrize("integrator", ["recursive"])
-def test_the_recursive_integrator_keeps_the_box_sealed_too(integrator):
+@pytest.mark.parametrize("mode", MODES)
+def test_the_recursive_integrator_keeps_the_box_sealed_too(mode):
     with pytest.warns(gp.SceneWarning):
         r = gp.render(
             _sealed("smooth"),
             spp=2,
             max_depth=3,
             resolution=(12, 9),
-            mode="physical",
+            mode=mode,
             camera="file",
-            integrator=integrator,
+            integrator="recursive",
         )
     assert float(r.image.max()) == 0.0

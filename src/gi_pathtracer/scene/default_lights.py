@@ -33,7 +33,19 @@ FRAMING = "fit"
 
 
 def default_lights(scene: Scene | None = None) -> list[Light]:
-    """The sky and the key light (the same for any `scene`: neither depends on its size)."""
+    """The plain-mesh default lights: the sky and the key light (see the module's text).
+
+    Parameters
+    ----------
+    scene : Scene, optional
+        Unused: the lights are the same for any scene (neither depends on its size).
+
+    Returns
+    -------
+    list of Light
+        ``[sky, key]``: an ENVIRONMENT light without a map (uniform radiance 0.4 all around)
+        named ``default-sky`` and a DIRECTIONAL light of irradiance 1.5 named ``default-key``.
+    """
     key = Light(LightKind.DIRECTIONAL, (KEY_IRRADIANCE,) * 3, "default-key", direction=KEY_DIRECTION)
     sky = Light(LightKind.ENVIRONMENT, (SKY_RADIANCE,) * 3, "default-sky")  # no map: uniform
     return [sky, key]
