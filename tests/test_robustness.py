@@ -352,6 +352,8 @@ def provoking_scenes():
 
 
 @pytest.mark.parametrize("name", list(provoking_scenes()))
+# a camera inside a closed sphere sees no light in physical mode (the lamp is outside): black, rightly
+@pytest.mark.filterwarnings("ignore:.*the image renders black:gi_pathtracer.errors.SceneWarning")
 @pytest.mark.parametrize(
     "mode, extra",
     [("cs184", {}), ("physical", {}), ("physical", {"mis": True}), ("cs184", {"hemisphere": True})],
