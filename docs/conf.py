@@ -8,11 +8,18 @@ outputs the pages show (a gi-check report, a screenshot of a figure page) by run
 `site_checks` fails the build on a broken internal link and looks at the pages in a headless
 browser when one is installed. Counts that the code defines (the catalogue of mistakes) come from
 the code as substitutions, so the pages cannot drift from it.
+
+docs/api.md's example images are rendered by this file, from the scripts in ``docs/examples``
+(the page shows each script beside its image), into ``docs/_generated``; a script runs again
+when it changed.
 """
 
 from __future__ import annotations
 
+import os
+import runpy
 import sys
+import warnings
 from pathlib import Path
 
 DOCS = Path(__file__).resolve().parent
@@ -79,3 +86,27 @@ def _catalogue_table() -> str:
 
 (DOCS / "_generated").mkdir(exist_ok=True)
 (DOCS / "_generated" / "catalogue.md").write_text(_catalogue_table(), encoding="utf-8")
+
+
+# -- The example images of docs/api.md: rendered here from docs/examples/*.py ------------------
+GENERATED = DOCS / "_generated"
+
+
+def _render_examples() -> None:
+    GENERATED.mkdir(exist_ok=True)
+    for script in sorted((DOCS / "examples").glob("*.py")):
+        done = GENERATED / f"{script.stem}.done"
+        if done.exists() and done.stat().st_mtime >= script.stat().st_mtime:
+            continue
+        here = os.getcwd()
+        os.chdir(GENERATED)
+        try:
+            with warnings.catch_warnings():  # (a plain mesh's note on its default lights)
+                warnings.simplefilter("ignore", gi_pathtracer.SceneWarning)
+                runpy.run_path(str(script), run_name="__main__")
+        finally:
+            os.chdir(here)
+        done.touch()
+
+
+_render_examples()

@@ -166,10 +166,9 @@ def is_plain_mesh(path: str) -> bool:
 
 
 def light_the_scene(path: str, scene, settings):
-    """A plain mesh without lights gets the default sky and key light (one note on stderr); any
-    other scene without light or environment map gets a warning that the image will be black."""
-    from .scene.default_lights import default_lights, describe
-
+    """A scene without light or environment map gets a warning that the image will be black (a
+    plain mesh has the default lights already: `load_mesh` adds them and says so), and so does a
+    cs184-mode scene lit only by emissive surfaces."""
     name = os.path.basename(path)
     if not scene.lights and scene.emits_light() and settings.mode == "cs184" and not settings.envmap:
         sys.stderr.write(
@@ -180,9 +179,6 @@ def light_the_scene(path: str, scene, settings):
         return scene
     if scene.emits_light() or settings.envmap:
         return scene
-    if is_plain_mesh(path):
-        sys.stderr.write(f"gi-render: {name} has no light: {describe()}\n")
-        return scene.replace(lights=default_lights(scene))
     sys.stderr.write(
         f"gi-render: warning: {name} has no light and no environment map (-e): the image will be black\n"
     )
@@ -207,14 +203,14 @@ def interrupted_early(received: list[int]) -> int:
     return 128 + int(signum)
 
 
-def load_scene_noting_warnings(path: str):
+def load_scene_noting_warnings(path: str, **options):
     """`load_scene`, with its SceneWarnings said once on stderr in gi-render's words."""
     from .errors import SceneWarning
     from .scene import load_scene
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SceneWarning)
-        scene = load_scene(path)
+        scene = load_scene(path, **options)
     for w in caught:
         if issubclass(w.category, SceneWarning):
             sys.stderr.write(f"gi-render: warning: {w.message}\n")

@@ -20,7 +20,9 @@ configuration pins the independent sampler, whose bits did not change. The three
 configurations were regenerated in the AVX2 file when the recursion began to call the wavefront's
 shared estimator terms (batched arithmetic: the last bits moved, by at most 1.1e-5 relative; every
 wavefront image stayed bit-identical), and dropped from the AVX-512 file, which now compares them
-to the AVX2 file's at 1e-5.
+to the AVX2 file's at 1e-5. So were ``physical_microfacet_mis`` and ``physical_envmap_mis`` when the
+geometric normal began to decide the side of a surface in physical mode (issue 28: 51 of 4800
+values each, at the smooth spheres' silhouettes).
 Regenerate a file only for a deliberate change of the images, on a machine of its family::
 
     python -m support.golden --write   (from tests/)

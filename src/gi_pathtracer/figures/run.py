@@ -79,7 +79,7 @@ def write_figure(
 
     threads = 1 if "Dask" in ran_on else worker_threads(s.threads)
     written = save(result, os.path.join(out, f"{fig.key}.exr"))
-    written += save(result, os.path.join(out, f"{fig.key}.png"), rate=False)
+    written += save(result, os.path.join(out, f"{fig.key}.png"), rate=False, aovs=False)
     samples = int(result.counts.sum())
     meta = {
         **record(fig, s),

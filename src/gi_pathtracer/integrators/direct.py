@@ -14,7 +14,7 @@ import numpy as np
 from .. import bsdfs
 from ..sampling import UNIFORM_HEMISPHERE_PDF, Purpose, light_sample_index, stream_key, uniform_hemisphere
 from ..vec import channel_sum, dot, repeat_rows, scale, take
-from .common import Context, ShadingPoint, power_heuristic, zero_bounce_radiance
+from .common import Context, ShadingPoint, on_viewer_side, power_heuristic, zero_bounce_radiance
 
 
 class DirectLighting:
@@ -48,6 +48,7 @@ class DirectLighting:
             Le[h] = zero_bounce_radiance(ctx, light_hit.take(h), wi[h])
         if np.any(~h):
             Le[~h] = ctx.lights.escaped(wi[~h])
+        Le[~on_viewer_side(ctx, repeat_rows(sp.ng, num_samples), wi)] = 0
         weighted = Le * self.hemisphere_sample_weight(w_in[:, 2], num_samples)[:, None]
         return self._apply_f(sp, wi, weighted, num_samples)
 
@@ -74,6 +75,7 @@ class DirectLighting:
             Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
             cos_theta = self.light_cosine(sp, wi, n)
             valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
+            valid &= on_viewer_side(ctx, repeat_rows(sp.ng, n), wi)
             if not np.any(valid):
                 continue
             weighted = scale(

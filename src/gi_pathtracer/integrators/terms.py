@@ -18,7 +18,7 @@ from .. import bsdfs
 from ..accel import Hits
 from ..sampling import Purpose, stream_key
 from ..vec import channel_sum, scale, take
-from .common import Context, ShadingPoint, power_heuristic, zero_bounce_radiance
+from .common import Context, ShadingPoint, on_viewer_side, power_heuristic, zero_bounce_radiance
 from .direct import DirectLighting
 from .roulette import RussianRoulette
 
@@ -75,6 +75,7 @@ class EstimatorTerms(DirectLighting, RussianRoulette):
         )
         cos_theta = self.bsdf_cosine(sp, w_in)
         ok = (pdf > 0) & (channel_sum(f) > 0)  # f >= 0
+        ok &= on_viewer_side(ctx, sp.ng, w_in, sp.isect.material, frame=sp.frame)  # not through it
         weight = scale(
             f, np.where(ok, self.bsdf_sample_weight(cos_theta, np.where(ok, pdf, 1)), 0).astype(np.float32)
         )

@@ -1,7 +1,8 @@
 """Plain meshes (OBJ, PLY, STL, GLB, ...) and `trimesh` objects into a `Scene`.
 
-Such files carry no CS184 lights or camera, so the caller provides them (or gets defaults: no
-lights, a camera framing the object from +Z). Materials come from the file where trimesh reads
+Such files carry no CS184 lights or camera, so the caller provides them or gets the plain-mesh
+defaults (`default_lights`: a sky and a key light, said in a `SceneWarning`; a camera framing the
+object from +Z, rendered with ``camera="fit"``). Materials come from the file where trimesh reads
 them (`materials_of`): glTF PBR materials, OBJ/MTL diffuse colours, PLY face or vertex colours.
 """
 
@@ -12,10 +13,11 @@ import warnings
 
 import numpy as np
 
-from ..errors import SceneError
+from ..errors import ArgumentTypeError, SceneError, SceneWarning
 from ..paths import check_input, shown
 from .builder import SceneBuilder
-from .mesh_materials import geometries, materials_of
+from .default_lights import FRAMING, default_lights, describe
+from .mesh_materials import file_normals, geometries, materials_of, mesh_uv
 from .model import CameraInfo, Light, Material, Scene
 from .numbers import LENGTH_LIMIT
 
@@ -38,7 +40,9 @@ def load_mesh(
         One material for every triangle. By default each mesh gets the material its file
         describes (`materials_of`), or diffuse 0.5 gray where it describes none.
     lights : list of Light, optional
-        Lights of the scene; default none (``gi-render`` warns that the image will be black).
+        Lights of the scene. Default: when the file brings no light (no emissive material), the
+        plain-mesh defaults (`default_lights`: a uniform sky and a key light, also what
+        ``gi-render`` adds), with a `SceneWarning` saying so. ``lights=[]``: none.
     camera : CameraInfo, optional
         Default: a camera on +Z of the object looking down -Z, at the distance CS184's framing
         rule places it, so that ``camera="file"`` and ``"cs184"`` give the same view.
@@ -48,7 +52,9 @@ def load_mesh(
     Returns
     -------
     Scene
-        One mesh per geometry of the file, in its own materials.
+        One mesh per geometry of the file, in its own materials, with the file's normals (OBJ
+        ``vn``, glTF and PLY normals) or, where it has none, angle-weighted normals with a 30
+        degree crease angle (`SceneBuilder.add_mesh`).
 
     Raises
     ------
@@ -63,7 +69,7 @@ def load_mesh(
         name = os.fspath(source)
         loaded = _read(name)
     meshes = geometries(loaded)
-    parts = []  # (vertices, faces, face_material_local, materials, mesh name)
+    parts = []  # (vertices, faces, face_material_local, materials, mesh name, the file's normals)
     for i, mesh in enumerate(meshes):
         v = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=np.float64)
         f = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
@@ -73,7 +79,8 @@ def load_mesh(
             mats, fm = [material], np.zeros(len(f), np.int32)
         else:
             mats, fm = materials_of(mesh, f"{_stem(name)}:{i}")
-        parts.append((v, f, fm, mats, getattr(mesh, "metadata", {}).get("name") or f"{_stem(name)}{i}"))
+        label = getattr(mesh, "metadata", {}).get("name") or f"{_stem(name)}{i}"
+        parts.append((v, f, fm, mats, label, file_normals(mesh), mesh_uv(mesh)))
     if not parts:
         raise SceneError(f"{name}: no triangles found")
     if not any(_any_area(v, f) for v, f, *_ in parts):  # a .dae warns per mesh; a mesh file is all
@@ -81,18 +88,29 @@ def load_mesh(
             f"{name}: no renderable triangles (all {sum(len(p[1]) for p in parts)} have zero area)"
         )
     b = SceneBuilder(source=name)
-    for v, f, fm, mats, mesh_name in parts:
+    for v, f, fm, mats, mesh_name, normals, uv in parts:
         if transform is not None:
-            h = np.c_[v, np.ones(len(v))] @ np.asarray(transform, float).T
+            t = np.asarray(transform, float)
+            h = np.c_[v, np.ones(len(v))] @ t.T
             v = h[:, :3] / h[:, 3:4]
+            if normals is not None:  # normals transform by the inverse transpose
+                normals = normals @ np.linalg.inv(t[:3, :3])
         if not np.all(np.isfinite(v)):
             raise SceneError(f"{name}: NaN or infinite vertex positions")
         if f.min() < 0 or f.max() >= len(v):
             raise SceneError(f"{name}: face index out of range")
-        b.add_mesh((v, f), mats, name=mesh_name, face_material=fm)
-    for light in lights or []:
-        b.add_light(light)
-    return b.build(camera=camera)  # no camera: `framing_camera`
+        b.add_mesh((v, f), mats, name=mesh_name, face_material=fm, normals=normals, uv=uv)
+    scene = b.build(camera=camera)  # no camera: `framing_camera`
+    if lights is None and not scene.emits_light():
+        warnings.warn(
+            f"{os.path.basename(name)} has no light: {describe()} (lights=[] for none)",
+            SceneWarning,
+            stacklevel=3,
+        )
+        lights = default_lights(scene)
+    if lights is not None and (isinstance(lights, Light) or not all(isinstance(x, Light) for x in lights)):
+        raise ArgumentTypeError(f"load_mesh: lights must be a list of Light, got {lights!r}"[:200])
+    return scene.replace(lights=list(lights or []), framing=FRAMING)
 
 
 def _any_area(v: np.ndarray, f: np.ndarray) -> bool:
