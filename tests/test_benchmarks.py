@@ -125,3 +125,20 @@ def test_sampler_benchmark_reports_both_samplers_per_scene(tmp_path):
             assert row["independent"]["seconds"] > 0 and row["sobol"]["seconds"] > 0
             assert np.isfinite(row["independent"]["mse"]) and "equal_time_ratio" in row
     assert "equal-time gain" in run.stdout
+
+
+def test_replicate_benchmark_reports_rmse_and_se_ratios(tmp_path):
+    run, res = run_quick("benchmarks.replicates", tmp_path)
+    for row in res["rows"]:
+        assert {"sobol", "sobol replicates", "independent", "replicate_rmse_cost"} <= set(row)
+        assert row["sobol"]["rmse"] > 0 and "stderr_ratio" not in row["sobol"]
+        assert np.isfinite(row["sobol replicates"]["stderr_ratio"])
+        assert np.isfinite(row["independent"]["stderr_ratio"])
+
+
+def test_adaptive_benchmark_reports_bias_and_cost_for_both_samplers(tmp_path):
+    run, res = run_quick("benchmarks.adaptive", tmp_path)
+    for sampler in ("sobol", "independent"):
+        r = res[sampler]
+        assert r["bias_rel_se"] > 0 and 0 < r["spp_mean"] <= res["spp"] and r["seconds"] > 0
+        assert np.isfinite(r["bias_rel"]) and r["rmse"] >= 0

@@ -65,15 +65,6 @@ def test_tile_shape_and_auto_batch_rules(cbox):
         assert tr.batch == paths, n_light
 
 
-def pixel_se(result) -> tuple[float, float]:
-    """Mean illuminance of an image and its standard error, from the film's per-pixel sums."""
-    f = result.film
-    n = f.count.astype(np.float64)
-    mean_p = f.sum_illum / n
-    var_p = np.maximum(f.sum_illum_sq / n - mean_p**2, 0) * n / np.maximum(n - 1, 1)
-    return float(mean_p.mean()), float(np.sqrt((var_p / n).sum()) / n.size)
-
-
 def small_view(scene, w=64, h=48):
     """The course's 480 x 360 view (lamp, walls, spheres) at a lower resolution."""
     from gi_pathtracer.camera import Camera
@@ -93,10 +84,18 @@ def test_adaptive_sampling_stops_flat_regions_early_and_keeps_the_mean(cbox):
     # The lamp (constant radiance 10) has zero variance: it stops at the first check.
     lamp = np.all(full.image > 9.9, axis=2)
     assert lamp.sum() > 0 and np.all(counts[lamp] == 32)
-    ma, sa = pixel_se(adaptive)
-    mf, sf = pixel_se(full)
-    z = (ma - mf) / np.hypot(sa, sf)
-    assert abs(z) < 4, f"adaptive vs full image mean: z = {z:.2f}"
+    # The image means: an adaptive film's own SEs understate its error (stopping selects pixels
+    # whose SE estimate happens to be low), so the SE comes from the spread of the per-pixel
+    # differences: pixels are independent, and that spread also holds any spread of their
+    # biases, so it is conservative.
+    y = np.array([0.2126, 0.7152, 0.0722])
+    d = (adaptive.image - full.image).astype(np.float64) @ y
+    mf = float((full.image.astype(np.float64) @ y).mean())
+    se = d.std(ddof=1) / np.sqrt(d.size)
+    assert abs(d.mean()) < 4 * se, f"adaptive vs full image mean: z = {d.mean() / se:.2f}"
+    # the bias it detects with 90 % probability (measured 0.62 %; docs/statistics.md: the bias,
+    # measured with enough seeds to see it, is about -0.08 % here)
+    assert (4 + 1.2816) * se / mf < 0.0075
     # CS184: a batch larger than -s, or tolerance 0, turns early stopping off.
     off = gp.render(cbox, spp=16, seed=2, adaptive=(32, 0.05), camera=cam, **SMALL)
     assert np.all(off.counts == 16)

@@ -18,11 +18,14 @@ import zlib
 import numpy as np
 
 from .errors import SceneError
+from .replicates import REPLICATES
 
 #: Version 2 added the scene's content hash; 3 the coverage sum (normal and depth are averaged
 #: over the samples that hit) and the camera among the settings.
 CHECKPOINT_VERSION = 3
 AOV_CHANNELS = {"albedo": 3, "normal": 3, "depth": 1, "coverage": 1, "spp": 1}  # see driver.aovs
+#: ``stderr``: the film keeps per-replicate RGB sums and counts; the AOV image is 3 channels.
+AOV_CHANNELS["stderr"] = 4 * REPLICATES
 #: AOVs averaged over the samples that hit (their sums are divided by the coverage sum).
 PER_HIT = ("normal", "depth")
 MAX_PIXELS = 65536 * 65536  # the largest -r allows

@@ -158,7 +158,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="camera paths per wavefront batch; 0 = auto, about 2^20 rays per bounce [0]",
     )
     a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
-    a("--aov", default="", metavar="LIST", help="extra EXR channels: comma list of albedo,normal,depth,spp")
+    a(
+        "--aov",
+        default="",
+        metavar="LIST",
+        help="extra EXR channels: comma list of albedo,normal,depth,coverage,spp,stderr",
+    )
     a(
         "--checkpoint",
         metavar="NPZ",

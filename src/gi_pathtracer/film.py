@@ -19,6 +19,7 @@ import numpy as np
 from .checkpoint import AOV_CHANNELS, CHECKPOINT_VERSION, PER_HIT, mismatches, read_checkpoint
 from .errors import SceneError
 from .output import atomic_path
+from .replicates import pixel_se
 
 
 @dataclass
@@ -74,7 +75,8 @@ class Film:
     def aovs(self) -> dict[str, np.ndarray]:
         """The requested AOV images, top row first, float32 (definitions: `driver.aovs`):
         albedo and coverage averaged over all samples, normal and depth over the samples that
-        hit (NaN and +inf where none did)."""
+        hit (NaN and +inf where none did), stderr the standard error of each pixel's radiance
+        from its replicates (`gi_pathtracer.replicates`; NaN below 8 samples)."""
         requested = self.meta.get("aovs", list(self.aov_sums))
         n = self.count[..., None].astype(np.float64)
         hits = self.aov_sums.get("coverage")
@@ -83,7 +85,9 @@ class Film:
             s = self.aov_sums.get(name)
             if s is None:
                 continue
-            if name in PER_HIT and hits is not None:
+            if name == "stderr":  # the standard error of each pixel's mean (`replicates`)
+                mean = pixel_se(s)[1]
+            elif name in PER_HIT and hits is not None:
                 fill = np.nan if name == "normal" else np.inf
                 mean = np.divide(s, hits, out=np.full_like(s, fill), where=hits > 0)
             else:

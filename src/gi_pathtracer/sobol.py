@@ -19,6 +19,14 @@ Streams of more than two numbers (a BSDF sample: 3) use further pairs, each anot
 Numbers are the top 24 bits, exact float32 in [0, 1), like `sampling.Sampler`'s. Because all of
 it is a function of (seed, pixel, sample index, stream), images are bit-identical for any
 ``--threads``, ``--batch``, tiling, Dask or resume, as with the independent sampler.
+
+*Replicates* (``replicates=K``, a power of two, for runs that need a standard error: adaptive
+sampling, the ``stderr`` AOV; `gi_pathtracer.replicates`): camera sample ``s`` of a pixel is
+sample ``s // K`` of replicate ``s % K``, and each replicate is its own scrambled sequence
+(the pixel's seeds hashed with the replicate), so the K replicate means of a pixel are
+independent estimates and their spread is a valid standard error. Without replicates (the
+default) one scrambled sequence covers the pixel: a lower error, but no error estimate, since
+its samples are not independent.
 """
 
 from __future__ import annotations
@@ -173,10 +181,18 @@ class SobolSampler:
     ----------
     seed : int
         Any integer; different seeds give independent scramblings (independent images).
+    replicates : int
+        0 or 1: one scrambled sequence per pixel (today's images). A power of two K > 1: K
+        independently scrambled interleaved sequences per pixel (sample ``s`` belongs to
+        replicate ``s % K``), for a standard error from their spread.
     """
 
-    def __init__(self, seed: int = 0) -> None:
+    def __init__(self, seed: int = 0, replicates: int = 0) -> None:
         self.seed = int(seed)
+        k = int(replicates)
+        if k > 1 and k & (k - 1):
+            raise ValueError(f"replicates must be a power of two, got {replicates}")
+        self.replicates = k if k > 1 else 0
         self._seed_hash = _fmix32(np.array([(self.seed * 0x9E3779B9 + 0x632BE5AB) & 0xFFFFFFFF], _U32))[0]
 
     def _dimension_hash(self, stream) -> np.ndarray:
@@ -196,7 +212,19 @@ class SobolSampler:
         return out
 
     def _pixel_hash(self, pid: np.ndarray) -> np.ndarray:
-        return _fmix32((pid >> _PIXEL_SHIFT).astype(_U32) ^ self._seed_hash)
+        """The per-pixel (and, with replicates, per-replicate) hash every scramble seed derives from."""
+        h = _fmix32((pid >> _PIXEL_SHIFT).astype(_U32) ^ self._seed_hash)
+        if self.replicates:  # replicate r: its own scrambling of the pixel's sequence
+            r = (pid & np.uint64(self.replicates - 1)).astype(_U32)
+            h = _fmix32(h ^ _fmix32(r + _U32(0x2545F491)))
+        return h
+
+    def _sequence_index(self, pid: np.ndarray) -> np.ndarray:
+        """The index of each camera sample in its pixel's (or replicate's) sequence, as uint32."""
+        s = pid & _SAMPLE_MASK
+        if self.replicates:
+            s = s >> np.uint64(self.replicates.bit_length() - 1)
+        return s.astype(_U32)
 
     @staticmethod
     def _pair_seed(pixel_hash: np.ndarray, dim_hash, pair: int) -> np.ndarray:
@@ -209,7 +237,7 @@ class SobolSampler:
         pid = np.asarray(path_id, dtype=np.uint64)
         with np.errstate(over="ignore"):
             pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(stream)
-            index_rev = _reverse_bits((pid & _SAMPLE_MASK).astype(_U32))
+            index_rev = _reverse_bits(self._sequence_index(pid))
             return self._points(index_rev, lambda pair: self._pair_seed(pixel_hash, dim_hash, pair), dims)
 
     def uniform_samples(self, path_id: np.ndarray, streams: np.ndarray, dims: int) -> np.ndarray:
@@ -227,7 +255,7 @@ class SobolSampler:
         bits = max(0, n - 1).bit_length()  # P = 2^bits >= n
         with np.errstate(over="ignore"):
             pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(keys[0])
-            sample_rev = _reverse_bits((pid & _SAMPLE_MASK).astype(_U32)) >> _U32(bits)
+            sample_rev = _reverse_bits(self._sequence_index(pid)) >> _U32(bits)
             index_rev = (sample_rev[:, None] | _reverse_bits(np.arange(n, dtype=_U32))[None, :]).ravel()
             return self._points(
                 index_rev, lambda pair: repeat_rows(self._pair_seed(pixel_hash, dim_hash, pair), n), dims

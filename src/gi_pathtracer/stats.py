@@ -5,8 +5,10 @@ Every comparison of this module is a two-sided test of "the two sides have the s
 expectation". A *check* usually makes many comparisons at once (image blocks, RGB channels);
 its per-comparison threshold is Sidak-corrected so that the whole check raises a false alarm
 with probability `FAMILY_ALPHA` (1e-3) when the estimator is right. Standard errors are always
-measured: from per-sample variances (`mean_se`, a film's per-pixel sums) or from the scatter of
-independent replicates, whose statistics follow Student's / Welch's t (not the normal).
+measured: from per-sample variances (`mean_se`, a film's per-pixel sums: independent samples
+only) or from the scatter of independent replicates (`replicate_blocks` for a film rendered
+with replicates, the right SE under the default Sobol' sampler), whose statistics follow
+Student's / Welch's t (not the normal).
 Distributions and quantiles come from `scipy.stats`.
 
 A test is only as good as its power, so every result also carries the smallest bias it would
@@ -261,6 +263,16 @@ def film_blocks(
         se2 = np.where(n > 0, var / n, 0.0)
     k = size * size
     return blocks(mean, size), np.sqrt(blocks(se2, size) / k)
+
+
+def replicate_blocks(replicate_sums: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Block means of a film's mean illuminance and their standard errors from its per-pixel
+    replicate sums (``film.aov_sums["stderr"]``, `gi_pathtracer.replicates`): right for the
+    Sobol' sampler, whose per-sample variances (`film_blocks`) overstate the error."""
+    from .replicates import illum_se
+
+    mean, se = illum_se(replicate_sums)
+    return blocks(mean, size), np.sqrt(blocks(se**2, size) / (size * size))
 
 
 def compare_blocks(

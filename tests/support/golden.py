@@ -16,7 +16,9 @@ depth averaged over the samples that hit, a coverage channel, albedo for every B
 file holds the new ones, the AVX-512 file only that configuration's image and counts. The
 ``sobol_*`` configurations came with the Sobol' sampler and are in the AVX2 file only (a family
 whose file lacks a configuration compares it to another family's at 1e-5); every other
-configuration pins the independent sampler, whose bits did not change.
+configuration pins the independent sampler, whose bits did not change. ``sobol_cs184_hemisphere_adaptive``
+was regenerated when adaptive sampling under Sobol' began to test on 8 replicates per pixel
+(`gi_pathtracer.replicates`; issue 30): a deliberate change of that image only.
 Regenerate a file only for a deliberate change of the images, on a machine of its family::
 
     python -m support.golden --write   (from tests/)

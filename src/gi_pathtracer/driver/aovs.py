@@ -13,6 +13,10 @@ Per camera sample, at the first surface the ray hits:
   to the hit -- ray distance, not z-depth. Averaged over the samples that hit; +inf where none.
 * ``coverage`` (0..1): the fraction of samples that hit geometry (alpha; EXR channel ``A``).
 * ``spp``: samples taken per pixel (from the film, not traced).
+* ``stderr`` (RGB, radiance units): the standard error of each pixel's mean radiance, from the
+  spread of its 8 independent replicates (`gi_pathtracer.replicates`; right for both samplers;
+  NaN below 8 samples). Asking for it renders the Sobol' sampler's replicate design, so the
+  image differs from a run without it (equally unbiased, a little noisier).
 
 The film keeps a coverage sum whenever ``normal`` or ``depth`` is asked for, to average them
 over hits.
@@ -32,7 +36,7 @@ __all__ = ["AOV_CHANNELS", "PER_HIT", "bsdf_albedo", "first_hit_aovs", "traced_a
 def traced_aovs(requested) -> list[str]:
     """The per-sample sums a render keeps for the requested AOVs (coverage when a per-hit AOV
     needs it; ``spp`` comes from the film's counts)."""
-    names = [a for a in requested if a != "spp"]
+    names = [a for a in requested if a not in ("spp", "stderr")]  # stderr: `replicates`
     if any(a in PER_HIT for a in names) and "coverage" not in names:
         names.append("coverage")
     return names

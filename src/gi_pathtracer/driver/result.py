@@ -124,6 +124,13 @@ def start_film(
         film = merge([resume])  # a copy: the caller's checkpoint stays as it was
     for a in traced_aovs(s.aovs):
         film.add_aov(a)
+    if s.replicates:  # per-replicate sums for the standard errors (`gi_pathtracer.replicates`)
+        if resume is not None and "stderr" not in resume.aov_sums:
+            raise SceneError(
+                "cannot resume: the checkpoint has no replicate sums (rendered before adaptive "
+                "sampling under --sampler sobol used replicates); render it again"
+            )
+        film.add_aov("stderr")
     film.meta = meta
     return film
 

@@ -15,6 +15,7 @@ from ..integrators import INTEGRATORS
 from ..integrators.common import check_rr, check_sampler
 from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
+from ..replicates import REPLICATES
 from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE
 from ..sobol import MAX_INDEX
 
@@ -125,11 +126,13 @@ class RenderSettings:
     adaptive : (int, float), default (32, 0.05)
         ``-a BATCH TOL``: CS184's adaptive sampling, testing each pixel every ``BATCH`` samples
         for a 95 % confidence half-width below ``TOL`` x its mean illuminance; ``TOL`` 0 or a
-        ``BATCH`` above ``spp`` turns it off.
+        ``BATCH`` above ``spp`` turns it off. Under the Sobol' sampler the half-width comes from
+        8 independent replicates per pixel (Student's t, 7 degrees of freedom; the test waits
+        for equal replicate counts), with the independent sampler from CS184's per-sample variance.
     batch : int, default 0
         Camera paths per wavefront batch (memory, not results); 0 picks about 2^20 rays.
     aovs : str or sequence of str, default ()
-        Extra outputs: any of "albedo", "normal", "depth", "coverage", "spp" (see
+        Extra outputs: any of "albedo", "normal", "depth", "coverage", "spp", "stderr" (see
         `driver.aovs` for their definitions and units); "depth,normal" works too.
     envmap : str or EnvironmentMap, optional
         ``-e``: a lat-long OpenEXR/HDR map of radiance at infinity (+Y up; the convention in docs/api.md).
@@ -244,6 +247,14 @@ class RenderSettings:
             raise ValueError(f"lens radius (-b) must be >= 0, got {self.lens_radius!r}")
         if not (math.isfinite(self.focal_distance) and self.focal_distance > 0):
             raise ValueError(f"focal distance (-d) must be > 0, got {self.focal_distance!r}")
+
+    @property
+    def replicates(self) -> int:
+        """Independent replicates per pixel (`gi_pathtracer.replicates`) in runs that need a
+        standard error: the ``stderr`` AOV, or adaptive sampling under the Sobol' sampler (whose
+        samples of a pixel are not independent); 0 otherwise (one sequence per pixel)."""
+        needs = "stderr" in self.aovs or (self.adaptive_on and self.sampler == "sobol")
+        return REPLICATES if needs else 0
 
     @property
     def adaptive_on(self) -> bool:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import replicates
 from ..camera import Camera
 from ..film import AOV_CHANNELS, Film
 from ..integrators import Context, WavefrontIntegrator, make_context
@@ -165,6 +166,7 @@ class TileRenderer:
             get_mode(s.mode),
             seed=s.seed,
             sampler=s.sampler,
+            replicates=s.replicates,
             max_ray_depth=s.max_depth,
             ns_area_light=s.light_samples,
             direct_hemisphere_sample=s.hemisphere,
@@ -184,6 +186,9 @@ class TileRenderer:
         self.tile = tile_shape(s.region[2:] if s.region else (w, h), self.pass_size, self.batch, min_tiles)
         self.jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
         self.aov_names = traced_aovs(s.aovs)
+        self.replicates = s.replicates  # > 0: the film keeps replicate sums ("stderr")
+        # Sobol' samples of a pixel are not independent: its adaptive test uses the replicates
+        self.replicate_test = self.replicates > 0 and s.sampler == "sobol"
         self.discarded = 0
         self._lock = threading.Lock()
 
@@ -255,8 +260,16 @@ class TileRenderer:
                 for k in self.aov_names:
                     extra[k][sl] = e[k]
             accumulate_pass(state, owner, npx, L, extra)
+            if self.replicates:
+                rep = replicates.replicate_of(n[owner] + within, self.replicates)
+                replicates.accumulate(
+                    state.aov_sums["stderr"], owner, rep, L.astype(np.float64), self.replicates
+                )
             n[active] += take
-            if self.tol > 0:  # CS184's adaptive test (spec 5.1), after every pass
+            if self.tol > 0 and self.replicate_test:  # the replicates' t test (`replicates.converged`)
+                sums = state.aov_sums["stderr"][active]
+                state.converged[active] |= replicates.converged(sums, self.tol, self.replicates)
+            elif self.tol > 0:  # CS184's adaptive test (spec 5.1), after every pass
                 state.converged[active] |= adaptive_converged(
                     n[active], state.sum_illum[active], state.sum_illum_sq[active], self.tol
                 )

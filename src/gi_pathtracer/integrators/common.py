@@ -52,12 +52,13 @@ def check_sampler(name: str) -> str:
 
 
 def make_context(
-    scene: Scene, mode: Mode, seed: int = 0, sampler: str = "independent", **settings
+    scene: Scene, mode: Mode, seed: int = 0, sampler: str = "independent", replicates: int = 0, **settings
 ) -> Context:
     """Prepare `scene` for `mode` and build the acceleration structure, light set and sampler.
 
     The sampler defaults to the independent one: callers that treat paths as independent samples
     (the self-test, the notebooks' path samples) rely on it; renders pass their settings' sampler.
+    `replicates` > 1 gives the Sobol' sampler independent replicates per pixel (`SobolSampler`).
     """
     prepared = mode.prepare_scene(scene)
     return Context(
@@ -65,7 +66,7 @@ def make_context(
         Accel(prepared),
         LightSet(prepared, mode),
         mode,
-        SAMPLERS[check_sampler(sampler)](seed),
+        SobolSampler(seed, replicates) if check_sampler(sampler) == "sobol" else Sampler(seed),
         **settings,
     )
 

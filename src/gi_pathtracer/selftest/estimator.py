@@ -120,7 +120,11 @@ def furnace_rr_rules():
     return out
 
 
-@check("adaptive sampling (-a)", "cs184", "closed form: the furnace image, from the film's own SEs")
+@check(
+    "adaptive sampling (-a), default sampler",
+    "cs184",
+    "closed form: the furnace image (SE from the spread of its independent pixels)",
+)
 def adaptive_sampling():
     import gi_pathtracer as gp
     from gi_pathtracer.camera import Camera
@@ -140,12 +144,16 @@ def adaptive_sampling():
         threads=1,
     )
     f = r.film
-    mean, se = stats.film_blocks(f.sum_illum, f.sum_illum_sq, f.count, 1)  # per pixel, from the film
+    # Neither the per-sample variance (Sobol' samples of a pixel are not independent) nor a
+    # stopped pixel's replicate SE (stopping picks pixels whose SE estimate happens to be low)
+    # holds here. Pixels are independent (scrambled independently) with one expectation, so the
+    # spread of the pixel means gives the image mean's SE.
+    mean = f.sum_illum / f.count
     stopped = float((f.count < 256).mean())
     res = stats.z_test(
         f"adaptive furnace image mean ({stopped:.0%} of pixels stopped early)",
         mean.mean() - furnace_value(3),
-        math.sqrt(np.sum(se**2)) / mean.size,
+        mean.std(ddof=1) / math.sqrt(mean.size),
         furnace_value(3),
     )
     return [res, exact("adaptive sampling stopped some pixels", float(stopped > 0.2), 1.0)]
