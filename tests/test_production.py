@@ -276,3 +276,25 @@ def test_camera_settings_file_on_the_command_line(tmp_path):
         camera=gp.camera.Camera.from_settings_file(cam, 48, 36),
     )
     np.testing.assert_array_equal(read_image(out_c), default.image)
+
+
+@pytest.mark.parametrize("sampler", ["sobol", "independent"])
+def test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace(sampler):
+    # Adaptive stopping is a biased rule (docs/statistics.md: about -0.08 % on the course box at
+    # its tolerance, +0.023 % here with the independent sampler over 40 seeds). This bounds it:
+    # the furnace image (closed form Le (1 + a + a^2 + a^3)) agrees, by a test that detects a
+    # 0.1 % bias (measured: 0.057 % Sobol', 0.085 % independent; the means were -0.014 % and
+    # +0.027 % off). Pixels are independent with one expectation: their spread gives the SE.
+    from gi_pathtracer.camera import Camera
+    from gi_pathtracer.selftest.scenes import box_enclosure
+
+    cam = Camera(np.zeros(3), np.eye(3), 90.0, 73.74, 72, 54, 0.0, np.inf)
+    kw = dict(spp=256, max_depth=3, hemisphere=True, light_samples=2, adaptive=(16, 0.02))
+    r = gp.render(box_enclosure(0.5, 1.0), resolution=(72, 54), camera=cam, seed=5, sampler=sampler, **kw)
+    f = r.film
+    assert (f.count < 256).mean() > 0.5  # adaptive stopping did stop pixels
+    pixel = f.sum_illum / f.count
+    truth = 1 + 0.5 + 0.25 + 0.125
+    se = pixel.std(ddof=1) / np.sqrt(pixel.size)
+    assert abs(pixel.mean() - truth) < 4 * se, (pixel.mean() / truth - 1, se / truth)
+    assert (4 + 1.2816) * se / truth < 0.001
