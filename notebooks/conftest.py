@@ -32,3 +32,12 @@ class _KeepingRun(NotebookRun):
 
 
 pytest_items.NotebookRun = _KeepingRun
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every notebook is `slow` (tests/support/slow.py): the fast tier leaves them out."""
+    import pytest
+
+    for item in items:
+        if item.path.suffix == ".ipynb":
+            item.add_marker(pytest.mark.slow)

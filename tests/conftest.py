@@ -38,6 +38,16 @@ def load():
     return get
 
 
+def pytest_collection_modifyitems(config, items):
+    """Mark the slow tests (`support.slow`: by measured durations), so that ``-m "not slow"`` is
+    the fast tier."""
+    from support.slow import is_slow
+
+    for item in items:
+        if is_slow(item):
+            item.add_marker(pytest.mark.slow)
+
+
 def pytest_report_header(config):
     shared = SHARED if SHARED.is_dir() else "absent (" + SHARED_REASON + ")"
     return f"CS184 course scenes: {shared}; cores: {os.cpu_count()}"
