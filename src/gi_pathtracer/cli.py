@@ -139,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="aovs",
         default="",
         metavar="LIST",
-        help="EXR channels, comma list: albedo,normal,depth,coverage,spp",
+        help="EXR channels, comma list: albedo,normal,depth,coverage,spp,stderr",
     )
     a(
         *flags("checkpoint"),

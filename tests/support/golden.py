@@ -23,6 +23,9 @@ wavefront image stayed bit-identical), and dropped from the AVX-512 file, which 
 to the AVX2 file's at 1e-5. So were ``physical_microfacet_mis`` and ``physical_envmap_mis`` when the
 geometric normal began to decide the side of a surface in physical mode (issue 28: 51 of 4800
 values each, at the smooth spheres' silhouettes).
+``sobol_cs184_hemisphere_adaptive`` was regenerated when adaptive sampling under Sobol' began to
+test on 8 replicates per pixel (`gi_pathtracer.replicates`; issue 30): a deliberate change of that
+image only.
 Regenerate a file only for a deliberate change of the images, on a machine of its family::
 
     python -m support.golden --write   (from tests/)
