@@ -173,6 +173,14 @@ WHOLE_ASSIGNMENT = {
     "bounce-ray-no-offset",
     "average-over-n-plus-1",
     "average-over-n-minus-1",
+    "fov-half-tangent",
+    "sphere-roots-behind-origin",
+    "shadow-ray-unbounded",
+    "light-samples-over-n-plus-1",
+    "direct-scaled",
+    "roulette-divides-forced-bounce",
+    "roulette-weight-multiplied",
+    "indirect-weight-is-pdf",
 }
 
 

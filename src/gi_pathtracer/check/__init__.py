@@ -21,9 +21,10 @@ from ..callable_module import make_callable
 from ..driver.settings import RenderSettings
 from ..errors import SceneError
 from ..scene.model import Scene
+from .combine import combined
 from .compare import REGION_ORDER, Comparison, account, code_radiance, compare
 from .fit import Diagnosis, Fit, Named, best, diagnose, rank
-from .mistakes import BY_NAME, CATALOGUE, Mistake, combined
+from .mistakes import BY_NAME, CATALOGUE, Mistake
 from .reference import REFERENCE_SEED, Reference, add_catalogue, add_combination, build
 
 BLACK = "black-image"
@@ -276,7 +277,8 @@ def describe(diagnosis: Diagnosis, settings: RenderSettings | None) -> str:
     """The named set in words: one mistake, several ("X and Y"), or equal candidates ("X or Y")
     with the render that would tell them apart; never a share explained for one of several
     equally good candidates."""
-    from .mistakes import BY_NAME, tell_apart
+    from .combine import tell_apart
+    from .mistakes import BY_NAME
 
     lines = []
     names = " and ".join(f"'{n.name}'" for n in diagnosis.named)

@@ -85,6 +85,13 @@ CATALOGUE: tuple[Mistake, ...] = (
         lambda s, n: s.lens_radius == 0,
     ),
     Mistake(
+        "fov-half-tangent",
+        1,
+        "the sensor half-width is 0.5 tan(fov), not tan(fov / 2): the view is a little wider",
+        V.FovHalfTangent,
+        lambda s, n: s.lens_radius == 0,
+    ),
+    Mistake(
         "fov-axes-swapped",
         1,
         "hFov is applied to the vertical axis and vFov to the horizontal one: the view is stretched",
@@ -112,6 +119,19 @@ CATALOGUE: tuple[Mistake, ...] = (
         V.SphereFarRoot,
     ),
     Mistake(
+        "sphere-roots-behind-origin",
+        2,
+        "the sphere test accepts roots behind the origin: a ray leaving a sphere hits it (dark spheres)",
+        V.SphereRootsBehindOrigin,
+    ),
+    Mistake(
+        "shadow-ray-unbounded",
+        2,
+        "the triangle test ignores the ray's max_t: shadow rays are blocked by geometry beyond the light",
+        V.ShadowRayUnbounded,
+        _light_sampling,
+    ),
+    Mistake(
         "normals-not-interpolated",
         2,
         "Triangle::intersect gives the face normal, not the interpolated vertex normals: meshes look faceted",
@@ -137,6 +157,21 @@ CATALOGUE: tuple[Mistake, ...] = (
         "DiffuseBSDF::f returns albedo / (2 pi), not albedo / pi: everything lit is half as bright",
         V.DiffuseOverTwoPi,
         lambda s, n: s.max_depth >= 1,
+    ),
+    Mistake(
+        "light-samples-over-n-plus-1",
+        3,
+        "a light's -l samples are divided by l + 1 (a counter that ends one past the last sample)",
+        V.LightSamplesOverNPlus1,
+        _light_sampling,
+    ),
+    Mistake(
+        "direct-scaled",
+        3,
+        "the direct light estimate carries a stray factor (e.g. return L_out / 2)",
+        V.DirectScaled,
+        lambda s, n: s.max_depth >= 1,
+        sizes=(0.2, 5.0),
     ),
     Mistake(
         "cosine-in-world-frame",
@@ -259,6 +294,29 @@ CATALOGUE: tuple[Mistake, ...] = (
         lambda s, n: s.max_depth >= 2,
     ),
     Mistake(
+        "roulette-divides-forced-bounce",
+        4,
+        "the camera hit's bounce is always traced but still divided by the continuation probability",
+        V.RouletteDividesForcedBounce,
+        lambda s, n: s.max_depth >= 2,
+        sizes=(0.25, 4.0),  # its size depends on the student's roulette constant
+    ),
+    Mistake(
+        "roulette-weight-multiplied",
+        4,
+        "a path that survives Russian roulette is multiplied by the continuation probability, not divided",
+        V.RouletteWeightMultiplied,
+        lambda s, n: s.max_depth >= 3,
+        sizes=(0.25, 4.0),
+    ),
+    Mistake(
+        "indirect-weight-is-pdf",
+        4,
+        "the bounce adds pdf * L_next instead of f * L_next * cos / pdf: indirect light faint and colourless",
+        V.IndirectWeightIsPdf,
+        lambda s, n: s.max_depth >= 2,
+    ),
+    Mistake(
         "depth-unbounded",
         4,
         "the depth limit -m is ignored: paths end by Russian roulette only",
@@ -333,91 +391,3 @@ def render_mistake(scene, mistake: Mistake, walk: str = "wavefront", **settings)
 def applicable(settings: RenderSettings, n_lights: int) -> list[Mistake]:
     """The catalogued mistakes that change the expected image under `settings`."""
     return [m for m in CATALOGUE if m.applies(settings, n_lights)]
-
-
-#: Renders that change which mistakes apply: how a student can tell two candidates apart.
-PROBES = (
-    ("-m 0", {"max_depth": 0}),
-    ("-m 1", {"max_depth": 1}),
-    ("-m 5", {"max_depth": 5}),
-    ("-H", {"hemisphere": True}),
-    ("-l 1", {"light_samples": 1}),
-    ("-l 4", {"light_samples": 4}),
-    ("-o 0", {"accumulate": False}),
-    ("-a 8 0.05", {"adaptive": (8, 0.05)}),
-)
-
-
-def tell_apart(name: str, alternatives: list[str], settings: RenderSettings | None, n_lights: int = 1) -> str:
-    """Which render would tell `name` from each of `alternatives`: a change of the student's
-    settings under which one of the two changes the image and the other does not (a name not
-    in the catalogue, the uniform scale, changes every render)."""
-    import dataclasses
-
-    base = settings or RenderSettings()
-
-    def applies(n: str, s: RenderSettings) -> bool:
-        return n not in BY_NAME or BY_NAME[n].applies(s, n_lights)
-
-    found, left = [], []
-    for alt in alternatives:
-        for flag, change in PROBES:
-            try:
-                s = dataclasses.replace(base, **change).validate()
-            except ValueError:
-                continue
-            if applies(name, s) != applies(alt, s):
-                found.append(f"{flag} tells '{name}' from '{alt}'")
-                break
-        else:
-            left.append(alt)
-    if left:
-        found.append(
-            f"another view or scene tells '{name}' from {', '.join(repr(a) for a in left)} "
-            "(a mirror, spheres, a light in view, two lights)"
-        )
-    return "; ".join(found)
-
-
-def _overridden(terms: type) -> set[str]:
-    """The estimator terms (and the constructor) a variant class changes."""
-    from ..integrators import EstimatorTerms
-
-    out = set()
-    for cls in terms.__mro__:
-        if (
-            cls is EstimatorTerms
-            or not issubclass(cls, EstimatorTerms)
-            or cls.__module__.startswith("gi_pathtracer.integrators")
-        ):
-            continue
-        out |= {k for k, v in vars(cls).items() if callable(v) and not k.startswith("__") or k == "__init__"}
-    return out
-
-
-def combined(mistakes: list[Mistake] | tuple[Mistake, ...]) -> Mistake | None:
-    """The mistakes made at once, as one `Mistake` named ``a+b``: their variant classes joined
-    (each override in force; a constructor's change of the context passed on to the next), and
-    pixel-loop slips applied to that render. None when two change the same term, which one
-    class cannot hold (the student's code then has one wrong term, itself a catalogue entry)."""
-    mistakes = sorted(mistakes, key=lambda m: m.name)
-    terms = [m.terms for m in mistakes if m.terms is not None]
-    seen: set[str] = set()
-    for t in terms:
-        changed = _overridden(t) - {"__init__"}
-        if changed & seen:
-            return None
-        seen |= changed
-    pixel_rules = [m.pixel_value for m in mistakes if m.pixel_value is not None]
-    if len(pixel_rules) > 1:
-        return None
-    name = "+".join(m.name for m in mistakes)
-    joined = terms[0] if len(terms) == 1 else type(name, tuple(terms), {}) if terms else None
-    return Mistake(
-        name,
-        max(m.part for m in mistakes),
-        "; ".join(m.description for m in mistakes),
-        joined,
-        lambda s, n: all(m.applies(s, n) for m in mistakes),
-        pixel_value=pixel_rules[0] if pixel_rules else None,
-    )

@@ -30,8 +30,9 @@ from ..driver.settings import RenderSettings
 from ..output import atomic_path
 from ..renderer import render
 from ..scene.model import Scene
+from .combine import combined
 from .compare import CLIP, block_labels, block_size
-from .mistakes import applicable, combined, integrator_of
+from .mistakes import applicable, integrator_of
 
 CACHE_VERSION = 5  # 5: the whole-assignment catalogue (Parts 1-5)
 #: The seed of the references (any seed would do; a student's own seed is never ours).

@@ -49,6 +49,13 @@ class FovWithoutTangent(EstimatorTerms):
         )
 
 
+class FovHalfTangent(EstimatorTerms):
+    def generate_camera_rays(self, camera, px, py, jitter, lens_u):
+        x, y = _sensor(camera, px, py, jitter)  # 0.5 tan(fov) for tan(fov / 2): the view a little wider
+        th, tv = 0.5 * math.tan(math.radians(camera.hfov)), 0.5 * math.tan(math.radians(camera.vfov))
+        return pinhole_rays(camera, (2 * x - 1) * th, (2 * y - 1) * tv)
+
+
 class FovAxesSwapped(EstimatorTerms):
     def generate_camera_rays(self, camera, px, py, jitter, lens_u):
         x, y = _sensor(camera, px, py, jitter)  # hFov on the vertical axis and vFov on the horizontal
@@ -86,6 +93,23 @@ class _FarRootAccel(Accel):
         return np.where(ok, np.maximum(near, far), near)
 
 
+class _AnyRootAccel(Accel):
+    def _sphere_roots(self, o, d, s, t_min, t_max):
+        # the test rejects a sphere only when the segment lies inside it (t1 < min_t and
+        # t2 > max_t): roots behind the origin count, so a ray leaving a sphere hits it again
+        oc = o.astype(np.float64) - self.sphere_center[s]
+        dd = d.astype(np.float64)
+        a, b = np.einsum("ij,ij->i", dd, dd), np.einsum("ij,ij->i", oc, dd)
+        c = np.einsum("ij,ij->i", oc, oc) - self.sphere_radius[s] ** 2
+        disc = b * b - a * c
+        sq = np.sqrt(np.where(disc >= 0, disc, 0))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t1, t2 = (-b - sq) / a, (-b + sq) / a
+        inside = (t1 < t_min.astype(np.float64)) & (t2 > t_max.astype(np.float64))
+        root = np.where(t1 > 0, t1, t2)
+        return np.where((disc >= 0) & ~inside & np.isfinite(root), root, np.inf)
+
+
 def _with_accel(ctx: Context, cls: type) -> Context:
     """The context with the scene's `Accel` copied as `cls` (the same Embree scene, one method
     changed: a slip in the student's intersection code)."""
@@ -97,6 +121,18 @@ def _with_accel(ctx: Context, cls: type) -> Context:
 class SphereFarRoot(EstimatorTerms):
     def __init__(self, ctx: Context) -> None:
         super().__init__(_with_accel(ctx, _FarRootAccel))
+
+
+class SphereRootsBehindOrigin(EstimatorTerms):
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(_with_accel(ctx, _AnyRootAccel))
+
+
+class ShadowRayUnbounded(EstimatorTerms):
+    def shadow_ray(self, p, ng, wi, dist):
+        # the triangle test ignores the ray's max_t: anything beyond the light blocks it too
+        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
+        return o, d, np.full_like(t_max, np.inf)
 
 
 class _FlatNormalsAccel(Accel):
@@ -138,6 +174,16 @@ class DiffuseWithoutPi(EstimatorTerms):
 class DiffuseOverTwoPi(EstimatorTerms):
     def __init__(self, ctx: Context) -> None:
         super().__init__(_scaled_diffuse(ctx, 0.5))  # f = albedo / (2 pi)
+
+
+class LightSamplesOverNPlus1(EstimatorTerms):
+    def light_sample_weight(self, cos_theta, pdf, n):
+        return cos_theta / ((n + 1) * pdf)  # a sample counter that ends at n + 1
+
+
+class DirectScaled(EstimatorTerms):
+    def one_bounce_radiance(self, sp):
+        return super().one_bounce_radiance(sp) * np.float32(0.5)  # a stray factor (L_out / 2)
 
 
 class CosineInWorldFrame(EstimatorTerms):
@@ -264,3 +310,24 @@ class BounceRayNoOffset(EstimatorTerms):
     def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
         # from the hit point itself with min_t 0 (no EPS_F): the surface shadows itself
         return self.ctx.accel.intersect(np.take(sp.isect.p, keep, axis=0).astype(np.float32), wi)
+
+
+class RouletteDividesForcedBounce(EstimatorTerms):
+    def russian_roulette(self, sp, f, weight, throughput, ok):
+        p_continue, survive = super().russian_roulette(sp, f, weight, throughput, ok)
+        if self.ctx.forced_first_bounce and self.ctx.max_depth > 1 and sp.bounce == 0:
+            # traced for sure, but divided by the continuation probability all the same
+            p_continue = self.ctx.continuation(f, weight, throughput)
+        return p_continue, survive
+
+
+class RouletteWeightMultiplied(EstimatorTerms):
+    def roulette_weight(self, p_continue):
+        return p_continue.astype(np.float32)  # x p instead of / p
+
+
+class IndirectWeightIsPdf(EstimatorTerms):
+    def sample_bsdf(self, sp):
+        w_in, pdf, f, weight, ok = super().sample_bsdf(sp)
+        grey = np.where(ok, pdf, 0).astype(np.float32)[:, None]  # L += pdf * L_next: no f, no cos
+        return w_in, pdf, f, np.repeat(grey, 3, axis=1), ok
