@@ -44,12 +44,19 @@ def evaluate(entries: list[dict]) -> dict:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 scenes[name] = gp.load_scene(SHARED / name)
+        if not (DATA / e["image"]).exists():
+            print(f"{e['image']}: not rendered, left out")
+            continue
         start = time.monotonic()
         res = check(str(DATA / e["image"]), scenes[name], **e["settings"])
         named = [n.name for n in res.mistakes]
         alternatives = [a for n in res.mistakes for a in n.alternatives]
         real = set(e["mistakes"])  # catalogued mistakes of the build that show in this image
-        has = set(e.get("build_mistakes", e["mistakes"]))  # every catalogued mistake of the build
+        has = set(e.get("build_mistakes", e["mistakes"])) | real  # every catalogued mistake of the build
+        # a slot of the named set is one mistake or, where the image cannot tell, "X or Y": it is
+        # wrong when none of its candidates is the build's (descriptions -- a uniform scale, a
+        # black image -- claim no mistake)
+        slots = [{n.name, *n.alternatives} - {"uniform-scale", "black-image"} for n in res.mistakes]
         rows.append(
             {
                 "image": e["image"],
@@ -59,8 +66,9 @@ def evaluate(entries: list[dict]) -> dict:
                 "alternatives": alternatives,
                 "real": sorted(real),
                 "outside": e.get("outside", []),
-                "right": bool(real & set(named + alternatives)),
-                "wrong": bool(set(named) - has - {"uniform-scale", "black-image"}),
+                "correct": bool(e.get("correct")),
+                "right": any(slot & real for slot in slots),
+                "wrong": any(slot and not slot & has for slot in slots),
                 "seconds": round(time.monotonic() - start, 1),
             }
         )
@@ -69,7 +77,7 @@ def evaluate(entries: list[dict]) -> dict:
             f"{'(or ' + ', '.join(alternatives) + ')' if alternatives else ''} real {sorted(real) or '-'}"
         )
     differing = [r for r in rows if r["verdict"] == "differs" and (r["real"] or r["outside"])]
-    correct = [r for r, e in zip(rows, entries, strict=True) if e.get("correct")]
+    correct = [r for r in rows if r["correct"]]
     out = {
         "images": len(rows),
         "differing": len(differing),
