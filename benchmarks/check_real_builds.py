@@ -98,8 +98,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", help="write the figures here")
     ap.add_argument("--only", nargs="*", help="only these builds (ids)")
+    ap.add_argument("--images", help="the folder holding images/ (default: the manifest's)")
     args = ap.parse_args()
+    global DATA
     manifest = json.loads((DATA / "manifest.json").read_text())
+    if args.images:
+        DATA = pathlib.Path(args.images)
     entries = [e for e in manifest["images"] if not args.only or e["build"] in args.only]
     with tempfile.TemporaryDirectory() as cache:
         os.environ["XDG_CACHE_HOME"] = cache
