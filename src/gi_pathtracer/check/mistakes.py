@@ -18,10 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import gi_pathtracer.check.variants as V  # the module, not the package (whose __init__ imports this one)
+
 from ..driver.settings import RenderSettings
 from ..integrators import on_walk
 from ..integrators.common import keeps
-from . import variants as V
 from .variants import STUDENT_RR
 
 
