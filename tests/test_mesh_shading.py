@@ -132,3 +132,26 @@ def test_the_recursive_integrator_keeps_the_box_sealed_too(mode):
             integrator="recursive",
         )
     assert float(r.image.max()) == 0.0
+
+
+def test_a_box_with_the_crease_angle_renders_flat_faces():
+    """Every pixel the box covers shows one of its six face normals in the normal AOV (flat
+    shading); with smooth=True they vary across each face."""
+    box = trimesh.creation.box()
+
+    def normals(**kw) -> np.ndarray:
+        b = gp.SceneBuilder().add_mesh(box, **kw)
+        b.add_light(kind="directional", color=(1, 1, 1), direction=(0.3, 1, 0.5))
+        b.set_camera(eye=(2.0, 1.7, 2.5), target=(0, 0, 0), hfov=40)
+        r = gp.render(
+            b.build(), spp=4, max_depth=1, resolution=(32, 24), camera="file", aovs=("normal", "coverage")
+        )
+        return r.aovs["normal"][r.aovs["coverage"] == 1]
+
+    flat = normals()
+    flat = flat[np.linalg.norm(flat, axis=1) > 1 - 1e-6]  # (not the pixels on an edge: means of two)
+    distance = np.abs(flat[:, None, :] - box.face_normals[None, :, :]).max(axis=2).min(axis=1)
+    assert len(flat) > 100 and distance.max() < 1e-5
+    assert len(np.unique(np.round(flat, 4), axis=0)) == 3  # the three faces in view
+    smooth = normals(smooth=True)
+    assert len(np.unique(np.round(smooth, 4), axis=0)) > 50
