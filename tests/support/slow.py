@@ -28,6 +28,8 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_stats_tails.py", "test_welch_holds_its_rate_over_hundreds_of_blocks"),
     ("test_stats_tails.py", "test_replicate_t_holds_its_rate_as_the_sobol_check_uses_it"),
     ("test_production.py", "test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace"),
+    ("test_textures.py", "test_stochastic_bilinear_filtering_has_the_bilinear_mean"),
+    ("test_mesh_shading.py", "test_the_recursive_integrator_keeps_the_box_sealed_too"),
 )
 
 
