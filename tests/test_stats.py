@@ -73,3 +73,37 @@ def test_compare_blocks_masks_and_catches_a_local_bias():
     mask = np.ones_like(truth, bool)
     mask[2, 3] = False  # tested separately (e.g. an emitter's pixels)
     assert stats.compare_blocks("masked", est, se, truth, mask=mask).passed
+
+
+def test_an_unstated_power_never_passes():
+    import math
+
+    from gi_pathtracer.selftest.registry import power_ok
+
+    chi2 = stats.from_p_values("x", [0.5])
+    assert math.isinf(chi2.min_bias) and not power_ok(chi2, 0.02)
+    assert power_ok(stats.z_test("y", 0.0, 0.001, 1.0), 0.02)
+
+
+def test_chi_square_power_is_shown_by_simulation():
+    from scipy import stats as st
+
+    from gi_pathtracer.selftest import power
+
+    rng = np.random.default_rng(5)
+    u = power.half_heavier(200_000, 0.1, rng)
+    assert abs((u < 0.5).mean() - 1.1 / 2.1) < 4 * np.sqrt(0.25 / u.size)  # density 1.1 : 1
+    a, b = power.joint_half_heavier(200_000, 0.1, rng)
+    assert abs(((a < 0.5) == (b < 0.5)).mean() - 1.1 / 2.1) < 4 * np.sqrt(0.25 / a.size)
+    assert abs((b < 0.5).mean() - 0.5) < 4 * np.sqrt(0.25 / b.size)  # the marginals stay uniform
+
+    def p(x):
+        return float(st.chisquare(np.histogram(x, bins=16, range=(0, 1))[0]).pvalue)
+
+    size, rate = power.detectable(p, lambda s, g: power.half_heavier(20_000, s, g), 1)
+    assert size in power.SIZES and rate >= 0.9
+    # the next smaller size is detected less often than 90 %: the stated size is the smallest
+    smaller = power.SIZES[power.SIZES.index(size) - 1]
+    level = stats.sidak(stats.FAMILY_ALPHA, 1)
+    hits = np.mean([p(power.half_heavier(20_000, smaller, rng)) < level for _ in range(200)])
+    assert hits < 0.9, (size, hits)

@@ -87,9 +87,13 @@ class Result:
 
     def __str__(self) -> str:
         verdict = "ok  " if self.passed else "FAIL"
+        if "alternative" in self.details:  # a chi-square check: its power against a named alternative
+            power = f"detects {self.details['alternative']} ({self.details['power']:.0%} of simulations)"
+        else:
+            power = f"detects a {100 * self.min_bias:.2g} % bias"
         return (
             f"{verdict} {self.name}: |z|max {self.z_max:.2f} <= {self.threshold:.2f} ({self.n} comparisons), "
-            f"p {self.p:.3g}, detects a {100 * self.min_bias:.2g} % bias"
+            f"p {self.p:.3g}, {power}"
         )
 
 
@@ -161,7 +165,9 @@ def from_p_values(
     name: str, p_values, labels: list[str] | None = None, alpha: float = FAMILY_ALPHA
 ) -> Result:
     """A check made of tests that give p-values (chi-square, correlation): shown as the
-    equivalent two-sided z, Sidak-corrected; such tests state no bias, so `min_bias` is inf."""
+    equivalent two-sided z, Sidak-corrected. Such tests state no bias of a mean: `min_bias` is
+    inf until the check states its power against a named alternative, by simulation
+    (`selftest.power.with_power`)."""
     p = np.clip(np.atleast_1d(np.asarray(p_values, np.float64)), 1e-300, 1)
     z = _stats().norm.isf(p / 2)
     return Result(

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from .. import stats
+from .power import detectable, half_heavier, with_power
 from .registry import check, exact
 from .scenes import (
     DARK,
@@ -159,7 +160,12 @@ def adaptive_sampling():
     return [res, exact("adaptive sampling stopped some pixels", float(stopped > 0.2), 1.0)]
 
 
-@check("thin lens (-b, -d)", "both", "closed form: uniform disk (chi-square), exact focus")
+@check(
+    "thin lens (-b, -d)",
+    "both",
+    "closed form: uniform disk (chi-square), exact focus",
+    max_bias=0.05,  # the chi-square: lens points 5 % denser on one half of the disk (simulated)
+)
 def thin_lens():
     from scipy import stats as st
 
@@ -187,8 +193,16 @@ def thin_lens():
     t = -focus / d[:, 2]
     hit = o + t[:, None] * d
     spread = np.max(np.linalg.norm(hit - hit.mean(axis=0), axis=1))
+
+    def lens_p(sample) -> float:  # the same test on simulated (r^2 / R^2, angle) pairs
+        h = np.histogram2d(*sample, bins=(10, 20), range=((0, 1), (0, 1)))[0].ravel()
+        return float(st.chisquare(h).pvalue)
+
+    # the alternative: lens points denser on one half of the disk (angles in a half turn)
+    draw = lambda size, rng: (rng.uniform(size=n), (half_heavier(n, size, rng) + 0.75) % 1)  # noqa: E731
+    uniform = stats.from_p_values("lens points uniform on the disk (chi-square, 200 cells)", [chi2.pvalue])
     return [
-        stats.from_p_values("lens points uniform on the disk (chi-square, 200 cells)", [chi2.pvalue]),
+        with_power(uniform, *detectable(lens_p, draw, 1)),
         on_lens,
         exact("rays of one pixel meet at the focal distance", spread, 0.0, atol=1e-4),
     ]

@@ -3,7 +3,6 @@ configuration table (docs/statistics.md, "The unbiasedness suite")."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -50,6 +49,7 @@ def exact(name: str, got, expected, rtol: float = 2e-5, atol: float = 1e-7) -> R
 
 
 def power_ok(result: Result, max_bias: float) -> bool:
-    """A result meets the power requirement: exact comparisons always; statistical ones when the
-    bias they detect is at most `max_bias` (comparisons of an expected 0 are exact or skipped)."""
-    return math.isinf(result.min_bias) or result.min_bias <= max_bias
+    """A result meets the power requirement: the bias it detects (for an exact comparison its
+    tolerance, for a chi-square check the size of its named alternative) is at most `max_bias`.
+    An infinite `min_bias` (a power nobody stated) never passes."""
+    return result.min_bias <= max_bias

@@ -8,6 +8,7 @@ import numpy as np
 
 from .. import stats
 from ..sampling import Purpose, Sampler, light_sample_index, stream_key
+from .power import detectable, half_heavier, joint_half_heavier, with_power
 from .registry import check
 
 N = 200_000
@@ -31,7 +32,12 @@ def _corr_p(a: np.ndarray, b: np.ndarray) -> float:
     return float(st.pearsonr(a, b).pvalue)
 
 
-@check("sampler: uniform dimensions", "both", "chi-square of 64-bin histograms (scipy.stats)")
+@check(
+    "sampler: uniform dimensions",
+    "both",
+    "chi-square of 64-bin histograms (scipy.stats)",
+    max_bias=0.05,  # detects a density 5 % off on one half (simulated); 2 % would take 6x the samples
+)
 def sampler_uniformity():
     s = Sampler(7)
     pid = np.arange(N, dtype=np.uint64) * np.uint64(1 << 24) + np.uint64(3)
@@ -42,11 +48,15 @@ def sampler_uniformity():
             for d in range(3):
                 p.append(_chi2_uniform(u[:, d]))
                 labels.append(f"{purpose.name} bounce {bounce} dim {d}")
-    return [stats.from_p_values("uniformity of every purpose, bounce and dimension", p, labels)]
+    r = stats.from_p_values("uniformity of every purpose, bounce and dimension", p, labels)
+    return [with_power(r, *detectable(_chi2_uniform, lambda size, rng: half_heavier(N, size, rng), len(p)))]
 
 
 @check(
-    "sampler: independent streams", "both", "chi-square of 16 x 16 joint histograms and Pearson correlation"
+    "sampler: independent streams",
+    "both",
+    "chi-square of 16 x 16 joint histograms and Pearson correlation",
+    max_bias=0.07,  # the joint chi-square detects pairs 7 % likelier in the same half (simulated)
 )
 def sampler_independence():
     s = Sampler(7)
@@ -86,11 +96,11 @@ def sampler_independence():
     for name, (a, b) in pairs.items():
         p += [_chi2_joint(a, b), _corr_p(a, b)]
         labels += [f"{name} (joint chi-square)", f"{name} (correlation)"]
-    out = [
-        stats.from_p_values(
-            "independence across purposes, bounces, indices, dimensions, paths and seeds", p, labels
-        )
-    ]
+    r = stats.from_p_values(
+        "independence across purposes, bounces, indices, dimensions, paths and seeds", p, labels
+    )
+    draw = lambda size, rng: joint_half_heavier(N, size, rng)  # noqa: E731
+    out = [with_power(r, *detectable(lambda ab: _chi2_joint(*ab), draw, len(p)))]
     from .registry import exact
 
     out.append(

@@ -16,6 +16,7 @@ from ..sampling import Purpose, light_sample_index, path_ids, stream_key
 from ..sobol import SobolSampler, sobol_2d
 from .estimator import furnace_value
 from .lights import area_light_truths
+from .power import detectable, half_heavier, joint_half_heavier, with_power
 from .registry import check, exact
 from .samplers import _chi2_joint, _chi2_uniform
 from .scenes import box_enclosure, ceiling_lamp, plane_scene, samples_along, sphere_directions
@@ -39,6 +40,7 @@ def _is_net(u: np.ndarray, k: int) -> bool:
     "sampler: Sobol' points (--sampler sobol)",
     "both",
     "exact: scipy.stats.qmc.Sobol's points (Joe-Kuo); (0, m, 2)-nets per pixel and dimension; chi-square",
+    max_bias=0.15,  # the chi-square across 50,000 pixels: a density 15 % off on one half (simulated)
 )
 def sobol_points():
     from scipy.stats import qmc
@@ -78,7 +80,11 @@ def sobol_points():
     v = s.uniform(pid, stream_key(1, Purpose.RR), 1)[:, 0]
     p = [_chi2_uniform(u[:, d]) for d in range(3)]
     p += [_chi2_joint(a, b) for a, b in ((u[:, 0], u[:, 1]), (u[:, 0], u[:, 2]), (u[:, 1], v))]
-    out.append(stats.from_p_values("uniform and independent across pixels", p))
+    r = stats.from_p_values("uniform and independent across pixels", p)
+    n = pid.size
+    one = detectable(_chi2_uniform, lambda size, rng: half_heavier(n, size, rng), len(p))
+    two = detectable(lambda ab: _chi2_joint(*ab), lambda size, rng: joint_half_heavier(n, size, rng), len(p))
+    out.append(with_power(r, *max(one, two)))  # the weaker of the two kinds of comparison
     return out
 
 
