@@ -137,6 +137,18 @@ def test_merging_independent_runs_is_exact(cbox, tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     np.testing.assert_array_equal(read_image(out), merged.image())
+    # different-seed Sobol' runs: the merge says that it costs variance
+    assert "note: merging 3 Sobol' runs of different seeds" in proc.stderr
+
+
+def test_only_merges_that_lose_the_samplers_gain_say_so(cbox):
+    from gi_pathtracer.film import merge_variance_note
+
+    kw = dict(spp=2, max_depth=1, resolution=(8, 6), adaptive=(2, 0.0))
+    sobol = [gp.render(cbox, seed=s, **kw).film for s in (1, 2)]
+    indep = [gp.render(cbox, seed=s, sampler="independent", **kw).film for s in (1, 2)]
+    assert "more variance" in merge_variance_note(sobol)
+    assert merge_variance_note(indep) is None and merge_variance_note(sobol[:1]) is None
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])

@@ -83,7 +83,7 @@ def merge_checkpoints(args) -> int:
     from .driver.result import RenderResult, save
     from .driver.settings import RenderSettings
     from .errors import SceneError
-    from .film import Film, merge
+    from .film import Film, merge, merge_variance_note
     from .output import check_output_path
 
     try:
@@ -91,6 +91,9 @@ def merge_checkpoints(args) -> int:
         check_output_path(output)
         films = [Film.load(p) for p in args.merge]
         film = merge(films, check=True)
+        note = merge_variance_note(films)
+        if note:
+            print(f"gi-render: note: {note}", file=sys.stderr)
         meta = film.meta.get("settings", {})
         region = tuple(meta["region"]) if meta.get("region") else None
         settings = RenderSettings(

@@ -218,6 +218,22 @@ def merge(films: list[Film], check: bool = False) -> Film:
     return out
 
 
+def merge_variance_note(films: list[Film]) -> str | None:
+    """What merging these films costs, when it costs variance: Sobol' runs of different seeds
+    are independent sequences per pixel, so their merge has more variance than one render of
+    the same total spp (the stratification across each pixel's samples is lost between runs).
+    None when nothing is lost (the independent sampler, or a single film)."""
+    settings = [f.meta.get("settings", {}) for f in films]
+    sobol = [s for s in settings if s.get("sampler") == "sobol"]
+    if len(films) < 2 or len(sobol) < 2 or len({s.get("seed") for s in sobol}) < 2:
+        return None
+    return (
+        f"merging {len(sobol)} Sobol' runs of different seeds: each pixel gets {len(sobol)} independent "
+        "sequences, with more variance than one render of the total spp (-s); render one run, or "
+        "resume a checkpoint with a higher -s, to keep the sampler's gain"
+    )
+
+
 def load_checkpoint(path: str | os.PathLike) -> Film:
     """Read a checkpoint (a ``--checkpoint`` / ``checkpoint=`` file).
 
