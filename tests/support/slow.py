@@ -35,12 +35,19 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_figures.py", "test_the_set_on_two_dask_workers_is_bit_identical"),
     ("test_figures.py", "test_a_resumed_set_equals_an_uninterrupted_one"),
     ("test_figures.py", "test_a_finished_set_is_skipped"),
-    ("test_replicates.py", "test_the_t_quantile_is_scipys"),
     ("test_replicates.py", "test_stderr_matches_the_spread_across_seeds"),
     ("test_replicates.py", "test_adaptive_sampling_under_sobol_stops_on_the_replicates"),
     ("test_stats_tails.py", "test_welch_holds_its_rate_over_hundreds_of_blocks"),
-    ("test_stats_tails.py", "test_replicate_t_holds_its_rate_as_the_sobol_check_uses_it"),
     ("test_production.py", "test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace"),
+    ("test_production.py", "test_same_seed_is_bit_identical_for_any_threads_and_batch"),
+    ("test_production.py", "test_tiling_never_changes_the_image"),
+    ("test_production.py", "test_adaptive_sampling_stops_flat_regions_early_and_keeps_the_mean"),
+    ("test_production.py", "test_memory_is_bounded_by_the_batch_not_the_samples"),
+    ("test_production.py", "test_signal_saves_the_samples_so_far"),
+    ("test_production.py", "test_checkpoint_and_resume_continue_exactly"),
+    ("test_stats.py", "test_false_alarm_rate_is_as_stated"),
+    ("test_stats.py", "test_power_is_as_stated"),
+    ("test_stats.py", "test_chi_square_power_is_shown_by_simulation"),
 )
 
 
