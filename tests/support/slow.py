@@ -35,6 +35,41 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_figures.py", "test_the_set_on_two_dask_workers_is_bit_identical"),
     ("test_figures.py", "test_a_resumed_set_equals_an_uninterrupted_one"),
     ("test_figures.py", "test_a_finished_set_is_skipped"),
+    ("test_integrators.py", "test_mis_agrees_with_plain_light_sampling"),
+    ("test_integrators.py", "test_mis_with_an_environment_and_less_noise_on_glossy_metal"),
+    ("test_integrators.py", "test_russian_roulette_rules_are_unbiased"),
+    (
+        "test_integrators.py",
+        "test_wavefront_traces_the_recursive_paths[depth=5-light=3-mode=physical-mis=True-sampler=sobol]",
+    ),
+    (
+        "test_integrators.py",
+        "test_wavefront_traces_the_recursive_paths[depth=5-light=4-mode=cs184-sampler=sobol]",
+    ),
+    (
+        "test_integrators.py",
+        "test_wavefront_traces_the_recursive_paths[depth=5-sample=False-bounces=True-mode=cs184]",
+    ),
+    (
+        "test_integrators.py",
+        "test_wavefront_traces_the_recursive_paths[depth=5-sample=False-bounces=True-mode=physical]",
+    ),
+    (
+        "test_integrators.py",
+        "test_wavefront_traces_the_recursive_paths[depth=5-sample=True-bounces=False-mode=cs184]",
+    ),
+    (
+        "test_integrators.py",
+        "test_wavefront_traces_the_recursive_paths[depth=5-sample=True-bounces=False-mode=physical]",
+    ),
+    (
+        "test_integrators.py",
+        "test_wavefront_traces_the_recursive_paths[depth=5-sample=True-bounces=True-mode=cs184]",
+    ),
+    (
+        "test_integrators.py",
+        "test_wavefront_traces_the_recursive_paths[depth=5-sample=True-bounces=True-mode=physical]",
+    ),
     ("test_replicates.py", "test_stderr_matches_the_spread_across_seeds"),
     ("test_replicates.py", "test_adaptive_sampling_under_sobol_stops_on_the_replicates"),
     ("test_stats_tails.py", "test_welch_holds_its_rate_over_hundreds_of_blocks"),
