@@ -386,3 +386,19 @@ def test_a_black_image_is_its_own_plain_answer(cbox, small_view):
     res = check(np.zeros((SMALL[1], SMALL[0], 3), np.uint8), cbox, camera=small_view, **settings)
     assert res.verdict == "differs" and [n.name for n in res.mistakes] == ["black-image"]
     assert "no light reaches the camera" in res.summary()
+
+
+def test_the_report_leaves_the_matplotlib_backend_alone(tmp_path, cbox):
+    import matplotlib
+
+    from gi_pathtracer.check.report import write_report
+
+    img = cli_student(cbox, 7, light_samples=2, rr=0.6)
+    result = check(img.image, cbox, spp=16, light_samples=2, max_depth=3, resolution=(160, 120))
+    before = matplotlib.get_backend()
+    matplotlib.use("svg")
+    try:
+        write_report(result, str(tmp_path / "r.png"))
+        assert matplotlib.get_backend() == "svg" and (tmp_path / "r.png").stat().st_size > 10000
+    finally:
+        matplotlib.use(before)

@@ -216,3 +216,19 @@ def test_records_are_json_with_timing(whole):
     rec = json.load(open(f"{whole.out}/part4-gi-cbox_spheres.json"))
     assert rec["seconds"] > 0 and rec["samples_per_second"] > 0 and rec["command"].startswith("./pathtracer")
     assert rec["gi_render"].startswith("gi-render -t ")
+
+
+def test_the_plots_leave_a_notebooks_matplotlib_backend_alone(whole):
+    """Notebook 07's plots vanished after gp.figures: the page's plots switched matplotlib to Agg
+    under the notebook's inline backend. They are drawn on Figure objects now, without pyplot."""
+    import matplotlib
+
+    from gi_pathtracer.figures.page import series_plots
+
+    before = matplotlib.get_backend()
+    matplotlib.use("svg")
+    try:
+        plots = series_plots(whole.figures, whole.records, whole.out)
+        assert plots and matplotlib.get_backend() == "svg"
+    finally:
+        matplotlib.use(before)

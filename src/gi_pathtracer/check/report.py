@@ -42,10 +42,7 @@ def settings_flags(s) -> str:
 
 def write_report(result: CheckResult, path: str) -> None:
     try:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure  # not pyplot: the caller's backend stays as it was
         from matplotlib.patches import Rectangle
     except ImportError:
         raise SceneError("--report needs matplotlib: pip install 'gi_pathtracer[check]'") from None
@@ -56,7 +53,8 @@ def write_report(result: CheckResult, path: str) -> None:
     z = c.zmap
     lim = max(2 * c.z_threshold, float(np.nanmax(np.abs(np.clip(z, -50, 50)))) if np.isfinite(z).any() else 1)
     # constrained layout sizes the headline's band to its lines (a fixed band left an empty strip)
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.9), dpi=100, layout="constrained")
+    fig = Figure(figsize=(15, 4.9), dpi=100, layout="constrained")
+    axes = fig.subplots(1, 3)
     s = result.settings
     axes[0].imshow(student, interpolation="nearest")
     axes[0].set_title("student\n", fontsize=11)
@@ -102,4 +100,3 @@ def write_report(result: CheckResult, path: str) -> None:
             bbox_inches="tight",
             pad_inches=0.1,
         )
-    plt.close(fig)

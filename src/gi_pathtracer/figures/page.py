@@ -105,11 +105,8 @@ def _figure_html(f: Figure, rec: dict | None) -> str:
 def series_plots(figs: list[Figure], records: dict[str, dict], out: str) -> dict[str, list]:
     """The plots of the series that have one: {series: [(png name, caption)]}. Needs
     matplotlib (the ``figures`` extra); without it the page has images only."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+    try:  # Figure objects, not pyplot: a notebook's backend stays as it was (its plots still show)
+        from matplotlib.figure import Figure as Plot
     except ImportError:
         return {}
     from ..output import read_image
@@ -123,7 +120,8 @@ def series_plots(figs: list[Figure], records: dict[str, dict], out: str) -> dict
         means = np.array([im.mean() for im in imgs])
         rmse = np.array([np.sqrt(np.mean((im - ref) ** 2)) for im in imgs])
         keep = n < n.max()
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig = Plot(figsize=(9, 3.4))
+        ax = fig.subplots(1, 2)
         ax[0].semilogx(n, means, "o-")
         ax[0].set_ylim(0, 1.2 * means.max())
         ax[0].set(xlabel="samples per pixel", ylabel="image mean", title="the mean does not move")
@@ -133,7 +131,6 @@ def series_plots(figs: list[Figure], records: dict[str, dict], out: str) -> dict
         ax[1].legend()
         fig.tight_layout()
         fig.savefig(os.path.join(out, "plot-spp.png"), dpi=90)
-        plt.close(fig)
         plots["samples per pixel"] = [
             (
                 "plot-spp.png",
@@ -145,12 +142,12 @@ def series_plots(figs: list[Figure], records: dict[str, dict], out: str) -> dict
     if bounce:
         m = [f.settings["max_depth"] for f in bounce]
         share = np.array([records[f.key]["mean"] for f in bounce])
-        fig, ax = plt.subplots(figsize=(4.5, 3.2))
+        fig = Plot(figsize=(4.5, 3.2))
+        ax = fig.subplots()
         ax.bar(m, share / max(share.sum(), 1e-12))
         ax.set(xlabel="bounce m", ylabel="share of the light", title="light of exactly m bounces")
         fig.tight_layout()
         fig.savefig(os.path.join(out, "plot-bounces.png"), dpi=90)
-        plt.close(fig)
         plots["bounces"] = [("plot-bounces.png", "Share of the image's light carried by each bounce")]
     return plots
 
