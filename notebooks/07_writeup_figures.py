@@ -43,7 +43,8 @@ out = pathlib.Path(tempfile.mkdtemp(prefix="figures-"))
 # samples (8, 16, 32, 64 spp) with a progress bar; interrupting the kernel keeps the samples taken.
 
 # %%
-settings = dict(spp=64, max_depth=3, resolution=(160, 120), adaptive=(8, 0.05))
+# camera="course": the course's 480 x 360 view at 160 x 120 (CS184's -r would crop its centre)
+settings = dict(spp=64, max_depth=3, resolution=(160, 120), adaptive=(8, 0.05), camera="course")
 live = gp.render(gp.load_scene(scene), **settings, display=True)
 print(live)
 
