@@ -87,7 +87,9 @@ def check_example(out: Path) -> None:
     with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
         status = cli.main([*argv, str(CHECK_SCENE)])
     if status != 1:
-        raise RuntimeError(f"the gi-check example should say 'differs' (exit 1), got exit {status}")
+        from sphinx.errors import ExtensionError
+
+        raise ExtensionError(f"the gi-check example should say 'differs' (exit 1), got exit {status}")
     shown = f"gi-check spheres.png {' '.join(CHECK_FLAGS)} --report check.png {CHECK_SCENE.name}"
     (out / "check-console.txt").write_text(f"$ {shown}\n{buf.getvalue()}", encoding="utf-8")
 
@@ -106,7 +108,9 @@ def figures_example(out: Path) -> str:
     finally:
         os.chdir(here)
     if not fs.complete:
-        raise RuntimeError(f"the preview figure set in {target} is incomplete")
+        from sphinx.errors import ExtensionError
+
+        raise ExtensionError(f"the preview figure set in {target} is incomplete")
     if screenshot(ROOT / fs.index, out / "figures-page.png", size=(1200, 1500)):
         return "screenshot"
     _contact_sheet(fs, ROOT / fs.out, out / "figures-page.png")
