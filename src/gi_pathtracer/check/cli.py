@@ -1,4 +1,5 @@
 """`gi-check IMAGE [pathtracer options] SCENE`: is a student's render right?
+(`gi-check --batch DIR ...` and several images: `batch`.)
 
 The options are the flags the student gave CS184's ``pathtracer`` (``-s -l -m -o -H -a -r -t -e
 -b -d -c -p``, and ``-f``, which is ignored), with CS184's defaults for those omitted. Exit 0: the
@@ -14,6 +15,7 @@ import time
 
 from .. import __version__
 from ..cli_common import OneLineParser, adaptive_pair, failer, float_arg, install_signal_handlers, int_arg
+from .batch import add_batch_flags
 
 _fail = failer("gi-check")
 
@@ -21,6 +23,8 @@ EPILOG = """\
 examples:
   gi-check spheres.png -t 8 -s 64 -l 16 -m 5 -r 480 360 CBspheres_lambertian.dae
   gi-check bunny.exr -s 2048 -a 64 0.05 -l 1 -m 5 -r 480 360 --report check.png CBbunny.dae
+  gi-check --batch submissions/ -s 64 -l 16 -m 5 -r 480 360 --out class CBspheres_lambertian.dae
+  gi-check --batch submission/ --renders renders.txt --gradescope results/results.json
 
 Exit status: 0 consistent with the reference, 1 differs, 2 bad input.
 The reference is rendered with the same settings (cs184 mode unless --physical) and cached in
@@ -32,13 +36,19 @@ settings takes seconds.
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(
         prog="gi-check",
+        usage="%(prog)s [options] IMAGE [IMAGE ...] SCENE\n       %(prog)s --batch DIR [options] [SCENE]",
         description="Check a CS184 pathtracer render against a reference with the same settings.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     a = p.add_argument
-    a("image", help="the student's render: CS184's 8-bit PNG or a linear EXR/HDR")
-    a("scene", help="the scene file the student rendered (.dae)")
+    a(
+        "paths",
+        nargs="*",
+        metavar="IMAGE/SCENE",
+        help="the student's render (CS184's 8-bit PNG or a linear EXR/HDR; several for a batch), "
+        "then the scene file the student rendered (.dae)",
+    )
     a("-s", type=int_arg("-s", 1), default=1, dest="spp", help="camera rays per pixel [1]")
     a("-l", type=int_arg("-l", 1), default=1, dest="light_samples", help="samples per area light [1]")
     a("-t", type=int_arg("-t", 0), default=0, dest="threads", help="threads for the reference [all cores]")
@@ -94,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     a("--json", metavar="FILE", help="write the verdict, regions and mistake ranking as JSON")
     a("--no-cache", action="store_true", help="render the reference afresh and do not store it")
     a("-q", "--quiet", action="store_true", help="only the verdict line")
+    add_batch_flags(p)
     a("--version", action="version", version=f"gi-check (gi_pathtracer) {__version__}")
     return p
 
@@ -113,38 +124,29 @@ def _check_inputs(args, w: int, h: int) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `gi-check` and `python -m gi_pathtracer.check`; returns the exit status."""
     stop, _ = install_signal_handlers()
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_intermixed_args(argv)  # images first or last, flags anywhere
+    if args.batch is not None or args.renders is not None or len(args.paths) > 2:
+        from .batch import main as batch_main
+
+        return batch_main(args, parser, settings_of, stop)
+    if len(args.paths) < 2:
+        parser.error("the following arguments are required: " + ("scene" if args.paths else "image, scene"))
+    args.image, args.scene = args.paths
     from ..errors import SceneError, SceneWarning
     from ..scene import load_scene
-    from . import check, check_settings
+    from . import check
     from .report import write_json, write_report
 
     try:
-        adaptive = adaptive_pair(args.adaptive)
+        adaptive_pair(args.adaptive)  # a bad -a is the first line shown
         from ..paths import check_outputs
 
         check_outputs(  # every file written, before any work (paths.py)
             [("--report", args.report, "png"), ("--json", args.json, "json")],
             [args.image, args.scene, args.envmap, args.camera_settings],
         )
-        extra = {} if args.seed is None else {"seed": args.seed}
-        settings = check_settings(
-            spp=args.spp,
-            light_samples=args.light_samples,
-            max_depth=args.max_depth,
-            accumulate=args.accumulate > 0,
-            hemisphere=args.hemisphere,
-            mode="physical" if args.physical else "cs184",
-            resolution=tuple(args.resolution),
-            threads=args.threads,
-            camera_settings=args.camera_settings,
-            lens_radius=args.lens_radius,
-            focal_distance=args.focal_distance,
-            region=tuple(args.region) if args.region else None,
-            adaptive=adaptive,
-            envmap=args.envmap,
-            **extra,
-        )
+        settings = settings_of(args)
         w, h = settings.region[2:] if settings.region else settings.resolution
         import warnings
 
@@ -187,6 +189,32 @@ def main(argv: list[str] | None = None) -> int:
             f"  ({result.comparison.n_tests} comparisons; reference {src}; check took {result.seconds:.1f} s)"
         )
     return 0 if result.matches else 1
+
+
+def settings_of(args: argparse.Namespace):
+    """The reference's `RenderSettings` for the parsed flags (a one-line ValueError for a bad
+    flag); the files -e and -c name are checked by the caller."""
+    from . import check_settings
+
+    adaptive = adaptive_pair(args.adaptive)
+    extra = {} if args.seed is None else {"seed": args.seed}
+    return check_settings(
+        spp=args.spp,
+        light_samples=args.light_samples,
+        max_depth=args.max_depth,
+        accumulate=args.accumulate > 0,
+        hemisphere=args.hemisphere,
+        mode="physical" if args.physical else "cs184",
+        resolution=tuple(args.resolution),
+        threads=args.threads,
+        camera_settings=args.camera_settings,
+        lens_radius=args.lens_radius,
+        focal_distance=args.focal_distance,
+        region=tuple(args.region) if args.region else None,
+        adaptive=adaptive,
+        envmap=args.envmap,
+        **extra,
+    )
 
 
 if __name__ == "__main__":  # pragma: no cover
