@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -46,8 +47,6 @@ def gi_check(*args, cwd=None, env=None):
 @pytest.fixture(scope="module")
 def env(tmp_path_factory):
     """The subprocesses' environment: a cache folder of the session's own (never the user's)."""
-    import os
-
     return {**os.environ, "XDG_CACHE_HOME": str(tmp_path_factory.getbasetemp() / "cache")}
 
 
@@ -121,33 +120,29 @@ def test_the_browser_check_sees_a_broken_page(tmp_path):
     assert any("gone.png" in e for e in page["errors"]) and any("boom" in e for e in page["errors"])
 
 
-def test_a_render_list_gives_gradescope_one_test_per_required_render(cls, env):
+def test_a_render_list_gives_gradescope_one_test_per_required_render(cls, env, monkeypatch, capsys):
     """One submission (alice's folder, as Gradescope hands it over) and the assignment's render
-    list: spheres.png is there and right, bunny.png is missing."""
+    list: spheres.png is there and right, bunny.png is missing. The first line's scene is
+    relative to the list's folder (not to the working directory)."""
     root, _ = cls
-    renders = root / "renders.txt"
+    (root / "lists").mkdir()
+    renders = root / "lists" / "renders.txt"
     renders.write_text(
         "# the required renders, as the write-up gives them\n"
-        f"./pathtracer -t 2 -s 8 -m 1 -r 80 60 -f spheres.png {SCENE}\n"
+        f"./pathtracer -t 2 -s 8 -m 1 -r 80 60 -f spheres.png {os.path.relpath(SCENE, renders.parent)}\n"
         "\n"
         f"./pathtracer -s 8 -m 1 -r 80 60 -f bunny.png {SCENE}  # the scene for the test only\n"
     )
     results = root / "gs" / "results.json"
     results.parent.mkdir()
-    run = gi_check(
-        "--batch",
-        "sub/alice",
-        "--renders",
-        renders,
-        "--out",
-        "gs/page",
-        "--gradescope",
-        results,
-        cwd=root,
-        env=env,
-    )
-    assert run.returncode == 1, run.stderr
-    assert run.stdout.splitlines()[1].startswith("gi-check: bunny.png: missing: no bunny.png")
+    from gi_pathtracer.check.cli import main
+
+    monkeypatch.chdir(root)
+    monkeypatch.setenv("XDG_CACHE_HOME", env["XDG_CACHE_HOME"])
+    args = ["--batch", "sub/alice", "--renders", renders, "--out", "gs/page", "--gradescope", results, "-q"]
+    assert main([str(a) for a in args]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].startswith("gi-check: bunny.png: missing: no bunny.png")
     data = json.loads(results.read_text())
     assert set(data) <= {"score", "execution_time", "output", "visibility", "stdout_visibility", "tests"}
     tests = data["tests"]

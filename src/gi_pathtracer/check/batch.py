@@ -27,9 +27,10 @@ import re
 import shlex
 import sys
 import time
+import warnings
 
 from ..cli_common import failer
-from ..errors import SceneError
+from ..errors import SceneError, SceneWarning
 from .batch_files import Job, Row, write_csv, write_gradescope, write_html
 
 _fail = failer("gi-check")
@@ -71,7 +72,12 @@ def main(args: argparse.Namespace, parser: argparse.ArgumentParser, settings_of,
     try:  # every scene loads before anything renders
         for job in jobs:
             if job.scene not in scenes:
-                scenes[job.scene] = load_scene(job.scene)
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always", SceneWarning)
+                    scenes[job.scene] = load_scene(job.scene)
+                for warn in caught:
+                    if issubclass(warn.category, SceneWarning) and not args.quiet:
+                        sys.stderr.write(f"gi-check: warning: {job.scene}: {warn.message}\n")
     except (SceneError, ValueError) as e:
         return _fail(str(e))
     start = time.monotonic()
@@ -166,9 +172,10 @@ def _listed_jobs(args, parser) -> list[Job]:
             raise _LineError(f"{where}: {e}") from None
         if not tokens:
             continue
+        command = shlex.join(tokens)  # the line without its comment
         if os.path.basename(tokens[0]) == "pathtracer":
             tokens = tokens[1:]
-        renders.append((*_parse_line(tokens, args, parser, base, where), line.strip()))
+        renders.append((*_parse_line(tokens, args, parser, base, where), command))
     if not renders:
         raise SceneError(f"--renders {args.renders}: no render listed")
     names = [name for name, _, _ in renders]
