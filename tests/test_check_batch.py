@@ -2,9 +2,10 @@
 real headless browser: every image loads, every link resolves inside the page's folder, no
 console error), Gradescope's results.json from a render list, and bad batch input.
 
-The class: three tiny students (80 x 60, -s 8 -m 1, the scene's own camera): alice renders
+The class: four tiny submissions (80 x 60, -s 8 -m 1, the scene's own camera): alice renders
 correctly, bob makes a catalogued mistake (`render_mistake`), carol hands in an image of the
-wrong size. The references are cached in the session's own cache folder.
+wrong size, and "dan & eve <2>" (a folder name to escape) hand in alice's image. The
+references are cached in the session's own cache folder.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import csv
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import urllib.parse
@@ -61,6 +63,9 @@ def cls(tmp_path_factory, env):
     bob = render_mistake(scene, BY_NAME[MISTAKE], seed=12, **STUDENT)
     write_image(str(root / "sub/bob/spheres.png"), bob)
     write_image(str(root / "sub/carol/spheres.png"), np.full((30, 40, 3), 0.3, np.float32))
+    odd = root / "sub" / "dan & eve <2>"  # a name the page must escape and its links must quote
+    odd.mkdir()
+    shutil.copy(root / "sub/alice/spheres.png", odd / "spheres.png")
     (root / "sub/notes.txt").write_text("not an image: skipped")
     run = gi_check("--batch", "sub", *FLAGS, "--out", "out", SCENE, cwd=root, env=env)
     return root, run
@@ -70,22 +75,24 @@ def test_batch_prints_one_line_per_image(cls):
     root, run = cls
     assert run.returncode == 1, run.stderr  # one differs
     lines = run.stdout.splitlines()
-    assert len(lines) == 4, run.stdout
+    assert len(lines) == 5, run.stdout
     assert lines[0].startswith("gi-check: alice/spheres.png: match: consistent")
     assert lines[1].startswith("gi-check: bob/spheres.png: differs:") and f"'{MISTAKE}'" in lines[1]
     assert lines[2].startswith("gi-check: carol/spheres.png: unreadable:") and "40x30" in lines[2]
-    assert lines[3].startswith("gi-check: 3 images: 1 match, 1 differs, 1 unreadable; summary in out")
+    assert lines[3].startswith("gi-check: dan & eve <2>/spheres.png: match:")
+    assert lines[4].startswith("gi-check: 4 images: 2 match, 1 differs, 1 unreadable; summary in out")
 
 
 def test_batch_csv_has_a_row_per_image_with_its_report(cls):
     root, _ = cls
     with open(root / "out/summary.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    assert [r["image"] for r in rows] == ["alice/spheres.png", "bob/spheres.png", "carol/spheres.png"]
-    assert [r["verdict"] for r in rows] == ["match", "differs", "unreadable"]
+    names = ["alice/spheres.png", "bob/spheres.png", "carol/spheres.png", "dan & eve <2>/spheres.png"]
+    assert [r["image"] for r in rows] == names
+    assert [r["verdict"] for r in rows] == ["match", "differs", "unreadable", "match"]
     assert rows[1]["mistakes"] == MISTAKE
     assert rows[0]["command"] == "-s 8 -l 1 -m 1 -r 80 60 CBspheres_lambertian.dae"
-    for r in rows[:2]:
+    for r in rows[:2] + rows[3:]:
         assert (root / "out" / r["report"]).stat().st_size > 5000
         assert json.loads((root / "out" / r["json"]).read_text())["verdict"] == r["verdict"]
     assert rows[2]["report"] == "" and rows[2]["json"] == ""
@@ -96,12 +103,13 @@ def test_batch_page_loads_in_a_real_browser(cls):
     out = (root / "out").resolve()
     page = inspect_page(out / "index.html")
     assert page["errors"] == []
-    assert page["title"] == "gi-check: 3 images"
-    assert len(page["images"]) == 2  # the two reports (carol's image could not be read)
+    assert page["title"] == "gi-check: 4 images"
+    assert "dan & eve <2>/spheres.png" in page["text"]  # escaped in the HTML, shown as it is
+    assert len(page["images"]) == 3  # the reports (carol's image could not be read)
     for img in page["images"]:
         assert img["complete"] and img["width"] > 0, img
     targets = [pathlib.Path(urllib.parse.unquote(urllib.parse.urlparse(u).path)) for u in page["links"]]
-    assert len(targets) == 1 + 2 * 2  # the CSV, then each report's PNG and JSON
+    assert len(targets) == 1 + 3 * 2  # the CSV, then each report's PNG and JSON
     for t in targets:
         assert t.is_file(), t
         assert out in t.parents, f"{t} is outside the page's folder"

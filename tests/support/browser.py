@@ -42,7 +42,7 @@ PROBE = """JSON.stringify({
   images: [...document.images].map(i => ({src: i.currentSrc || i.src, width: i.naturalWidth,
                                            complete: i.complete})),
   links: [...document.links].map(a => a.href),
-  title: document.title})"""
+  title: document.title, text: document.body.innerText})"""
 
 
 def browser_binary() -> str:
@@ -149,7 +149,7 @@ def errors_of(events: list[dict]) -> list[str]:
 def inspect_page(path, width: int = 1280, height: int = 900) -> dict:
     """Load the HTML file `path` in the headless browser (a fresh profile) and return
     ``{"images": [{src, width, complete}], "links": [url], "errors": [str], "title": str,
-    "screenshot": PNG bytes}``."""
+    "text": the page's visible text, "screenshot": PNG bytes}``."""
     exe = browser_binary()
     url = pathlib.Path(path).resolve().as_uri()
     with tempfile.TemporaryDirectory(prefix="gi-browser-") as profile:
