@@ -28,6 +28,12 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_stats_tails.py", "test_welch_holds_its_rate_over_hundreds_of_blocks"),
     ("test_stats_tails.py", "test_replicate_t_holds_its_rate_as_the_sobol_check_uses_it"),
     ("test_production.py", "test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace"),
+    # the class fixture checks four images (a reference and a catalogue): every test that uses it
+    ("test_check_batch.py", "test_batch_prints_one_line_per_image"),
+    ("test_check_batch.py", "test_batch_csv_has_a_row_per_image_with_its_report"),
+    ("test_check_batch.py", "test_batch_page_loads_in_a_real_browser"),
+    ("test_check_batch.py", "test_a_render_list_gives_gradescope_one_test_per_required_render"),
+    ("test_check_batch.py", "test_several_images_on_the_command_line"),
 )
 
 

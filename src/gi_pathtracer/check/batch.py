@@ -111,12 +111,6 @@ def plan(args, parser, settings_of) -> list[Job]:
             raise SceneError(f"--{what} names one file; a batch writes every report into --out")
     if args.batch is not None and not os.path.isdir(args.batch):
         raise SceneError(f"--batch {args.batch}: no such folder")
-    out_parent = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(out_parent):
-        raise SceneError(f"--out {args.out}: folder '{out_parent}' does not exist")
-    gs_folder = os.path.dirname(os.path.abspath(args.gradescope or "."))
-    if args.gradescope and not (os.path.isdir(gs_folder) or gs_folder == os.path.abspath(args.out)):
-        raise SceneError(f"--gradescope {args.gradescope}: its folder does not exist")
     try:
         import matplotlib  # noqa: F401  (each report is a matplotlib figure)
     except ImportError:
@@ -141,9 +135,33 @@ def plan(args, parser, settings_of) -> list[Job]:
             raise SceneError(f"--batch {args.batch}: no .png, .exr or .hdr image under it")
         command = flags_of(args, scene)
         jobs = [Job(name, path, args, command, scene) for name, path in names]
+    inputs = []
     for index, job in enumerate(jobs, 1):
         job.settings, job.index = settings_of(job.args), index
+        for path, what in (
+            (job.args.envmap, "environment map"),
+            (job.args.camera_settings, "camera settings file"),
+        ):
+            if path and not os.path.isfile(path):
+                raise SceneError(f"{path}: no such {what}")
+        inputs += [job.path, job.scene, job.args.envmap, job.args.camera_settings]
+    _check_outputs(args, inputs)
     return jobs
+
+
+def _check_outputs(args, inputs: list) -> None:
+    """The path policy (`paths.check_outputs`) for --out (a folder) and --gradescope (a JSON
+    file, which may go into --out before that folder exists)."""
+    from ..paths import check_outputs
+
+    into_out = args.gradescope and os.path.dirname(os.path.abspath(args.gradescope)) == os.path.abspath(
+        args.out
+    )
+    outputs = [("--out", args.out, "folder")]
+    outputs += [("--gradescope", args.gradescope, "json")] if args.gradescope and not into_out else []
+    check_outputs(outputs, inputs)
+    if into_out and os.path.splitext(args.gradescope)[1].lower() != ".json":
+        raise SceneError(f"--gradescope {args.gradescope}: the extension must be .json")
 
 
 def _images_under(folder: str, out: str) -> list[str]:
