@@ -210,3 +210,23 @@ def test_several_images_on_the_command_line(cls, env, monkeypatch, capsys):
     assert lines[0].startswith("gi-check: sub/alice/spheres.png: match:")
     assert lines[1].startswith("gi-check: sub/carol/spheres.png: unreadable:")
     assert (root / "several/index.html").is_file() and len(list((root / "several/reports").iterdir())) == 2
+
+
+def test_an_interrupted_batch_writes_no_summary(tmp_path, monkeypatch, capsys):
+    """Ctrl-C (the stop event set) between images: exit 130, one line, no CSV or page."""
+    import threading
+
+    from gi_pathtracer.check import batch, cli
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))  # never the user's
+    (tmp_path / "sub").mkdir()
+    write_image(str(tmp_path / "sub/a.png"), np.zeros((60, 80, 3), np.float32))
+    parser = cli.build_parser()
+    args = parser.parse_intermixed_args(["--batch", "sub", "-r", "80", "60", "--out", "o", str(SCENE)])
+    stop = threading.Event()
+    stop.set()
+    assert batch.main(args, parser, cli.settings_of, stop) == 130
+    err = capsys.readouterr().err
+    assert err == "gi-check: interrupted after 0 of 1 images; no summary written\n"
+    assert not (tmp_path / "o" / "index.html").exists() and not (tmp_path / "o" / "summary.csv").exists()

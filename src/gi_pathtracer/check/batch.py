@@ -84,6 +84,8 @@ def main(args: argparse.Namespace, parser: argparse.ArgumentParser, settings_of,
     rows: list[Row] = []
     try:
         for job in jobs:
+            if stop.is_set():  # a cached check renders nothing, so ask between images too
+                raise KeyboardInterrupt
             row = run_one(job, scenes[job.scene], args, stop)
             rows.append(row)
             print(f"gi-check: {row.line}", flush=True)
