@@ -85,6 +85,12 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_stats.py", "test_false_alarm_rate_is_as_stated"),
     ("test_stats.py", "test_power_is_as_stated"),
     ("test_stats.py", "test_chi_square_power_is_shown_by_simulation"),
+    # the class fixture checks four images (a reference and a catalogue): every test that uses it
+    ("test_check_batch.py", "test_batch_prints_one_line_per_image"),
+    ("test_check_batch.py", "test_batch_csv_has_a_row_per_image_with_its_report"),
+    ("test_check_batch.py", "test_batch_page_loads_in_a_real_browser"),
+    ("test_check_batch.py", "test_a_render_list_gives_gradescope_one_test_per_required_render"),
+    ("test_check_batch.py", "test_several_images_on_the_command_line"),
 )
 
 
