@@ -157,8 +157,35 @@ def _mistake_case(name, cbox):
     raise AssertionError(f"{name} applies at no depth")
 
 
+#: The whole-assignment entries (Parts 1-2, and those of 3-5 added with them): tested small, below.
+WHOLE_ASSIGNMENT = {
+    "fov-without-tangent",
+    "fov-axes-swapped",
+    "sensor-not-centred",
+    "pixel-samples-at-corner",
+    "sphere-far-root",
+    "normals-not-interpolated",
+    "barycentrics-swapped",
+    "diffuse-without-pi",
+    "diffuse-over-two-pi",
+    "cosine-in-world-frame",
+    "depth-unbounded",
+    "bounce-ray-no-offset",
+    "average-over-n-plus-1",
+    "average-over-n-minus-1",
+    "fov-half-tangent",
+    "sphere-roots-behind-origin",
+    "shadow-ray-unbounded",
+    "light-samples-over-n-plus-1",
+    "direct-scaled",
+    "roulette-divides-forced-bounce",
+    "roulette-weight-multiplied",
+    "indirect-weight-is-pdf",
+}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [m.name for m in CATALOGUE])
+@pytest.mark.parametrize("name", [m.name for m in CATALOGUE if m.name not in WHOLE_ASSIGNMENT])
 def test_each_mistake_is_detected_and_named(cbox, view, name):
     scene, settings = _mistake_case(name, cbox)
     named = []
@@ -167,6 +194,59 @@ def test_each_mistake_is_detected_and_named(cbox, view, name):
         res = check(img, scene, camera=view, **settings)
         named.append(res.mistake.mistake.name if res.mistake else f"({res.verdict}, none named)")
     assert sum(n == name for n in named) >= 9, named
+
+
+SMALL = (120, 90)  # the whole-assignment entries render small: CI stays short
+
+
+@pytest.fixture(scope="module")
+def small_view(cbox):
+    return course_view(cbox, *SMALL)
+
+
+@pytest.mark.parametrize("name", sorted(WHOLE_ASSIGNMENT))
+def test_each_whole_assignment_mistake_is_named_small(cbox, load, small_view, name):
+    """Every entry of Parts 1-2 (and the Part 3-5 entries added with them) is detected and named
+    by the joint fit at the settings of its part, for three students (120 x 90, 64 spp). The
+    normal-interpolation slips show only on a smooth mesh: the box with the mesh."""
+    if name in ("normals-not-interpolated", "barycentrics-swapped"):
+        cbox = load("cbox_mesh.dae")
+        small_view = course_view(cbox, *SMALL)
+    scene, settings = _mistake_case(name, cbox)
+    settings = {**settings, "resolution": SMALL}
+    for seed in (121, 122, 123):
+        img = student(scene, small_view, seed, mistake=BY_NAME[name], **settings)
+        res = check(img, scene, camera=small_view, **settings)
+        named = [n.name for n in res.mistakes]
+        assert res.verdict == "differs" and name in named, (seed, res.summary())
+
+
+@pytest.mark.slow
+def test_two_mistakes_at_once_are_named_as_both(cbox, small_view):
+    """A build with two slips (no cosine in direct lighting, and no recursion) is named as both:
+    their variant classes made at once, not their changes added."""
+    from gi_pathtracer.check import variants as V
+    from gi_pathtracer.integrators import on_walk
+
+    both = type("NoCosineDirectOnly", (V.NoCosineDirect, V.DirectOnly), {})
+    settings = {**STUDENT, "resolution": SMALL}
+    img = gp.render(
+        cbox, integrator=on_walk(both), camera=small_view, seed=131, rr=0.7, sampler="independent", **settings
+    ).image
+    res = check(cs184_tonemap(img), cbox, camera=small_view, **settings)
+    assert sorted(n.name for n in res.mistakes) == ["direct-only", "no-cosine-direct"], res.summary()
+    assert "and" in res.summary().splitlines()[1]
+
+
+def test_a_uniform_scale_is_its_own_model(cbox, small_view):
+    """A render 0.9 times the reference's codes everywhere is a uniform scale of 0.9^2.2 in
+    radiance, reported with its factor, not named as a mistake of fixed size."""
+    settings = {**STUDENT, "resolution": SMALL}
+    img = student(cbox, small_view, 141, **settings)
+    img = np.clip(img.astype(np.float64) * 0.9, 0, 255).astype(np.uint8)
+    res = check(img, cbox, camera=small_view, **settings)
+    assert [n.name for n in res.mistakes] == ["uniform-scale"], res.summary()
+    assert res.mistakes[0].size == pytest.approx(0.9**2.2, abs=0.02)
 
 
 # -- the command line ---------------------------------------------------------------------------------
@@ -197,10 +277,53 @@ def test_cli_match_then_cached_with_report_and_json(tmp_path, cbox):
     assert r.stdout.startswith("gi-check: match")
     data = json.loads((tmp_path / "c.json").read_text())
     assert data["verdict"] == "match" and data["mistake"] is None and data["input"] == "cs184-png"
+    assert data["mistakes"] == [] and data["ambiguous"] is False
     assert {"z_max", "regions"} <= set(data)
     assert (tmp_path / "r.png").stat().st_size > 10000
+    assert longest_blank_band(tmp_path / "r.png") <= 40  # the headline sits on the panels
     again = gi_check(tmp_path / "student.png", *flags, SCENE)
     assert again.returncode == 0 and "reference cached" in again.stdout
+
+
+def test_the_docs_count_the_catalogue_as_it_is():
+    """The README states the catalogue's size; the site's pages take it from the catalogue
+    (a substitution of docs/conf.py), never as a number of their own."""
+    import re
+
+    from support.paths import ROOT
+
+    assert f"which of {len(CATALOGUE)} common mistakes" in (ROOT / "README.md").read_text()
+    for page in (ROOT / "docs").glob("*.md"):
+        assert not re.search(r"\b\d+ (catalogued|common) mistakes", page.read_text()), page.name
+
+
+def longest_blank_band(png) -> int:
+    """The tallest run of all-white pixel rows between the report's first and last drawn rows."""
+    import OpenImageIO as oiio
+
+    white = (oiio.ImageBuf(str(png)).get_pixels(oiio.FLOAT)[..., :3] > 0.98).all(axis=(1, 2))
+    inside = white[np.argmin(white) : len(white) - np.argmin(white[::-1])]
+    runs = np.diff(np.flatnonzero(np.concatenate([[True], ~inside, [True]]))) - 1
+    return int(runs.max())
+
+
+def test_report_titles_name_every_setting_that_changes_the_image():
+    """Two reports of different settings never carry the same title (``-a`` included)."""
+    from gi_pathtracer.check.report import settings_flags
+
+    base = gp.RenderSettings(spp=64, light_samples=16, max_depth=5, resolution=(480, 360))
+    titles = {
+        settings_flags(base.__class__(**{**base.__dict__, **change}))
+        for change in (
+            {},
+            {"adaptive": (64, 0.05)},
+            {"adaptive": (32, 0.0)},
+            {"hemisphere": True},
+            {"accumulate": False},
+            {"resolution": (240, 180)},
+        )
+    }
+    assert len(titles) == 6 and "-a 32 0.05" in settings_flags(base)
 
 
 def test_cli_differs_and_names_the_mistake(tmp_path, cbox, view):
@@ -256,3 +379,26 @@ def test_a_cell_rendered_with_p_is_checked_as_that_cell(cbox):
     assert check(cs184_tonemap(cell), cbox, **kw).verdict == "match"
     wrong = render_mistake(cbox, BY_NAME["direct-only"], seed=32, **kw)
     assert check(cs184_tonemap(wrong), cbox, **kw).verdict == "differs"
+
+
+def test_a_black_image_is_its_own_plain_answer(cbox, small_view):
+    settings = {**STUDENT, "resolution": SMALL}
+    res = check(np.zeros((SMALL[1], SMALL[0], 3), np.uint8), cbox, camera=small_view, **settings)
+    assert res.verdict == "differs" and [n.name for n in res.mistakes] == ["black-image"]
+    assert "no light reaches the camera" in res.summary()
+
+
+def test_the_report_leaves_the_matplotlib_backend_alone(tmp_path, cbox):
+    import matplotlib
+
+    from gi_pathtracer.check.report import write_report
+
+    img = cli_student(cbox, 7, light_samples=2, rr=0.6)
+    result = check(img.image, cbox, spp=16, light_samples=2, max_depth=3, resolution=(160, 120))
+    before = matplotlib.get_backend()
+    matplotlib.use("svg")
+    try:
+        write_report(result, str(tmp_path / "r.png"))
+        assert matplotlib.get_backend() == "svg" and (tmp_path / "r.png").stat().st_size > 10000
+    finally:
+        matplotlib.use(before)

@@ -65,15 +65,6 @@ def test_tile_shape_and_auto_batch_rules(cbox):
         assert tr.batch == paths, n_light
 
 
-def pixel_se(result) -> tuple[float, float]:
-    """Mean illuminance of an image and its standard error, from the film's per-pixel sums."""
-    f = result.film
-    n = f.count.astype(np.float64)
-    mean_p = f.sum_illum / n
-    var_p = np.maximum(f.sum_illum_sq / n - mean_p**2, 0) * n / np.maximum(n - 1, 1)
-    return float(mean_p.mean()), float(np.sqrt((var_p / n).sum()) / n.size)
-
-
 def small_view(scene, w=64, h=48):
     """The course's 480 x 360 view (lamp, walls, spheres) at a lower resolution."""
     from gi_pathtracer.camera import Camera
@@ -93,10 +84,18 @@ def test_adaptive_sampling_stops_flat_regions_early_and_keeps_the_mean(cbox):
     # The lamp (constant radiance 10) has zero variance: it stops at the first check.
     lamp = np.all(full.image > 9.9, axis=2)
     assert lamp.sum() > 0 and np.all(counts[lamp] == 32)
-    ma, sa = pixel_se(adaptive)
-    mf, sf = pixel_se(full)
-    z = (ma - mf) / np.hypot(sa, sf)
-    assert abs(z) < 4, f"adaptive vs full image mean: z = {z:.2f}"
+    # The image means: an adaptive film's own SEs understate its error (stopping selects pixels
+    # whose SE estimate happens to be low), so the SE comes from the spread of the per-pixel
+    # differences: pixels are independent, and that spread also holds any spread of their
+    # biases, so it is conservative.
+    y = np.array([0.2126, 0.7152, 0.0722])
+    d = (adaptive.image - full.image).astype(np.float64) @ y
+    mf = float((full.image.astype(np.float64) @ y).mean())
+    se = d.std(ddof=1) / np.sqrt(d.size)
+    assert abs(d.mean()) < 4 * se, f"adaptive vs full image mean: z = {d.mean() / se:.2f}"
+    # the bias it detects with 90 % probability (measured 0.62 %; docs/statistics.md: the bias,
+    # measured with enough seeds to see it, is about -0.08 % here)
+    assert (4 + 1.2816) * se / mf < 0.0075
     # CS184: a batch larger than -s, or tolerance 0, turns early stopping off.
     off = gp.render(cbox, spp=16, seed=2, adaptive=(32, 0.05), camera=cam, **SMALL)
     assert np.all(off.counts == 16)
@@ -138,6 +137,18 @@ def test_merging_independent_runs_is_exact(cbox, tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     np.testing.assert_array_equal(read_image(out), merged.image())
+    # different-seed Sobol' runs: the merge says that it costs variance
+    assert "note: merging 3 Sobol' runs of different seeds" in proc.stderr
+
+
+def test_only_merges_that_lose_the_samplers_gain_say_so(cbox):
+    from gi_pathtracer.film import merge_variance_note
+
+    kw = dict(spp=2, max_depth=1, resolution=(8, 6), adaptive=(2, 0.0))
+    sobol = [gp.render(cbox, seed=s, **kw).film for s in (1, 2)]
+    indep = [gp.render(cbox, seed=s, sampler="independent", **kw).film for s in (1, 2)]
+    assert "more variance" in merge_variance_note(sobol)
+    assert merge_variance_note(indep) is None and merge_variance_note(sobol[:1]) is None
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -277,3 +288,25 @@ def test_camera_settings_file_on_the_command_line(tmp_path):
         camera=gp.camera.Camera.from_settings_file(cam, 48, 36),
     )
     np.testing.assert_array_equal(read_image(out_c), default.image)
+
+
+@pytest.mark.parametrize("sampler", ["sobol", "independent"])
+def test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace(sampler):
+    # Adaptive stopping is a biased rule (docs/statistics.md: about -0.08 % on the course box at
+    # its tolerance, +0.023 % here with the independent sampler over 40 seeds). This bounds it:
+    # the furnace image (closed form Le (1 + a + a^2 + a^3)) agrees, by a test that detects a
+    # 0.1 % bias (measured: 0.057 % Sobol', 0.085 % independent; the means were -0.014 % and
+    # +0.027 % off). Pixels are independent with one expectation: their spread gives the SE.
+    from gi_pathtracer.camera import Camera
+    from gi_pathtracer.selftest.scenes import box_enclosure
+
+    cam = Camera(np.zeros(3), np.eye(3), 90.0, 73.74, 72, 54, 0.0, np.inf)
+    kw = dict(spp=256, max_depth=3, hemisphere=True, light_samples=2, adaptive=(16, 0.02))
+    r = gp.render(box_enclosure(0.5, 1.0), resolution=(72, 54), camera=cam, seed=5, sampler=sampler, **kw)
+    f = r.film
+    assert (f.count < 256).mean() > 0.5  # adaptive stopping did stop pixels
+    pixel = f.sum_illum / f.count
+    truth = 1 + 0.5 + 0.25 + 0.125
+    se = pixel.std(ddof=1) / np.sqrt(pixel.size)
+    assert abs(pixel.mean() - truth) < 4 * se, (pixel.mean() / truth - 1, se / truth)
+    assert (4 + 1.2816) * se / truth < 0.001

@@ -18,11 +18,14 @@ import zlib
 import numpy as np
 
 from .errors import SceneError
+from .replicates import REPLICATES
 
 #: Version 2 added the scene's content hash; 3 the coverage sum (normal and depth are averaged
 #: over the samples that hit) and the camera among the settings.
 CHECKPOINT_VERSION = 3
 AOV_CHANNELS = {"albedo": 3, "normal": 3, "depth": 1, "coverage": 1, "spp": 1}  # see driver.aovs
+#: ``stderr``: the film keeps per-replicate RGB sums and counts; the AOV image is 3 channels.
+AOV_CHANNELS["stderr"] = 4 * REPLICATES
 #: AOVs averaged over the samples that hit (their sums are divided by the coverage sum).
 PER_HIT = ("normal", "depth")
 MAX_PIXELS = 65536 * 65536  # the largest -r allows
@@ -37,6 +40,31 @@ _ARRAYS = {
 }
 
 
+#: What a file that is no checkpoint may be, by its first bytes (NumPy would call any of them
+#: "pickled data", since it tries pickle for what is neither .npy nor .npz).
+_MAGIC = {
+    b"v/1\x01": "an OpenEXR image",
+    b"\x89PNG": "a PNG image",
+    b"\xff\xd8\xff": "a JPEG image",
+    b"\x80": "a Python pickle",
+}
+
+
+def _not_npz(path: str) -> str | None:
+    """None for a file that starts like a zip (.npz) or .npy; else what it seems to be."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError:
+        return None  # np.load reports it
+    if head.startswith((b"PK", b"\x93NUMPY")):
+        return None
+    for magic, what in _MAGIC.items():
+        if head.startswith(magic):
+            return what
+    return "an empty file" if not head else "unknown content"
+
+
 def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
     """The validated ``(meta, arrays)`` of a checkpoint: arrays ``sum, sum_illum, sum_illum_sq``
     (float64), ``count`` (int64), ``converged`` (bool) and ``aov_<name>`` (float64).
@@ -46,10 +74,15 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
     SceneError
         One line naming the file and what is wrong with it.
     """
+    from .errors import expect
     from .paths import check_input, shown
 
+    expect(path, (str, bytes, os.PathLike), "load_checkpoint: path", "a file name (str or path-like)")
     check_input(path, "checkpoint", "checkpoint")  # a regular file, not over the byte limit
     p = shown(path)
+    kind = _not_npz(os.fsdecode(path))
+    if kind:
+        raise SceneError(f"{p}: not a gi_pathtracer checkpoint ({kind}, not an .npz archive)")
     try:
         z = np.load(os.fsdecode(path), allow_pickle=False)
         if not isinstance(z, np.lib.npyio.NpzFile):

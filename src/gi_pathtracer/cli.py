@@ -114,10 +114,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     a(
         *flags("camera"),
-        choices=("cs184", "file", "fit"),
+        choices=("cs184", "file", "fit", "course"),
         default="cs184",
         help="cs184: CS184's framing (a smaller -r crops it); fit: the same placement showing the whole "
-        "800x600 framing at any -r; file: the scene's camera as written [cs184]",
+        "800x600 framing at any -r; course: CS184's 480x360 view (the write-up's) at any -r; "
+        "file: the scene's camera as written [cs184]",
     )
     a(*flags("seed"), type=int_arg("--seed", 0), default=0, help="random seed [0]")
     a(
@@ -138,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="aovs",
         default="",
         metavar="LIST",
-        help="extra EXR channels: comma list of albedo,normal,depth,coverage,spp",
+        help="EXR channels, comma list: albedo,normal,depth,coverage,spp,stderr",
     )
     a(
         *flags("checkpoint"),
@@ -284,11 +285,12 @@ def plan(args: argparse.Namespace, argv: list[str] | None) -> Job:
             "--workers starts a local cluster; --scheduler uses an existing one: give one of them"
         )
 
-    scene = load_scene_noting_warnings(args.scene)
+    own_sky = settings.envmap is not None and is_plain_mesh(args.scene)  # -e lights a mesh: no defaults
+    scene = load_scene_noting_warnings(args.scene, lights=[] if own_sky else None)
     scene = light_the_scene(args.scene, scene, settings)
     explicit = explicit_flags(argv, build_parser)
-    if is_plain_mesh(args.scene) and "camera" not in explicit:
-        settings.camera = "fit"  # no course image to match: show the whole object at any -r
+    if scene.framing and "camera" not in explicit:
+        settings.camera = scene.framing  # a plain mesh: the whole object at any -r (`default_lights`)
     if resume is not None:  # the checkpoint's settings, with the flags that may change
         settings = resumed_settings(resume, settings, explicit, args.resume, scene.content_hash())
         if settings.aovs and not output.lower().endswith(".exr"):
@@ -334,7 +336,7 @@ def run(job: Job, stop: threading.Event, received: list[int]) -> int:
             return interrupted_early(received)
         asked = [a for a in args.aovs.split(",") if a]  # --denoise's own AOVs are inputs, not outputs
         shown = dataclasses.replace(result, aovs={k: v for k, v in result.aovs.items() if k in asked})
-        written = save(shown if args.denoise else result, output, tonemap=args.tonemap)
+        written = save(shown if args.denoise else result, output, tonemap=args.tonemap, aovs=bool(asked))
         if args.denoise:
             from .denoising import denoise, denoised_path
             from .output import write_image

@@ -19,6 +19,7 @@ import numpy as np
 from .checkpoint import AOV_CHANNELS, CHECKPOINT_VERSION, PER_HIT, mismatches, read_checkpoint
 from .errors import SceneError
 from .output import atomic_path
+from .replicates import pixel_se
 
 
 @dataclass
@@ -74,7 +75,8 @@ class Film:
     def aovs(self) -> dict[str, np.ndarray]:
         """The requested AOV images, top row first, float32 (definitions: `driver.aovs`):
         albedo and coverage averaged over all samples, normal and depth over the samples that
-        hit (NaN and +inf where none did)."""
+        hit (NaN and +inf where none did), stderr the standard error of each pixel's radiance
+        from its replicates (`gi_pathtracer.replicates`; NaN below 8 samples)."""
         requested = self.meta.get("aovs", list(self.aov_sums))
         n = self.count[..., None].astype(np.float64)
         hits = self.aov_sums.get("coverage")
@@ -83,7 +85,9 @@ class Film:
             s = self.aov_sums.get(name)
             if s is None:
                 continue
-            if name in PER_HIT and hits is not None:
+            if name == "stderr":  # the standard error of each pixel's mean (`replicates`)
+                mean = pixel_se(s)[1]
+            elif name in PER_HIT and hits is not None:
                 fill = np.nan if name == "normal" else np.inf
                 mean = np.divide(s, hits, out=np.full_like(s, fill), where=hits > 0)
             else:
@@ -164,7 +168,7 @@ class Film:
         return film
 
 
-def merge(films: list[Film], check: bool = False) -> Film:
+def merge(films: list[Film], check: bool = True) -> Film:
     """Merge independent runs into a new film; the films given do not change.
 
     Parameters
@@ -174,21 +178,35 @@ def merge(films: list[Film], check: bool = False) -> Film:
     check : bool
         Refuse films that do not belong together, with every reason at once: another size,
         scene or setting that changes the estimator (all but the seed), the same seed twice or
-        the same film twice (those samples are not independent).
+        the same film twice (those samples are not independent). Default True. ``check=False``
+        is for experts and **unsafe**: it adds any films of the same size, and the mean of
+        correlated or mismatched samples is wrong without a word.
 
     Returns
     -------
     Film
         Sums and counts added (exact up to float64 rounding); its `image()` is the merged mean.
     """
+    from .errors import expect
+
+    if isinstance(films, Film) or not isinstance(films, (list, tuple)):
+        expect(films, (list, tuple), "merge: films", "a list of Film (checkpoints or RenderResult.film)")
+    for i, f in enumerate(films, start=1):
+        expect(f, Film, f"merge: films[{i - 1}]", "a Film (load_checkpoint, or a RenderResult's .film)")
     if not films:
         raise ValueError("nothing to merge")
+    sizes = {(f.width, f.height) for f in films}
+    if len(sizes) > 1:  # never mergeable, checked or not
+        raise ValueError(
+            "cannot merge: "
+            + "; ".join(
+                f"film {i} is {f.width}x{f.height}, film 1 {films[0].width}x{films[0].height}"
+                for i, f in enumerate(films[1:], start=2)
+                if (f.width, f.height) != (films[0].width, films[0].height)
+            )
+        )
     if check:
-        reasons = [
-            f"film {i} is {f.width}x{f.height}, film 1 {films[0].width}x{films[0].height}"
-            for i, f in enumerate(films[1:], start=2)
-            if (f.width, f.height) != (films[0].width, films[0].height)
-        ]
+        reasons = []
         for i, f in enumerate(films[1:], start=2):
             diff = mismatches(films[0].meta, f.meta, ignore=("seed",))
             if diff:
@@ -214,6 +232,22 @@ def merge(films: list[Film], check: bool = False) -> Film:
     merged = sum(int(f.meta.get("merged", 1)) for f in films)  # a merge of merges counts its runs
     out.meta = dict(films[0].meta, merged=merged, **({"spp": max(spps)} if spps else {}))
     return out
+
+
+def merge_variance_note(films: list[Film]) -> str | None:
+    """What merging these films costs, when it costs variance: Sobol' runs of different seeds
+    are independent sequences per pixel, so their merge has more variance than one render of
+    the same total spp (the stratification across each pixel's samples is lost between runs).
+    None when nothing is lost (the independent sampler, or a single film)."""
+    settings = [f.meta.get("settings", {}) for f in films]
+    sobol = [s for s in settings if s.get("sampler") == "sobol"]
+    if len(films) < 2 or len(sobol) < 2 or len({s.get("seed") for s in sobol}) < 2:
+        return None
+    return (
+        f"merging {len(sobol)} Sobol' runs of different seeds: each pixel gets {len(sobol)} independent "
+        "sequences, with more variance than one render of the total spp (-s); render one run, or "
+        "resume a checkpoint with a higher -s, to keep the sampler's gain"
+    )
 
 
 def load_checkpoint(path: str | os.PathLike) -> Film:

@@ -12,9 +12,11 @@ import warnings
 from collections.abc import Callable
 from dataclasses import fields
 
+import numpy as np
+
 from .driver.result import RenderResult, save
 from .driver.settings import RenderSettings
-from .errors import SceneWarning
+from .errors import SceneWarning, expect
 from .film import Film
 from .scene.model import Scene
 
@@ -37,7 +39,9 @@ def render(
     Parameters
     ----------
     scene : Scene
-        From `load_scene`.
+        From `load_scene` or `SceneBuilder`. A plain mesh's scene is framed with ``camera="fit"``
+        (`Scene.framing`, the same as ``gi-render``) unless a camera is given: ``camera="cs184"``
+        as a keyword for CS184's crop.
     settings : RenderSettings, optional
         All settings; keyword arguments override its fields (``render(scene, spp=16, max_depth=5)``).
     progress : callable(done_tiles, total_tiles), optional
@@ -55,7 +59,8 @@ def render(
     display : bool
         In Jupyter: show the image refining round by round with a progress bar; the kernel's
         interrupt stops the render and returns the samples taken (`driver.live`). The image is
-        bit-identical to a render without display.
+        bit-identical to a render without display. Outside a notebook: a progress bar on
+        stderr (tqdm), unless `progress` is given.
 
     Returns
     -------
@@ -66,9 +71,17 @@ def render(
     ValueError
         A setting is out of range. `SceneError` if the scene cannot be rendered as asked.
     """
+    expect(scene, Scene, "render: scene", "a Scene (gp.load_scene(path) or gp.SceneBuilder().build())")
+    if settings is not None:
+        expect(
+            settings, RenderSettings, "render: settings", "a RenderSettings (or give its fields as keywords)"
+        )
     base = {f.name: getattr(settings, f.name) for f in fields(RenderSettings)} if settings else {}
+    if scene.framing and "camera" not in kwargs and base.get("camera", "cs184") == "cs184":
+        kwargs["camera"] = scene.framing  # a plain mesh: `default_lights.FRAMING` unless a camera is given
     s = RenderSettings(**{**base, **kwargs}).validate()
-    if not scene.emits_light() and s.envmap is None:
+    unlit = not scene.emits_light() and s.envmap is None
+    if unlit:
         warnings.warn(
             f"{scene.source}: no light, no emissive surface and no environment map: the image will be black",
             SceneWarning,
@@ -87,8 +100,28 @@ def render(
         def once(scene, s, resume):
             return render_threads(scene, s, progress=progress, stop=stop, resume=resume)
 
+    bar = None
     if display:
         from .driver.live import render_live
+        from .progress import in_notebook
 
-        return render_live(scene, s, once, resume)
-    return once(scene, s, resume)
+        if not in_notebook():  # plain Python: no image to update; tqdm's bar on stderr instead
+            display = False
+            if progress is None:
+                from .progress import TerminalBar
+
+                bar = TerminalBar()
+                progress = bar.update
+    try:
+        result = render_live(scene, s, once, resume) if display else once(scene, s, resume)
+    finally:
+        if bar is not None:
+            bar.close()
+    if not (unlit or result.interrupted) and result.counts.min() > 0 and not np.any(result.region_image):
+        warnings.warn(
+            f"{scene.source}: the image renders black: the camera sees nothing lit (nothing in view, "
+            "or the lights shut off from what it sees, e.g. inside a closed mesh)",
+            SceneWarning,
+            stacklevel=2,
+        )
+    return result

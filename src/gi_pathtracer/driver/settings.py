@@ -17,10 +17,11 @@ from ..integrators.common import check_sampler
 from ..integrators.roulette import check_rr
 from ..lights.environment import EnvironmentMap
 from ..modes import get_mode
+from ..replicates import REPLICATES
 from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE
 from ..sobol import MAX_INDEX
 
-CAMERAS = ("cs184", "file", "fit")
+CAMERAS = ("cs184", "file", "fit", "course")
 MAX_SPP = PIXEL_STRIDE  # a path id keeps the sample index below PIXEL_STRIDE
 MAX_SEED = (1 << 32) - 1  # the Sobol' sampler hashes seed mod 2^32: larger seeds repeat smaller ones
 
@@ -36,7 +37,9 @@ class RenderSettings:
     """All knobs of a render; CLI flags map one to one (see ``gi-render --help``).
 
     Pass them to `render` as keywords (``render(scene, spp=16, max_depth=5)``) or as a
-    `RenderSettings` object; `validate` checks every value and names the one that is wrong.
+    `RenderSettings` object. The numbers (spp, light samples, depth, threads, batch, seed,
+    resolution) are checked when it is created; `validate` (which `render` calls) checks the
+    rest -- combinations, files, memory -- and names the setting that is wrong.
 
     Attributes
     ----------
@@ -73,9 +76,10 @@ class RenderSettings:
         ``-t``: worker threads; 0 uses every usable core.
     integrator : "wavefront", "recursive" or an integrator class, default "wavefront"
         The vectorized wavefront, or the readable recursive reference (small images).
-    camera : "cs184", "fit", "file" or Camera, default "cs184"
+    camera : "cs184", "fit", "course", "file" or Camera, default "cs184"
         CS184's framing (a smaller ``-r`` crops the 800 x 600 view), the same placement with the
-        whole framing at any ``-r``, the scene's camera as written, or a `Camera` of your own
+        whole framing at any ``-r``, CS184's 480 x 360 view (the write-up's) scaled to any ``-r``,
+        the scene's camera as written, or a `Camera` of your own
         (e.g. `Camera.look_at`; its size must equal ``resolution``).
     camera_settings : str, optional
         ``-c``: a CS184 camera settings file (only with ``camera="cs184"``).
@@ -88,11 +92,13 @@ class RenderSettings:
     adaptive : (int, float), default (32, 0.05)
         ``-a BATCH TOL``: CS184's adaptive sampling, testing each pixel every ``BATCH`` samples
         for a 95 % confidence half-width below ``TOL`` x its mean illuminance; ``TOL`` 0 or a
-        ``BATCH`` above ``spp`` turns it off.
+        ``BATCH`` above ``spp`` turns it off. Under the Sobol' sampler the half-width comes from
+        8 independent replicates per pixel (Student's t, 7 degrees of freedom; the test waits
+        for equal replicate counts), with the independent sampler from CS184's per-sample variance.
     batch : int, default 0
         Camera paths per wavefront batch (memory, not results); 0 picks about 2^20 rays.
     aovs : str or sequence of str, default ()
-        Extra outputs: any of "albedo", "normal", "depth", "coverage", "spp" (see
+        Extra outputs: any of "albedo", "normal", "depth", "coverage", "spp", "stderr" (see
         `driver.aovs` for their definitions and units); "depth,normal" works too.
     envmap : str or EnvironmentMap, optional
         ``-e``: a lat-long OpenEXR/HDR map of radiance at infinity (+Y up; the convention in docs/api.md).
@@ -128,14 +134,25 @@ class RenderSettings:
     checkpoint: str | None = None  # write the film here periodically and at the end
     checkpoint_every: float = 60.0  # seconds between checkpoints
 
-    def validate(self) -> RenderSettings:
-        """Check every value; raises `ValueError` naming the offending setting."""
+    def __post_init__(self) -> None:
+        self._check_numbers()
+
+    def _check_numbers(self) -> None:
+        """The checks that need no other setting (run on creation and by `validate`)."""
         need_int("spp (-s)", self.spp, 1, MAX_SPP)
         need_int("light samples (-l)", self.light_samples, 1, LIGHT_STRIDE - 1)
         need_int("max depth (-m)", self.max_depth, 0, 10000)
         need_int("threads (-t)", self.threads, 0, 4096)
         need_int("batch", self.batch, 0)
         need_int("seed", self.seed, 0, MAX_SEED)  # the samplers key on 32 bits: 2^32 would be seed 0
+        if not (isinstance(self.resolution, (tuple, list, np.ndarray)) and len(self.resolution) == 2):
+            raise ValueError(f"resolution (-r) must be (width, height), got {self.resolution!r}")
+        need_int("width (-r)", self.resolution[0], 1, 65536)
+        need_int("height (-r)", self.resolution[1], 1, 65536)
+
+    def validate(self) -> RenderSettings:
+        """Check every value; raises `ValueError` naming the offending setting."""
+        self._check_numbers()
         if (
             check_sampler(self.sampler) == "sobol"
             and self.spp * (1 << (self.light_samples - 1).bit_length()) > MAX_INDEX
@@ -145,8 +162,6 @@ class RenderSettings:
                 f"-l {self.light_samples}"
             )
         w, h = self.resolution
-        need_int("width (-r)", w, 1, 65536)
-        need_int("height (-r)", h, 1, 65536)
         get_mode(self.mode)
         self.rr = check_rr(self.rr)
         if self.mis and (get_mode(self.mode).name != "physical" or self.hemisphere):
@@ -210,6 +225,14 @@ class RenderSettings:
             raise ValueError(f"lens radius (-b) must be >= 0, got {self.lens_radius!r}")
         if not (math.isfinite(self.focal_distance) and self.focal_distance > 0):
             raise ValueError(f"focal distance (-d) must be > 0, got {self.focal_distance!r}")
+
+    @property
+    def replicates(self) -> int:
+        """Independent replicates per pixel (`gi_pathtracer.replicates`) in runs that need a
+        standard error: the ``stderr`` AOV, or adaptive sampling under the Sobol' sampler (whose
+        samples of a pixel are not independent); 0 otherwise (one sequence per pixel)."""
+        needs = "stderr" in self.aovs or (self.adaptive_on and self.sampler == "sobol")
+        return REPLICATES if needs else 0
 
     @property
     def adaptive_on(self) -> bool:

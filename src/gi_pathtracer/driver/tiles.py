@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import replicates
 from ..camera import Camera
 from ..film import AOV_CHANNELS, Film
 from ..integrators import Context, make_context
@@ -92,6 +93,8 @@ def make_camera(scene: Scene, s: RenderSettings) -> Camera:
         return Camera.literal(scene, w, h, **lens)
     if s.camera == "fit":
         return Camera.fit(scene, w, h, **lens)
+    if s.camera == "course":
+        return Camera.course(scene, w, h, **lens)
     return Camera.cs184(scene, w, h, **lens)
 
 
@@ -165,6 +168,7 @@ class TileRenderer:
             get_mode(s.mode),
             seed=s.seed,
             sampler=s.sampler,
+            replicates=s.replicates,
             znear=self.camera.znear,
             zfar=self.camera.zfar,
             **s.estimator_settings(),
@@ -179,6 +183,9 @@ class TileRenderer:
         self.tile = tile_shape(s.region[2:] if s.region else (w, h), self.pass_size, self.batch, min_tiles)
         self.jitter_centre = s.spp == 1  # CS184 samples the pixel centre when -s 1
         self.aov_names = traced_aovs(s.aovs)
+        self.replicates = s.replicates  # > 0: the film keeps replicate sums ("stderr")
+        # Sobol' samples of a pixel are not independent: its adaptive test uses the replicates
+        self.replicate_test = self.replicates > 0 and s.sampler == "sobol"
         self.discarded = 0
         self._lock = threading.Lock()
 
@@ -208,7 +215,7 @@ class TileRenderer:
         else:
             jitter = ctx.sampler.uniform(pid, stream_key(0, Purpose.PIXEL), 2)
         lens_u = ctx.sampler.uniform(pid, stream_key(0, Purpose.LENS), 2) if camera.lens_radius > 0 else None
-        o, d = camera.generate_rays(px, py, jitter, lens_u)
+        o, d = self.integrator.generate_camera_rays(camera, px, py, jitter, lens_u)
         first = {} if self.aov_names else None
         L = self.integrator.Li(o, d, pid, first_hit=first)
         bad = ~np.all(np.isfinite(L) & (L >= 0), axis=1)
@@ -250,8 +257,16 @@ class TileRenderer:
                 for k in self.aov_names:
                     extra[k][sl] = e[k]
             accumulate_pass(state, owner, npx, L, extra)
+            if self.replicates:
+                rep = replicates.replicate_of(n[owner] + within, self.replicates)
+                replicates.accumulate(
+                    state.aov_sums["stderr"], owner, rep, L.astype(np.float64), self.replicates
+                )
             n[active] += take
-            if self.tol > 0:  # CS184's adaptive test (spec 5.1), after every pass
+            if self.tol > 0 and self.replicate_test:  # the replicates' t test (`replicates.converged`)
+                sums = state.aov_sums["stderr"][active]
+                state.converged[active] |= replicates.converged(sums, self.tol, self.replicates)
+            elif self.tol > 0:  # CS184's adaptive test (spec 5.1), after every pass
                 state.converged[active] |= adaptive_converged(
                     n[active], state.sum_illum[active], state.sum_illum_sq[active], self.tol
                 )
@@ -285,6 +300,8 @@ class TileTracker:
         self.film, self.settings, self.n_tiles, self.progress = film, s, n_tiles, progress
         self.done = 0
         self.next_checkpoint = time.monotonic() + s.checkpoint_every
+        if progress is not None:  # (0, total) at once: a one-tile render would report only at its end
+            progress(0, n_tiles)
 
     def timeout(self) -> float | None:
         """How long to wait for the next tile before a checkpoint is due (None: no checkpoints)."""

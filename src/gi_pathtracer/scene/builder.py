@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ArgumentTypeError
 from .material import Material, MaterialTable
-from .mesh_materials import DEFAULT_MATERIAL, geometries, materials_of
+from .mesh_materials import DEFAULT_MATERIAL, file_normals, geometries, materials_of, mesh_uv
 from .model import CameraInfo, Light, Scene
-from .normals import cs184_vertex_normals
+from .normals import CREASE_ANGLE, crease_normals, cs184_vertex_normals
 from .numbers import check_scene
 
 #: A file camera for plain meshes and code-built scenes without one (CS184 framing fits it).
@@ -33,15 +34,22 @@ def look_at_matrix(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     eye, target, up = (np.asarray(x, np.float64).reshape(3) for x in (eye, target, up))
     back = eye - target
     if not (np.all(np.isfinite(back)) and np.linalg.norm(back) > 0):
-        raise ValueError(f"look-at: eye {tuple(eye)} and target {tuple(target)} must differ (finite points)")
+        raise ValueError(
+            f"look-at: eye {_point(eye)} and target {_point(target)} must differ (finite points)"
+        )
     back /= np.linalg.norm(back)
     right = np.cross(up, back)
     if not np.linalg.norm(right) > 1e-9:
-        raise ValueError(f"look-at: up {tuple(up)} is parallel to the view direction")
+        raise ValueError(f"look-at: up {_point(up)} is parallel to the view direction")
     right /= np.linalg.norm(right)
     m = np.eye(4)
     m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, np.cross(back, right), back, eye
     return m
+
+
+def _point(v: np.ndarray) -> str:
+    """(0, 1.5, 5): numbers as a user writes them (not np.float64(0.0))."""
+    return "(" + ", ".join(f"{float(x):g}" for x in v) + ")"
 
 
 def framing_camera(scene: Scene, c_dir=(0.0, 0.0, 1.0)) -> CameraInfo:
@@ -70,7 +78,7 @@ class SceneBuilder:
         self.source = source
         self._materials: list[Material] = []
         self._mat_index: dict[int, int] = {}
-        self._meshes: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self._meshes: list[tuple] = []  # (name, vertices, faces, normals, face materials, uv or None)
         self._spheres: list[tuple[str, np.ndarray, float, int]] = []
         self._lights: list[Light] = []
         self._camera: CameraInfo | None = None
@@ -84,7 +92,16 @@ class SceneBuilder:
             self._materials.append(material)
         return self._mat_index[id(material)]
 
-    def add_mesh(self, mesh, material=None, name: str | None = None, face_material=None) -> SceneBuilder:
+    def add_mesh(
+        self,
+        mesh,
+        material=None,
+        name: str | None = None,
+        face_material=None,
+        normals=None,
+        smooth: bool | float | None = None,
+        uv=None,
+    ) -> SceneBuilder:
         """Add a triangle mesh.
 
         Parameters
@@ -99,8 +116,23 @@ class SceneBuilder:
             The mesh's name in `Scene.mesh_ranges`.
         face_material : (F,) int array, optional
             Each face's index into a list `material`.
+        normals : (V, 3) array or "cs184", optional
+            Shading normals, one per vertex (normalised here). ``"cs184"``: CS184's half-edge
+            rule (`normals.cs184_vertex_normals`; it inverts the normals of open meshes' rims,
+            which only the course's COLLADA files expect). Default: the normals the mesh came
+            with (a trimesh object read from OBJ ``vn``, glTF or PLY normals), else computed as
+            `smooth` says.
+        smooth : bool or float, optional
+            How computed normals treat edges (`normals.crease_normals`): a crease angle in degrees
+            (faces meeting at more than it stay sharp), ``True`` smooth everywhere, ``False`` flat.
+            Default 30 degrees: a box is flat-shaded, a tessellated sphere smooth. Giving it
+            computes normals even for a mesh that has its own.
+        uv : (V, 2) array, optional
+            Texture coordinates per vertex, for materials with a ``texture`` (OpenGL convention:
+            (0, 0) is the image's bottom-left). A trimesh object brings its own.
 
-        Shading normals are CS184's area-weighted vertex normals (`normals.cs184_vertex_normals`).
+        Whatever the normals, light never passes through a surface: the geometric normal (the
+        winding) decides which side a ray is on (`modes.Mode.geometric_sides`).
         """
         import trimesh
 
@@ -108,12 +140,24 @@ class SceneBuilder:
             for i, g in enumerate(geometries(mesh)):
                 label = name or g.metadata.get("name") or f"mesh{len(self._meshes)}"
                 mats, fm = ([material], None) if isinstance(material, Material) else materials_of(g, label)
-                self.add_mesh((g.vertices, g.faces), material or mats, label if i == 0 else f"{label}{i}", fm)
+                own = normals if normals is not None else (file_normals(g) if smooth is None else None)
+                self.add_mesh(
+                    (g.vertices, g.faces),
+                    material or mats,
+                    label if i == 0 else f"{label}{i}",
+                    fm,
+                    normals=own,
+                    smooth=smooth,
+                    uv=uv if uv is not None else mesh_uv(g),
+                )
             return self
         try:
             vertices, faces = mesh
         except (TypeError, ValueError):
-            raise ValueError("add_mesh: expected a trimesh object or a (vertices, faces) pair") from None
+            raise ArgumentTypeError(
+                f"add_mesh: mesh must be a trimesh object or a (vertices, faces) pair (expected a trimesh "
+                f"object or arrays), got {type(mesh).__name__}"
+            ) from None
         v = np.asarray(vertices, np.float64)
         f = np.asarray(faces)
         label = name or f"mesh{len(self._meshes)}"
@@ -128,7 +172,14 @@ class SceneBuilder:
         fm = np.zeros(len(f), np.int64) if face_material is None else np.asarray(face_material, np.int64)
         if fm.shape != (len(f),) or fm.min() < 0 or fm.max() >= len(mats):
             raise ValueError(f"mesh '{label}': face_material must give each face an index into `material`")
-        self._meshes.append((label, v, f.astype(np.int64), cs184_vertex_normals(v, f), ids[fm]))
+        if uv is not None:
+            uv = np.asarray(uv, np.float64)
+            if uv.shape != (len(v), 2) or not np.all(np.isfinite(uv)):
+                raise ValueError(
+                    f"mesh '{label}': uv must be a finite ({len(v)}, 2) array (per vertex), not {uv.shape}"
+                )
+        v, f, n, src = _mesh_normals(label, v, f.astype(np.int64), normals, smooth)
+        self._meshes.append((label, v, f, n, ids[fm], None if uv is None else uv[src].astype(np.float32)))
         return self
 
     def add_sphere(self, center, radius: float, material: Material | None = None, name: str | None = None):
@@ -168,6 +219,14 @@ class SceneBuilder:
         self._camera = CameraInfo(**fovs, znear=1e-3, zfar=1e5, matrix=m, name="camera", view_dir=m[:3, 2])
         return self
 
+    def _textures(self) -> dict:
+        """`Scene.uvs` and `Scene.textures` (empty when no material has a texture)."""
+        textures = {i: m.texture for i, m in enumerate(self._materials) if m.texture is not None}
+        if not textures:
+            return {}
+        uvs = [m[5] if m[5] is not None else np.zeros((len(m[1]), 2), np.float32) for m in self._meshes]
+        return {"uvs": _cat(uvs, (0, 2), np.float32), "textures": textures}
+
     def build(self, camera: CameraInfo | None = None) -> Scene:
         """The `Scene` (arrays copied; the builder may go on and build another)."""
         if not self._meshes and not self._spheres:
@@ -188,11 +247,43 @@ class SceneBuilder:
             source=self.source,
             mesh_ranges=[(m[0], int(face_counts[i]), len(m[2])) for i, m in enumerate(self._meshes)],
             sphere_names=[s[0] for s in self._spheres],
+            **self._textures(),
         )
         check_scene(scene)  # the numeric policy, before the framing camera uses the bounds
         if scene.camera is None:
             scene = scene.replace(camera=framing_camera(scene))
         return scene
+
+
+def _mesh_normals(label: str, v: np.ndarray, f: np.ndarray, normals, smooth):
+    """(vertices, faces, normals) of a mesh as `SceneBuilder.add_mesh` documents them."""
+    if isinstance(normals, str):
+        if normals != "cs184":
+            raise ValueError(f"mesh '{label}': normals must be a (V, 3) array or 'cs184', got {normals!r}")
+        return v, f, cs184_vertex_normals(v, f), np.arange(len(v))
+    if normals is not None:
+        if smooth is not None:
+            raise ValueError(f"mesh '{label}': give normals or smooth, not both")
+        n = np.asarray(normals, np.float64)
+        if n.shape != v.shape or not np.all(np.isfinite(n)):
+            raise ValueError(
+                f"mesh '{label}': normals must be a finite {v.shape} array (one per vertex), not {n.shape}"
+            )
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        if not np.all(length[np.unique(f)] > 0):
+            raise ValueError(f"mesh '{label}': a vertex normal is (0, 0, 0)")
+        return v, f, (n / np.where(length > 0, length, 1)).astype(np.float32), np.arange(len(v))
+    if smooth is None:
+        angle = CREASE_ANGLE
+    elif isinstance(smooth, (bool, np.bool_)):
+        angle = 180.0 if smooth else 0.0
+    elif isinstance(smooth, (int, float)) and 0 <= smooth <= 180:
+        angle = float(smooth)
+    else:
+        raise ValueError(
+            f"mesh '{label}': smooth must be True, False or a crease angle in degrees (0-180), got {smooth!r}"
+        )
+    return crease_normals(v, f, angle)
 
 
 def _cat(parts: list[np.ndarray], empty: tuple[int, ...], dtype) -> np.ndarray:

@@ -41,6 +41,8 @@ class Light:
       (edge vectors, not normalised: the light is ``P + s*dim_x + t*dim_y`` for s, t in [-1/2, 1/2]).
     * POINT: `position`. DIRECTIONAL: `direction` (unit, from the shading point toward the light).
     * AMBIENT: only `color` (uniform radiance over the +Y hemisphere).
+    * ENVIRONMENT: `envmap` (a `lights.environment.EnvironmentMap`), or none: a uniform sky of
+      radiance `color` in every direction.
     * SPOT: `position`, `direction` (the cone axis), `falloff_angle` (degrees), `falloff_exponent`.
     * MESH: `triangles` (indices into `Scene.faces`) and `spheres` (indices into the sphere
       arrays) of emissive surfaces -- created by `--physical` mode only. In physical mode an AREA
@@ -205,6 +207,16 @@ class Scene:
     #: (name, first face, face count) of each mesh instance, in load order.
     mesh_ranges: list[tuple[str, int, int]] = field(default_factory=list)
     sphere_names: list[str] = field(default_factory=list)
+    #: A CS184 COLLADA scene: in cs184 mode the course's shading-side rule holds (normals never
+    #: flipped, the shading normal alone decides the side). Other scenes: `Mode.for_scene`.
+    cs184_rules: bool = False
+    #: The ``camera`` setting `render` uses when none is given (plain meshes: "fit",
+    #: `default_lights.FRAMING`); None: the settings' default, CS184's framing.
+    framing: str | None = None
+    #: Per-vertex texture coordinates (V, 2) float32 (OpenGL: v = 0 at the image's bottom), or
+    #: None; `textures` maps a material id to its albedo map (H, W, 3) float32 linear.
+    uvs: np.ndarray | None = None
+    textures: dict[int, np.ndarray] = field(default_factory=dict)
 
     @property
     def n_triangles(self) -> int:
@@ -280,6 +292,13 @@ class Scene:
                     [self.camera.hfov, self.camera.vfov, self.camera.znear, self.camera.zfar], np.float64
                 )
             )
+        if not self.cs184_rules:  # (COLLADA scenes keep their hashes: checkpoints stay valid)
+            h.update(b"geometric sides")
+        if self.textures:
+            add(self.uvs if self.uvs is not None else np.zeros(0))
+            for mid, image in sorted(self.textures.items()):
+                add(np.asarray([mid]))
+                add(image)
         return h.hexdigest()[:16]
 
     def summary(self) -> str:

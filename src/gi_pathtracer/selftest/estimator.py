@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from .. import stats
+from .power import detectable, half_heavier, with_power
 from .registry import check, exact
 from .scenes import (
     DARK,
@@ -118,7 +119,11 @@ def furnace_rr_rules():
     return out
 
 
-@check("adaptive sampling (-a)", "cs184", "closed form: the furnace image, from the film's own SEs")
+@check(
+    "adaptive sampling (-a), default sampler",
+    "cs184",
+    "closed form: the furnace image (SE from the spread of its independent pixels)",
+)
 def adaptive_sampling():
     import gi_pathtracer as gp
     from gi_pathtracer.camera import Camera
@@ -138,18 +143,27 @@ def adaptive_sampling():
         threads=1,
     )
     f = r.film
-    mean, se = stats.film_blocks(f.sum_illum, f.sum_illum_sq, f.count, 1)  # per pixel, from the film
+    # Neither the per-sample variance (Sobol' samples of a pixel are not independent) nor a
+    # stopped pixel's replicate SE (stopping picks pixels whose SE estimate happens to be low)
+    # holds here. Pixels are independent (scrambled independently) with one expectation, so the
+    # spread of the pixel means gives the image mean's SE.
+    mean = f.sum_illum / f.count
     stopped = float((f.count < 256).mean())
     res = stats.z_test(
         f"adaptive furnace image mean ({stopped:.0%} of pixels stopped early)",
         mean.mean() - furnace_value(3),
-        math.sqrt(np.sum(se**2)) / mean.size,
+        mean.std(ddof=1) / math.sqrt(mean.size),
         furnace_value(3),
     )
     return [res, exact("adaptive sampling stopped some pixels", float(stopped > 0.2), 1.0)]
 
 
-@check("thin lens (-b, -d)", "both", "closed form: uniform disk (chi-square), exact focus")
+@check(
+    "thin lens (-b, -d)",
+    "both",
+    "closed form: uniform disk (chi-square), exact focus",
+    max_bias=0.05,  # the chi-square: lens points 5 % denser on one half of the disk (simulated)
+)
 def thin_lens():
     from scipy import stats as st
 
@@ -177,8 +191,16 @@ def thin_lens():
     t = -focus / d[:, 2]
     hit = o + t[:, None] * d
     spread = np.max(np.linalg.norm(hit - hit.mean(axis=0), axis=1))
+
+    def lens_p(sample) -> float:  # the same test on simulated (r^2 / R^2, angle) pairs
+        h = np.histogram2d(*sample, bins=(10, 20), range=((0, 1), (0, 1)))[0].ravel()
+        return float(st.chisquare(h).pvalue)
+
+    # the alternative: lens points denser on one half of the disk (angles in a half turn)
+    draw = lambda size, rng: (rng.uniform(size=n), (half_heavier(n, size, rng) + 0.75) % 1)  # noqa: E731
+    uniform = stats.from_p_values("lens points uniform on the disk (chi-square, 200 cells)", [chi2.pvalue])
     return [
-        stats.from_p_values("lens points uniform on the disk (chi-square, 200 cells)", [chi2.pvalue]),
+        with_power(uniform, *detectable(lens_p, draw, 1)),
         on_lens,
         exact("rays of one pixel meet at the focal distance", spread, 0.0, atol=1e-4),
     ]

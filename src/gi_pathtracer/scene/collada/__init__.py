@@ -178,6 +178,7 @@ def _assemble(ctx: _Context) -> Scene:
         source=ctx.source,
         mesh_ranges=ctx.mesh_ranges,
         sphere_names=[s[3] for s in ctx.spheres],
+        cs184_rules=True,
     )
     check_scene(scene)  # every number finite in float32 and in range, the element named
     return scene
