@@ -88,6 +88,50 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_production.py", "test_memory_is_bounded_by_the_batch_not_the_samples"),
     ("test_production.py", "test_signal_saves_the_samples_so_far"),
     ("test_production.py", "test_checkpoint_and_resume_continue_exactly"),
+    ("test_selftest.py", "test_check_passes_with_its_power[furnace_depths]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[furnace_rr_rules]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[adaptive_sampling]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[thin_lens]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[recursive_alone]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[area_light]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[ambient_light]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[emissive_sphere]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[emissive_mesh]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[environment_map]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[glass_slab]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[microfacet]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[sampler_uniformity]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[sampler_independence]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[sobol_points]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[sobol_unbiased]"),
+    (
+        "test_selftest.py",
+        "test_teeth_area_light_pdf_quirk_in_physical_mode",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_russian_roulette_without_dividing",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_glass_radiance_scaling_swapped",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_microfacet_lambda_constant",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_correlated_streams",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_sobol_points_not_uniform",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_sobol_light_set_not_stratified",
+    ),  # one slow check run (its check measured above 4 s)
     ("test_stats.py", "test_false_alarm_rate_is_as_stated"),
     ("test_stats.py", "test_power_is_as_stated"),
     ("test_stats.py", "test_chi_square_power_is_shown_by_simulation"),
