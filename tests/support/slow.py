@@ -35,6 +35,10 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_figures.py", "test_the_set_on_two_dask_workers_is_bit_identical"),
     ("test_figures.py", "test_a_resumed_set_equals_an_uninterrupted_one"),
     ("test_figures.py", "test_a_finished_set_is_skipped"),
+    ("test_golden.py", "test_render_is_bit_identical_to_the_golden_image[sobol_recursive_physical_mis]"),
+    ("test_golden.py", "test_render_is_bit_identical_to_the_golden_image[recursive_physical_mis]"),
+    ("test_golden.py", "test_render_is_bit_identical_to_the_golden_image[recursive_cs184]"),
+    ("test_golden.py", "test_render_is_bit_identical_to_the_golden_image[sobol_cs184_hemisphere_adaptive]"),
     ("test_integrators.py", "test_mis_agrees_with_plain_light_sampling"),
     ("test_integrators.py", "test_mis_with_an_environment_and_less_noise_on_glossy_metal"),
     ("test_integrators.py", "test_russian_roulette_rules_are_unbiased"),
@@ -70,9 +74,13 @@ SLOW: tuple[tuple[str, str], ...] = (
         "test_integrators.py",
         "test_wavefront_traces_the_recursive_paths[depth=5-sample=True-bounces=True-mode=physical]",
     ),
+    ("test_interop.py", "test_exported_xml_with_refraction_and_ambient_renders_like_physical_mode"),
+    ("test_interop.py", "test_exported_xml_with_an_environment_map_and_glass"),
     ("test_replicates.py", "test_stderr_matches_the_spread_across_seeds"),
     ("test_replicates.py", "test_adaptive_sampling_under_sobol_stops_on_the_replicates"),
     ("test_stats_tails.py", "test_welch_holds_its_rate_over_hundreds_of_blocks"),
+    ("test_lights.py", "test_hemisphere_and_importance_agree_in_physical_mode"),
+    ("test_lights.py", "test_emissive_triangles_sampler_follows_its_pdf"),
     ("test_production.py", "test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace"),
     ("test_textures.py", "test_stochastic_bilinear_filtering_has_the_bilinear_mean"),
     ("test_mesh_shading.py", "test_the_recursive_integrator_keeps_the_box_sealed_too"),
@@ -82,6 +90,50 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_production.py", "test_memory_is_bounded_by_the_batch_not_the_samples"),
     ("test_production.py", "test_signal_saves_the_samples_so_far"),
     ("test_production.py", "test_checkpoint_and_resume_continue_exactly"),
+    ("test_selftest.py", "test_check_passes_with_its_power[furnace_depths]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[furnace_rr_rules]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[adaptive_sampling]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[thin_lens]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[recursive_alone]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[area_light]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[ambient_light]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[emissive_sphere]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[emissive_mesh]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[environment_map]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[glass_slab]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[microfacet]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[sampler_uniformity]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[sampler_independence]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[sobol_points]"),
+    ("test_selftest.py", "test_check_passes_with_its_power[sobol_unbiased]"),
+    (
+        "test_selftest.py",
+        "test_teeth_area_light_pdf_quirk_in_physical_mode",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_russian_roulette_without_dividing",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_glass_radiance_scaling_swapped",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_microfacet_lambda_constant",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_correlated_streams",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_sobol_points_not_uniform",
+    ),  # one slow check run (its check measured above 4 s)
+    (
+        "test_selftest.py",
+        "test_teeth_sobol_light_set_not_stratified",
+    ),  # one slow check run (its check measured above 4 s)
     ("test_stats.py", "test_false_alarm_rate_is_as_stated"),
     ("test_stats.py", "test_power_is_as_stated"),
     ("test_stats.py", "test_chi_square_power_is_shown_by_simulation"),
