@@ -57,9 +57,12 @@ def evaluate(entries: list[dict]) -> dict:
         # wrong when none of its candidates is the build's (descriptions -- a uniform scale, a
         # black image -- claim no mistake)
         slots = [{n.name, *n.alternatives} - {"uniform-scale", "black-image"} for n in res.mistakes]
+        d = res.diagnosis
         rows.append(
             {
                 "image": e["image"],
+                "explained": None if d is None else round(d.explained, 3),
+                "chi2_per_block": None if d is None else round(d.chi2 / max(d.blocks, 1), 2),
                 "build": e["build"],
                 "verdict": res.verdict,
                 "named": named,
@@ -73,7 +76,7 @@ def evaluate(entries: list[dict]) -> dict:
             }
         )
         print(
-            f"{e['image']:40s} {res.verdict:8s} named {named or '-'} "
+            f"{e['image']:40s} {res.verdict:8s} chi2/block {rows[-1]['chi2_per_block']} named {named or '-'} "
             f"{'(or ' + ', '.join(alternatives) + ')' if alternatives else ''} real {sorted(real) or '-'}"
         )
     differing = [r for r in rows if r["verdict"] == "differs" and (r["real"] or r["outside"])]
@@ -99,6 +102,7 @@ def main() -> None:
     ap.add_argument("--json", help="write the figures here")
     ap.add_argument("--only", nargs="*", help="only these builds (ids)")
     ap.add_argument("--images", help="the folder holding images/ (default: the manifest's)")
+    ap.add_argument("--cache", help="keep the references in this folder (default: a temporary one)")
     args = ap.parse_args()
     global DATA
     manifest = json.loads((DATA / "manifest.json").read_text())
@@ -106,7 +110,7 @@ def main() -> None:
         DATA = pathlib.Path(args.images)
     entries = [e for e in manifest["images"] if not args.only or e["build"] in args.only]
     with tempfile.TemporaryDirectory() as cache:
-        os.environ["XDG_CACHE_HOME"] = cache
+        os.environ["XDG_CACHE_HOME"] = args.cache or cache
         out = evaluate(entries)
     print(
         f"\n{out['differing']} differing images: named right {out['right']}, a mistake the build lacks "

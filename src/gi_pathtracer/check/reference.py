@@ -21,12 +21,14 @@ import hashlib
 import json
 import os
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..driver.result import RenderResult, crop
 from ..driver.settings import RenderSettings
+from ..errors import SceneWarning
 from ..output import atomic_path
 from ..renderer import render
 from ..scene.model import Scene
@@ -180,7 +182,9 @@ def _mistake_delta(ref: Reference, scene: Scene, s: RenderSettings, m) -> dict:
         ms = _settings_for(_catalogue_settings(s), integrator=integrator_of(m))
         if "light-samples-not-averaged" in m.name.split("+"):
             ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
-        result = render(scene, ms)
+        with warnings.catch_warnings():  # a variant may well render black: that is its change
+            warnings.simplefilter("ignore", SceneWarning)
+            result = render(scene, ms)
         v = m.pixel_value(result) if m.pixel_value is not None else result.region_image
         base = ref.total
     return {
