@@ -72,7 +72,7 @@ class CheckResult:
         if self.verdict == "differs":
             if self.mistakes:
                 text += "\n" + describe(self.diagnosis, self.settings)
-            elif self.mistake is not None:
+            elif self.mistake is not None and self.diagnosis is None:
                 f = self.mistake
                 text += (
                     f"\n  looks like '{f.mistake.name}': {f.mistake.description} "
@@ -238,6 +238,8 @@ def check(
             diagnosis = Diagnosis([Named(BLACK, BLACK_TEXT, 0.0, [])], 1.0, 0.0, 1)
         else:
             diagnosis = diagnose(comparison, catalogue, combine)
+        if not diagnosis.fits:
+            mistake = None  # nothing named: the single best fit is no answer either
     return CheckResult(
         "differs" if comparison.differs else "match",
         comparison,

@@ -2,11 +2,12 @@
 
 For every block b the student's mean residual ``r_b`` (student - reference) is modelled as
 ``a delta_b``, where ``delta_b`` is the mistake's expected change of that block (its variant's
-render minus the correct estimator's, both from the catalogue) and ``a`` an amplitude allowed in
-[1/2, 2] (a student's slip need not have exactly the catalogue's size: another roulette
-constant, another offset). The fit's chi-square, with both sides' variances, ranks the mistakes;
-the best is named only when it explains most of the deviation (`EXPLAINED`) with a chi-square per
-block not far above what noise gives (`MAX_CHI2_PER_BLOCK`).
+render minus the correct estimator's, both from the catalogue) and ``a`` its size: 1 (a mistake
+of fixed size is fitted at its own size) except for the few whose size the student's code sets
+(another roulette constant, another offset: `Mistake.sizes`). The fit's chi-square, with both
+sides' variances, ranks the mistakes (`rank`); `diagnose` names up to three at once, and only
+when together they explain most of the deviation (`EXPLAINED`) with a chi-square per block
+close to what noise gives (`JOINT_MAX_CHI2_PER_BLOCK`).
 """
 
 from __future__ import annotations
@@ -54,15 +55,20 @@ class Fit:
 
 
 def fit_one(
-    r: np.ndarray, var_r: np.ndarray, delta: np.ndarray, var_delta: np.ndarray
+    r: np.ndarray,
+    var_r: np.ndarray,
+    delta: np.ndarray,
+    var_delta: np.ndarray,
+    sizes: tuple[float, float] | None = AMPLITUDE,
 ) -> tuple[float, float]:
-    """(a, chi2) minimising ``sum (r - a delta)^2 / (var_r + a^2 var_delta)`` over a in AMPLITUDE
-    (a few fixed-point steps of the weighted least-squares solution)."""
+    """(a, chi2) minimising ``sum (r - a delta)^2 / (var_r + a^2 var_delta)`` over a in `sizes`
+    (a few fixed-point steps of the weighted least-squares solution); a = 1 when `sizes` is None
+    (a mistake of fixed size)."""
     a = 1.0
-    for _ in range(6):
+    for _ in range(6 if sizes is not None else 0):
         w = 1 / (var_r + a * a * var_delta)
         den = float(np.sum(w * delta * delta))
-        a = float(np.clip(np.sum(w * r * delta) / den, *AMPLITUDE)) if den > 0 else 1.0
+        a = float(np.clip(np.sum(w * r * delta) / den, *sizes)) if den > 0 else 1.0
     chi2 = float(np.sum((r - a * delta) ** 2 / (var_r + a * a * var_delta)))
     return a, chi2
 
@@ -82,7 +88,7 @@ def rank(comparison: Comparison, catalogue: dict[str, tuple[Mistake, np.ndarray,
     for mistake, delta, var_delta in catalogue.values():
         dlt, vd = delta[tested], np.maximum(var_delta[tested], VAR_FLOOR)
         visible = bool(st.chi2.sf(float(np.sum(dlt * dlt / vd)), max(nb, 1)) < stats.FAMILY_ALPHA)
-        a, chi2 = fit_one(r, var_r, dlt, vd)
+        a, chi2 = fit_one(r, var_r, dlt, vd, mistake.sizes)  # its own size unless the student's code sets it
         explained = (chi2_0 - chi2) / excess
         out.append(Fit(mistake, a, chi2, nb, float(explained), visible))
     out.sort(key=lambda f: (not f.visible, f.chi2))
@@ -102,6 +108,10 @@ PENALTY = 8.0
 #: a named mistake and an alternative whose chi-squares differ by less than this explain the
 #: image equally well within noise (chi-square with 1 degree of freedom at 95 %)
 AMBIGUOUS = 3.84
+#: the named set must leave a chi-square per block this close to noise (about 0.5 for our own
+#: renders of catalogued mistakes at 240 x 180; a real correct build that differs for reasons
+#: outside the catalogue left 3.5 with a wrongly named triple under the single fit's bound of 4)
+JOINT_MAX_CHI2_PER_BLOCK = 1.5
 SCALE_NAME = "uniform-scale"
 SCALE_RANGE = (-0.95, 20.0)  # s - 1 of a uniform scale s of the whole image
 
@@ -149,7 +159,9 @@ class Diagnosis:
     @property
     def fits(self) -> bool:
         return (
-            bool(self.named) and self.explained >= EXPLAINED and self.chi2 <= MAX_CHI2_PER_BLOCK * self.blocks
+            bool(self.named)
+            and self.explained >= EXPLAINED
+            and self.chi2 <= JOINT_MAX_CHI2_PER_BLOCK * self.blocks
         )
 
     @property
@@ -234,7 +246,7 @@ def diagnose(
         return evaluated[names]
 
     def fits(chi2: float) -> bool:
-        return (chi2_0 - chi2) / excess >= EXPLAINED and chi2 <= MAX_CHI2_PER_BLOCK * nb
+        return (chi2_0 - chi2) / excess >= EXPLAINED and chi2 <= JOINT_MAX_CHI2_PER_BLOCK * nb
 
     ref_b = comparison.reference_blocks[tested] if comparison.reference_blocks is not None else None
 
