@@ -387,8 +387,8 @@ def test_discarded_samples_are_counted_and_reported(monkeypatch):
 
     real = WavefrontIntegrator.Li
 
-    def poisoned(self, o, d, pid):
-        L = real(self, o, d, pid)
+    def poisoned(self, o, d, pid, first_hit=None):
+        L = real(self, o, d, pid, first_hit)
         L[::7] = np.nan
         return L
 
