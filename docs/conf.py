@@ -79,7 +79,13 @@ nb_output_stderr = "remove"  # progress bars and their warnings are not part of 
 def _catalogue_table() -> str:
     rows = ["| mistake | part | what a student would recognise | size |", "|---|---|---|---|"]
     for m in sorted(CATALOGUE, key=lambda m: (m.part, CATALOGUE.index(m))):
-        size = "fixed" if m.sizes is None else f"fitted in [{m.sizes[0]:g}, {m.sizes[1]:g}]"
+        if m.sizes is None:
+            size = "fixed"
+        elif m.factor is not None:
+            lo, hi = sorted((m.factor(m.sizes[0]), m.factor(m.sizes[1])))
+            size = f"a factor fitted in [{lo:g}, {hi:g}]"
+        else:
+            size = f"fitted in [{m.sizes[0]:g}, {m.sizes[1]:g}]"
         rows.append(f"| `{m.name}` | {m.part} | {m.description.replace('|', '/')} | {size} |")
     return "\n".join(rows) + "\n"
 

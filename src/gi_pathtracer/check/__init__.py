@@ -288,7 +288,10 @@ def describe(diagnosis: Diagnosis, settings: RenderSettings | None) -> str:
         f"  looks like {names} (together they explain {min(diagnosis.explained, 1):.0%} of the difference)"
     )
     for n in diagnosis.named:
-        size = "" if n.name not in BY_NAME or BY_NAME[n.name].sizes is None else f" (size {n.size:.2f})"
+        m = BY_NAME.get(n.name)
+        size = ""
+        if m is not None and m.sizes is not None:
+            size = f" (factor {m.factor(n.size):.2f})" if m.factor else f" (size {n.size:.2f})"
         lines.append(f"    {n.name}: {n.description}{size}")
         if n.alternatives:
             alts = " or ".join(f"'{a}'" for a in n.alternatives)

@@ -66,6 +66,8 @@ class Mistake:
     #: the range of sizes a student's version may have (None: the catalogue's size is the
     #: mistake's own, fitted at amplitude 1); e.g. another roulette constant
     sizes: tuple[float, float] | None = None
+    #: what a fitted size means in the student's code, for the report (e.g. the stray factor)
+    factor: Callable[[float], float] | None = None
 
 
 def _light_sampling(s: RenderSettings, n: int) -> bool:
@@ -172,7 +174,10 @@ CATALOGUE: tuple[Mistake, ...] = (
         "the direct light estimate carries a stray factor (e.g. return L_out / 2)",
         V.DirectScaled,
         lambda s, n: s.max_depth >= 1,
-        sizes=(0.2, 5.0),
+        # rendered with the factor 0.5 (a change of -0.5 x the direct light): a size a is the factor
+        # 1 - a / 2, so (-8, 1.8) spans factors 0.1 to 5
+        sizes=(-8.0, 1.8),
+        factor=lambda a: 1 - a / 2,
     ),
     Mistake(
         "cosine-in-world-frame",
