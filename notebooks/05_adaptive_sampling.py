@@ -17,7 +17,8 @@
 #
 # CS184 stops sampling a pixel when the 95 % confidence interval of its illuminance is within `TOL` of its
 # mean (`1.96 sigma / sqrt(n) <= TOL mu`), checked every `B` samples (`-a B TOL`, default 32 0.05). The
-# sample-rate image shows where the samples went: blue few, red all.
+# sample-rate image shows where the samples went: blue few, red all. Here with the course renderer's
+# independent samples (`sampler="independent"`), the case the course's rule is written for.
 
 # %%
 import time
@@ -37,10 +38,10 @@ from gi_pathtracer.output import rate_image
 
 ref = render(max_depth=3, spp=1024, light_samples=2, seed=7).image
 t = time.perf_counter()
-fixed = render(max_depth=3, spp=256, light_samples=2, seed=8)
+fixed = render(max_depth=3, spp=256, light_samples=2, seed=8, sampler="independent")
 t_fixed = time.perf_counter() - t
 t = time.perf_counter()
-adapt = render(max_depth=3, spp=256, light_samples=2, seed=9, adaptive=(32, 0.05))
+adapt = render(max_depth=3, spp=256, light_samples=2, seed=9, adaptive=(32, 0.05), sampler="independent")
 t_adapt = time.perf_counter() - t
 
 
@@ -71,6 +72,9 @@ assert rmse(adapt.image) < 2 * rmse(fixed.image), "... without losing much accur
 # Flat, converged regions (the lamp, the black outside of the box, smooth walls) stop after the first batch;
 # the noisy regions (penumbrae, the spheres' shadowed sides) get all the samples. The stopping rule looks at
 # the samples it stops on, so it is very slightly biased; the image mean stays within its statistical error
-# (tests/test_production.py checks it). With the default sampler (Owen-scrambled Sobol' points) the rule is
-# conservative: `sigma / sqrt(n)` is the error of *independent* samples, and a pixel's stratified samples
-# have less, so pixels run longer than their error needs (`sampler="independent"` shows the course's case).
+# (tests/test_production.py bounds it; docs/statistics.md has the figures). With the default sampler
+# (Owen-scrambled Sobol' points) a pixel's samples are not independent, so `sigma / sqrt(n)` is not their
+# error: there the test uses 8 independently scrambled replicates per pixel and Student's t on their spread
+# (`gi_pathtracer.replicates`). That error estimate is right, but replicates give up part of the
+# stratification's gain per sample (benchmarks/replicates.py measures it), so a render that does not need
+# to stop early is better rendered with `-a B 0`.
