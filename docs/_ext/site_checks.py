@@ -128,8 +128,8 @@ def _unlink_non_web(app, doctree, docname) -> None:
 
 
 def setup(app):
-    app.add_config_value("site_check_pages", (), "env")  # docnames to look at in a browser
-    app.add_config_value("site_check_screenshots", "", "env")  # where their screenshots go
+    app.add_config_value("site_check_pages", [], "env", types=(list, tuple))  # docnames to look at
+    app.add_config_value("site_check_screenshots", "", "env", types=(str,))  # where their screenshots go
     app.connect("doctree-resolved", _unlink_non_web)
     app.connect("build-finished", _check_site)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
