@@ -73,6 +73,7 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_replicates.py", "test_stderr_matches_the_spread_across_seeds"),
     ("test_replicates.py", "test_adaptive_sampling_under_sobol_stops_on_the_replicates"),
     ("test_stats_tails.py", "test_welch_holds_its_rate_over_hundreds_of_blocks"),
+    ("test_policies.py", "test_non_utf8_file_names_work_everywhere"),  # a gi-check reference
     ("test_production.py", "test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace"),
     ("test_textures.py", "test_stochastic_bilinear_filtering_has_the_bilinear_mean"),
     ("test_mesh_shading.py", "test_the_recursive_integrator_keeps_the_box_sealed_too"),
