@@ -90,6 +90,7 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_modes.py", "test_point_light_agrees_with_mitsuba"),
     ("test_modes.py", "test_environment_map_agrees_with_mitsuba"),
     ("test_output.py", "test_srgb_tonemap_known_values"),
+    ("test_policies.py", "test_non_utf8_file_names_work_everywhere"),  # a gi-check reference
     ("test_production.py", "test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace"),
     ("test_textures.py", "test_stochastic_bilinear_filtering_has_the_bilinear_mean"),
     ("test_mesh_shading.py", "test_the_recursive_integrator_keeps_the_box_sealed_too"),
