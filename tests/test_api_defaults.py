@@ -144,8 +144,8 @@ def test_the_smaller_findings(cbox, tmp_path):
     (tmp_path / "c1.exr").write_bytes(b"v/1\x01" + bytes(64))
     with pytest.raises(gp.SceneError, match=r"c1.exr: not a gi_pathtracer checkpoint \(an OpenEXR image"):
         gp.load_checkpoint(tmp_path / "c1.exr")
-    with pytest.warns(gp.SceneWarning, match="reflectance .* is above 1"):
-        gp.Material("bright", reflectance=(2, 2, 2))
+    with pytest.raises(ValueError, match="reflectance .* is above 1"):
+        gp.Material("bright", reflectance=(2, 2, 2))  # a scene with it is refused too (numbers.py)
     r = gp.render(cbox, spp=2, max_depth=1, aovs=("depth",), **SMALL)
     with pytest.warns(gp.SceneWarning, match="the AOVs \\(depth\\) need an .exr"):
         gp.save(r, tmp_path / "x.png")

@@ -89,6 +89,8 @@ class Result:
         verdict = "ok  " if self.passed else "FAIL"
         if "alternative" in self.details:  # a chi-square check: its power against a named alternative
             power = f"detects {self.details['alternative']} ({self.details['power']:.0%} of simulations)"
+        elif math.isinf(self.min_bias):  # a test of a distribution's shape states no bias
+            power = "a test of shape"
         else:
             power = f"detects a {100 * self.min_bias:.2g} % bias"
         return (

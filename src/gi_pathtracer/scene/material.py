@@ -122,17 +122,13 @@ class Material:
             from .texture_image import read_texture
 
             self.texture = read_texture(self.texture, f"{what} texture")
-        if self.kind in (BSDFKind.DIFFUSE, BSDFKind.MIRROR, BSDFKind.GLASS) and max(self.reflectance) > 1:
-            import warnings
-
-            from ..errors import SceneWarning
-
-            warnings.warn(
-                f"{what}: reflectance {tuple(round(x, 4) for x in self.reflectance)} is above 1: the "
-                "surface reflects more light than it receives (albedos are fractions, 0 to 1)",
-                SceneWarning,
-                stacklevel=3,
-            )
+        for name in ("reflectance", "transmittance"):  # refused here, as a scene with it is (numbers.py)
+            v = getattr(self, name)
+            if max(v) > 1:
+                raise ValueError(
+                    f"{what}: {name} ({', '.join(f'{x:g}' for x in v)}) is above 1 (a surface cannot return "
+                    "more light than it receives)"
+                )
 
 
 @dataclass
