@@ -207,7 +207,8 @@ def small_view(cbox):
 @pytest.mark.parametrize("name", sorted(WHOLE_ASSIGNMENT))
 def test_each_whole_assignment_mistake_is_named_small(cbox, load, small_view, name):
     """Every entry of Parts 1-2 (and the Part 3-5 entries added with them) is detected and named
-    by the joint fit at the settings of its part, for three students (120 x 90, 64 spp). The
+    by the joint fit at the settings of its part (alone, or beside the candidates the image cannot
+    tell it from), for three students (120 x 90, 64 spp). The
     normal-interpolation slips show only on a smooth mesh: the box with the mesh."""
     if name in ("normals-not-interpolated", "barycentrics-swapped"):
         cbox = load("cbox_mesh.dae")
@@ -217,8 +218,10 @@ def test_each_whole_assignment_mistake_is_named_small(cbox, load, small_view, na
     for seed in (121, 122, 123):
         img = student(scene, small_view, seed, mistake=BY_NAME[name], **settings)
         res = check(img, scene, camera=small_view, **settings)
-        named = [n.name for n in res.mistakes]
-        assert res.verdict == "differs" and name in named, (seed, res.summary())
+        # named, or named as one of candidates the image cannot tell apart ("X or equally well Y":
+        # a stray factor 0.5 on direct light and a BSDF over 2 pi make the same -m 1 image)
+        slots = [{n.name, *n.alternatives} for n in res.mistakes]
+        assert res.verdict == "differs" and any(name in slot for slot in slots), (seed, res.summary())
 
 
 @pytest.mark.slow

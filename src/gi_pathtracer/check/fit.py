@@ -91,7 +91,9 @@ def rank(comparison: Comparison, catalogue: dict[str, tuple[Mistake, np.ndarray,
         a, chi2 = fit_one(r, var_r, dlt, vd, mistake.sizes)  # its own size unless the student's code sets it
         explained = (chi2_0 - chi2) / excess
         out.append(Fit(mistake, a, chi2, nb, float(explained), visible))
-    out.sort(key=lambda f: (not f.visible, f.chi2))
+    # a fitted size is a parameter more: it must earn its place (a fixed-size mistake that explains
+    # the image as well is the better answer, e.g. "divided by the light count" over "a stray factor")
+    out.sort(key=lambda f: (not f.visible, f.chi2 + (FREE_PENALTY if f.mistake.sizes is not None else 0)))
     return out
 
 
@@ -108,6 +110,8 @@ PENALTY = 8.0
 #: a named mistake and an alternative whose chi-squares differ by less than this explain the
 #: image equally well within noise (chi-square with 1 degree of freedom at 95 %)
 AMBIGUOUS = 3.84
+#: chi-square a fitted size must save to be preferred to a mistake of fixed size (one parameter more)
+FREE_PENALTY = 8.0
 #: the named set must leave a chi-square per block this close to noise (about 0.5 for our own
 #: renders of catalogued mistakes at 240 x 180; a real correct build that differs for reasons
 #: outside the catalogue left 3.5 with a wrongly named triple under the single fit's bound of 4)
@@ -266,7 +270,11 @@ def diagnose(
         var = var_r + sum(t.var for t in ts)
         return min(add, float(np.sum((r - mult) ** 2 / var)))
 
-    singles = sorted(pool, key=lambda n: evaluate((n,))[0])
+    def cost(names: tuple[str, ...]) -> float:
+        """The chi-square of a set plus `FREE_PENALTY` for each fitted size in it."""
+        return evaluate(names)[0] + FREE_PENALTY * sum(pool[n].sizes is not None for n in names)
+
+    singles = sorted(pool, key=lambda n: cost((n,)))
     chosen: tuple[str, ...] = ()
     chi2 = chi2_0
     if singles and chi2_0 - evaluate((singles[0],))[0] >= threshold:
@@ -277,10 +285,11 @@ def diagnose(
         else:
             candidates = [(*chosen, c) for c in singles if c not in chosen]
         sets = sorted(candidates, key=screen)[:TOP]  # rendered: the most promising by the screen
-        scored = sorted((evaluate(x)[0], tuple(sorted(x))) for x in sets)
-        if not scored or chi2 - scored[0][0] < threshold:
+        scored = sorted((cost(x), tuple(sorted(x))) for x in sets)
+        if not scored or cost(chosen) - scored[0][0] < threshold:
             break
-        chi2, chosen = scored[0]
+        chosen = scored[0][1]
+        chi2 = evaluate(chosen)[0]
     if not chosen:
         return Diagnosis([], 0.0, chi2_0, nb)
     sizes = evaluate(chosen)[1]
