@@ -192,7 +192,10 @@ def test_each_mistake_is_detected_and_named(cbox, view, name):
     for seed in SEEDS:
         img = student(scene, view, seed, mistake=BY_NAME[name], **settings)
         res = check(img, scene, camera=view, **settings)
-        named.append(res.mistake.mistake.name if res.mistake else f"({res.verdict}, none named)")
+        # named, or named among candidates this view cannot tell apart ("X or equally well Y": at
+        # -m 1 a BSDF over 2 pi and a wrong -H pdf make the same image)
+        slots = [{n.name, *n.alternatives} for n in res.mistakes]
+        named.append(name if any(name in s for s in slots) else str(slots or f"({res.verdict}, none named)"))
     assert sum(n == name for n in named) >= 9, named
 
 

@@ -60,14 +60,15 @@ def combined(mistakes: list[Mistake] | tuple[Mistake, ...]) -> Mistake | None:
 
 #: Renders that change which mistakes apply: how a student can tell two candidates apart.
 PROBES = (
-    ("-m 0", {"max_depth": 0}),
+    ("-H", {"hemisphere": True}),
+    ("light sampling (no -H)", {"hemisphere": False}),
     ("-m 1", {"max_depth": 1}),
     ("-m 5", {"max_depth": 5}),
-    ("-H", {"hemisphere": True}),
     ("-l 1", {"light_samples": 1}),
     ("-l 4", {"light_samples": 4}),
     ("-o 0", {"accumulate": False}),
     ("-a 8 0.05", {"adaptive": (8, 0.05)}),
+    ("-m 0", {"max_depth": 0}),
 )
 
 

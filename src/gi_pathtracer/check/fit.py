@@ -112,10 +112,11 @@ PENALTY = 8.0
 AMBIGUOUS = 3.84
 #: chi-square a fitted size must save to be preferred to a mistake of fixed size (one parameter more)
 FREE_PENALTY = 8.0
-#: the named set must leave a chi-square per block this close to noise (about 0.5 for our own
-#: renders of catalogued mistakes at 240 x 180; a real correct build that differs for reasons
-#: outside the catalogue left 3.5 with a wrongly named triple under the single fit's bound of 4)
-JOINT_MAX_CHI2_PER_BLOCK = 1.5
+#: the named set must leave a chi-square per block this close to noise: our own renders of
+#: catalogued mistakes leave 0.4-0.6 at 240 x 180, up to 2.3 with -H (whose one-sample catalogue
+#: renders have heavy-tailed noise); real builds with a mistake outside the catalogue left 3.0-3.7
+#: with wrongly named sets under the single fit's bound of 4
+JOINT_MAX_CHI2_PER_BLOCK = 2.5
 SCALE_NAME = "uniform-scale"
 SCALE_RANGE = (-0.95, 20.0)  # s - 1 of a uniform scale s of the whole image
 

@@ -218,7 +218,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         3,
         "-H: uniform hemisphere samples divided by 1/pi instead of the pdf 1/(2 pi)",
         V.HemispherePdfWrong,
-        lambda s, n: s.hemisphere,
+        lambda s, n: s.hemisphere and s.max_depth >= 1,
     ),
     Mistake(
         "shadow-ray-no-offset",
