@@ -262,7 +262,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         f"Russian roulette does not divide by the continuation probability (rendered with p = {STUDENT_RR})",
         V.RouletteNotDivided,
         lambda s, n: s.max_depth >= 3,
-        sizes=(0.25, 4.0),  # its size depends on the student's roulette constant
+        sizes=(0.1, 2.0),  # its size depends on the student's roulette constant (p 0.95 to 0.3)
     ),
     Mistake(
         "emission-every-bounce",
@@ -270,6 +270,9 @@ CATALOGUE: tuple[Mistake, ...] = (
         "emission is added at every bounce, counting the light twice (it is already in direct light)",
         V.EmissionEveryBounce,
         lambda s, n: s.accumulate and s.max_depth >= 2,
+        # its change comes from bounce rays that happen to hit the lamp: rare, bright samples that
+        # the catalogue's few samples per pixel measure poorly, so its size is fitted
+        sizes=(0.5, 2.0),
     ),
     Mistake(
         "direct-only",
