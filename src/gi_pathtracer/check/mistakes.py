@@ -1,14 +1,8 @@
 """A catalogue of common mistakes in CS184 3-1 (Parts 1-5 as they show in Part 3-5 renders), each a
-small variant of the estimator (`variants`) or of the pixel loop.
-
-Every entry is a subclass of `EstimatorTerms` that overrides one term of the estimator (a
-sample weight, a ray's bounds, the light found on arrival, whether a path goes on) the way a
-student's slip changes it; the reference integrators know nothing of them. Either walk renders
-it (`integrators.on_walk`): the wavefront for speed, the recursion for the gallery and as a
-check that the two agree. Each changes the
-*expected* image (a slip that only changes noise, such as another roulette constant, is not a
-mistake). `gi-check` renders the variants that apply to the student's settings and ranks them
-against a differing image; the tests render them as "student" images.
+small variant of the estimator (`variants`: one `EstimatorTerms` override, rendered by either walk
+through `integrators.on_walk`) or of the pixel loop. Each changes the *expected* image (a slip that
+only changes noise, such as another roulette constant, is not a mistake). `gi-check` renders the
+variants that apply to the student's settings and fits them to a differing image (`fit`).
 """
 
 from __future__ import annotations
