@@ -165,7 +165,6 @@ WHOLE_ASSIGNMENT = {
     "pixel-samples-at-corner",
     "sphere-far-root",
     "normals-not-interpolated",
-    "barycentrics-swapped",
     "diffuse-without-pi",
     "diffuse-over-two-pi",
     "cosine-in-world-frame",

@@ -180,7 +180,7 @@ def _mistake_delta(ref: Reference, scene: Scene, s: RenderSettings, m) -> dict:
         v, base = m.pixel_value(full), ref.image
     else:
         ms = _settings_for(_catalogue_settings(s), integrator=integrator_of(m))
-        if "light-samples-not-averaged" in m.name.split("+"):
+        if {"light-samples-not-averaged", "light-samples-over-n-plus-1"} & set(m.name.split("+")):
             ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
         with warnings.catch_warnings():  # a variant may well render black: that is its change
             warnings.simplefilter("ignore", SceneWarning)
