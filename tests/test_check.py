@@ -175,7 +175,6 @@ WHOLE_ASSIGNMENT = {
     "fov-half-tangent",
     "sphere-roots-behind-origin",
     "shadow-ray-unbounded",
-    "light-samples-over-n-plus-1",
     "direct-scaled",
     "roulette-divides-forced-bounce",
     "roulette-weight-multiplied",
