@@ -73,15 +73,21 @@ def fit_one(
     return a, chi2
 
 
-def rank(comparison: Comparison, catalogue: dict[str, tuple[Mistake, np.ndarray, np.ndarray]]) -> list[Fit]:
-    """Fits of every mistake of `catalogue` (name -> (mistake, delta_b, var_delta_b) per block),
-    best first."""
+def _residuals(comparison: Comparison):
+    """(tested blocks, their residuals r and variances, count, chi2 of r against 0, its excess
+    over the count): what both fits start from."""
     tested = np.array([t.n >= 8 and math.isfinite(t.se) for t in comparison.blocks])
     r = comparison.residual_blocks[tested]
     var_r = np.maximum(comparison.residual_var[tested], VAR_FLOOR)
     nb = int(tested.sum())
     chi2_0 = float(np.sum(r * r / var_r))
-    excess = max(chi2_0 - nb, 1e-12)
+    return tested, r, var_r, nb, chi2_0, max(chi2_0 - nb, 1e-12)
+
+
+def rank(comparison: Comparison, catalogue: dict[str, tuple[Mistake, np.ndarray, np.ndarray]]) -> list[Fit]:
+    """Fits of every mistake of `catalogue` (name -> (mistake, delta_b, var_delta_b) per block),
+    best first."""
+    tested, r, var_r, nb, chi2_0, excess = _residuals(comparison)
     out = []
     from scipy import stats as st
 
@@ -212,12 +218,7 @@ def diagnose(
     cannot tell them apart."""
     from scipy import stats as st
 
-    tested = np.array([t.n >= 8 and math.isfinite(t.se) for t in comparison.blocks])
-    r = comparison.residual_blocks[tested]
-    var_r = np.maximum(comparison.residual_var[tested], VAR_FLOOR)
-    nb = int(tested.sum())
-    chi2_0 = float(np.sum(r * r / var_r))
-    excess = max(chi2_0 - nb, 1e-12)
+    tested, r, var_r, nb, chi2_0, excess = _residuals(comparison)
 
     def term(name: str, m: Mistake, d: np.ndarray, v: np.ndarray) -> Term:
         return Term(name, m, d[tested], np.maximum(v[tested], VAR_FLOOR), m.sizes)
