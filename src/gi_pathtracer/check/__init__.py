@@ -234,7 +234,7 @@ def check(
                 *_expected_change(ref.deltas[joined], comparison, code_space),
             )
 
-        if not np.any(student > 0):  # an all-black image is its own, plain answer
+        if not np.any(student > code_radiance(np.zeros(1))[0]):  # all-black (code 0 decodes above 0)
             diagnosis = Diagnosis([Named(BLACK, BLACK_TEXT, 0.0, [])], 1.0, 0.0, 1)
         else:
             diagnosis = diagnose(comparison, catalogue, combine)
