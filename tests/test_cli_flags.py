@@ -13,6 +13,7 @@ from gi_pathtracer.camera import Camera
 from gi_pathtracer.cli import main
 from gi_pathtracer.lights.environment import EnvironmentMap
 from gi_pathtracer.output import read_image, write_image
+from gi_pathtracer.scene.default_lights import SKY_RADIANCE
 
 from support.paths import SCENES
 
@@ -131,8 +132,9 @@ def test_envmap_shows_the_map_where_the_sky_is_seen(tmp_path):
     expected = EnvironmentMap(sky).radiance(d).reshape(24, 32, 3)[::-1]  # files are top row first
     sky_px = np.all(img != 0, axis=2) & (np.abs(img - expected).max(axis=2) < 1e-5)
     assert sky_px.mean() > 0.5, "most of the frame should be sky"
+    # without -e the plain mesh's default sky is seen there instead (`default_lights`: uniform)
     no_env = cli_image(tmp_path, args[:-2], scene=obj, name="noenv.exr")
-    assert np.all(no_env[sky_px] == 0)
+    np.testing.assert_allclose(no_env[sky_px], SKY_RADIANCE, rtol=1e-6)
 
 
 def test_lights_and_materials_refuse_negative_or_nan_values():

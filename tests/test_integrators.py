@@ -164,13 +164,15 @@ def _mistake_settings(m) -> dict:
 
 
 @pytest.mark.parametrize("name", [m.name for m in CATALOGUE if m.terms is not None])
-def test_every_mistake_renders_through_both_walks(cbox, name):
+def test_every_mistake_renders_through_both_walks(cbox, load, name):
     """Each catalogued mistake is one override of the shared estimator terms, so the recursion
     renders it too, and traces the very same paths as the wavefront (equal per pixel up to float
     rounding, which is stronger than equal in expectation). The override must reach both walks:
     the image also differs from the correct one, or the mistake was not rendered at all."""
     m = BY_NAME[name]
     s = _mistake_settings(m)
+    if name in ("normals-not-interpolated", "barycentrics-swapped"):
+        cbox = load("cbox_mesh.dae")  # only a smooth mesh shows how its normals are interpolated
     if name == "divided-by-light-count":
         cbox = cbox.replace(lights=list(cbox.lights) * 2)  # the lamp twice: two lights
     wave = render_mistake(cbox, m, walk="wavefront", **s)

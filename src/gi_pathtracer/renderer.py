@@ -80,6 +80,10 @@ def render(
     if scene.framing and "camera" not in kwargs and base.get("camera", "cs184") == "cs184":
         kwargs["camera"] = scene.framing  # a plain mesh: `default_lights.FRAMING` unless a camera is given
     s = RenderSettings(**{**base, **kwargs}).validate()
+    if s.envmap is not None and scene.framing:
+        from .scene.default_lights import without_defaults
+
+        scene = without_defaults(scene)  # a map lights a plain mesh alone, as gi-render -e does
     unlit = not scene.emits_light() and s.envmap is None
     if unlit:
         warnings.warn(

@@ -28,6 +28,8 @@ SKY_RADIANCE = 0.4
 KEY_IRRADIANCE = 1.5
 #: Where the key light comes from (toward the light): up, front, right.
 KEY_DIRECTION = np.array([0.5, 1.0, 0.8]) / np.linalg.norm([0.5, 1.0, 0.8])
+#: The names `default_lights` gives its lights (how `without_defaults` tells them from the scene's own).
+DEFAULT_NAMES = ("default-sky", "default-key")
 #: The ``camera`` setting a plain mesh is rendered with unless one is given.
 FRAMING = "fit"
 
@@ -49,6 +51,13 @@ def default_lights(scene: Scene | None = None) -> list[Light]:
     key = Light(LightKind.DIRECTIONAL, (KEY_IRRADIANCE,) * 3, "default-key", direction=KEY_DIRECTION)
     sky = Light(LightKind.ENVIRONMENT, (SKY_RADIANCE,) * 3, "default-sky")  # no map: uniform
     return [sky, key]
+
+
+def without_defaults(scene: Scene) -> Scene:
+    """`scene` without the lights `default_lights` gave it (a map given to light a plain mesh
+    replaces them, in ``gp.render(..., envmap=...)`` as with ``gi-render -e``); other lights stay."""
+    kept = [x for x in scene.lights if x.name not in DEFAULT_NAMES]
+    return scene if len(kept) == len(scene.lights) else scene.replace(lights=kept)
 
 
 def describe() -> str:
