@@ -107,6 +107,15 @@ def test_check_calibration_runs_every_part(tmp_path):
     assert "false alarms:" in run.stdout and "power" in run.stdout and "time at" in run.stdout
 
 
+def test_check_catalogue_reports_a_rate_per_mistake(tmp_path):
+    run, rows = run_quick("benchmarks.check_catalogue", tmp_path)
+    assert [r["mistake"] for r in rows] == ["fov-without-tangent", "no-cosine-direct"]
+    for r in rows:
+        assert r["named"] + r["other"] + r["none"] + r["missed"] == 1
+        assert 0 <= r["named_low"] <= r["named_high"] <= 1
+    assert "named" in run.stdout and "2 mistakes x 1 students" in run.stdout
+
+
 def test_denoise_benchmark_reports_equal_time_rmse(tmp_path):
     pytest.importorskip("pyoidn", reason="the 'denoise' extra (pyoidn) is not installed")
     run, res = run_quick("benchmarks.denoise", tmp_path)

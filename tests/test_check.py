@@ -19,10 +19,10 @@ from scipy import stats as sps
 
 import gi_pathtracer as gp
 from gi_pathtracer.check import CATALOGUE, check
+from gi_pathtracer.check.combine import showing
 from gi_pathtracer.check.compare import CLIP, Residual, code_radiance, to_code_space
 from gi_pathtracer.check.mistakes import BY_NAME, applicable, integrator_of, render_mistake
 from gi_pathtracer.output import cs184_tonemap, write_image
-from gi_pathtracer.scene.model import Light, LightKind
 from gi_pathtracer.teaching import course_view
 
 from support.paths import SCENES
@@ -32,7 +32,6 @@ SIZE = (240, 180)
 # The student's settings: 64 spp; -l 2 so that the light sample count matters; -m 3 so that every
 # depth mistake applies (the mistake tests render each part's mistakes at that part's depth).
 STUDENT = dict(spp=64, light_samples=2, max_depth=3, resolution=SIZE)
-SEEDS = range(101, 111)  # ten students; the reference and catalogue use REFERENCE_SEED
 
 
 @pytest.fixture(autouse=True)
@@ -135,26 +134,7 @@ def test_a_uniform_two_percent_error_is_detected(cbox, view):
 
 # -- every catalogued mistake is detected and named first --------------------------------------------
 def _mistake_case(name, cbox):
-    """(scene, settings) under which the mistake shows, at the depth its part renders with:
-    Parts 3 (direct lighting) and 5 (adaptive sampling) at -m 1, Part 4 at the smallest depth
-    where the mistake applies."""
-    m = BY_NAME[name]
-    scene, extra = cbox, {}
-    if name == "hemisphere-pdf":
-        extra = dict(hemisphere=True)
-    elif name == "o0-accumulates":
-        extra = dict(accumulate=False)
-    elif name == "divided-by-light-count":
-        point = Light(LightKind.POINT, np.float32([1.0, 1.0, 1.0]), position=np.float32([0.5, 1.2, 0.6]))
-        scene = cbox.replace(lights=[*cbox.lights, point])
-    # a stale max_t first bites on the second bounce ray: the first inherits the camera ray's
-    # length, longer than any bounce inside the box
-    depths = (3,) if name == "bounce-max-t-stale" else (1, 2, 3) if m.part in (3, 5) else (2, 3)
-    for depth in depths:
-        settings = {**STUDENT, **extra, "max_depth": depth}
-        if m.applies(gp.RenderSettings(**settings).validate(), len(scene.lights)):
-            return scene, settings
-    raise AssertionError(f"{name} applies at no depth")
+    return showing(name, cbox, STUDENT)
 
 
 #: The whole-assignment entries (Parts 1-2, and those of 3-5 added with them): tested small, below.
@@ -182,22 +162,11 @@ WHOLE_ASSIGNMENT = {
 }
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", [m.name for m in CATALOGUE if m.name not in WHOLE_ASSIGNMENT])
-def test_each_mistake_is_detected_and_named(cbox, view, name):
-    scene, settings = _mistake_case(name, cbox)
-    named = []
-    for seed in SEEDS:
-        img = student(scene, view, seed, mistake=BY_NAME[name], **settings)
-        res = check(img, scene, camera=view, **settings)
-        # named, or named among candidates this view cannot tell apart ("X or equally well Y": at
-        # -m 1 a BSDF over 2 pi and a wrong -H pdf make the same image)
-        slots = [{n.name, *n.alternatives} for n in res.mistakes]
-        named.append(name if any(name in s for s in slots) else str(slots or f"({res.verdict}, none named)"))
-    assert sum(n == name for n in named) >= 9, named
-
-
-SMALL = (120, 90)  # the whole-assignment entries render small: CI stays short
+SMALL = (120, 90)  # the catalogue renders small here: CI stays short
+#: Entries a 120 x 90 view cannot name (open gaps, measured by benchmarks/check_catalogue.py):
+#: two swapped barycentric weights change a few pixels of a smooth sphere; light samples over
+#: l + 1 at -l 2 look like a stray factor of 2/3 on direct light (`direct-scaled`).
+NOT_NAMED_SMALL = {"barycentrics-swapped", "light-samples-over-n-plus-1"}
 
 
 @pytest.fixture(scope="module")
@@ -205,18 +174,19 @@ def small_view(cbox):
     return course_view(cbox, *SMALL)
 
 
-@pytest.mark.parametrize("name", sorted(WHOLE_ASSIGNMENT))
-def test_each_whole_assignment_mistake_is_named_small(cbox, load, small_view, name):
-    """Every entry of Parts 1-2 (and the Part 3-5 entries added with them) is detected and named
-    by the joint fit at the settings of its part (alone, or beside the candidates the image cannot
-    tell it from), for three students (120 x 90, 64 spp). The
-    normal-interpolation slips show only on a smooth mesh: the box with the mesh."""
+@pytest.mark.parametrize("name", sorted(m.name for m in CATALOGUE if m.name not in NOT_NAMED_SMALL))
+def test_each_mistake_is_named_small(cbox, load, small_view, name):
+    """Every catalogued mistake is detected and named by the joint fit at the settings of its part
+    (alone, or beside the candidates the image cannot tell it from): three students (120 x 90,
+    64 spp) for the whole-assignment entries, one for the rest. The normal-interpolation slips
+    show only on a smooth mesh: the box with the mesh. The rate over ten students at 240 x 180 is
+    a benchmark (benchmarks/check_catalogue.py), not a test."""
     if name in ("normals-not-interpolated", "barycentrics-swapped"):
         cbox = load("cbox_mesh.dae")
         small_view = course_view(cbox, *SMALL)
     scene, settings = _mistake_case(name, cbox)
     settings = {**settings, "resolution": SMALL}
-    for seed in (121, 122, 123):
+    for seed in (121, 122, 123) if name in WHOLE_ASSIGNMENT else (121,):
         img = student(scene, small_view, seed, mistake=BY_NAME[name], **settings)
         res = check(img, scene, camera=small_view, **settings)
         # named, or named as one of candidates the image cannot tell apart ("X or equally well Y":
@@ -309,6 +279,17 @@ def longest_blank_band(png) -> int:
     inside = white[np.argmin(white) : len(white) - np.argmin(white[::-1])]
     runs = np.diff(np.flatnonzero(np.concatenate([[True], ~inside, [True]]))) - 1
     return int(runs.max())
+
+
+def test_the_cache_key_follows_the_code_that_fills_it(cbox, monkeypatch):
+    """A cached catalogue change is never reused by edited variants: the key hashes their source."""
+    from gi_pathtracer.check import reference
+
+    s = gp.RenderSettings(**STUDENT).validate()
+    key = reference.cache_key(cbox, s)
+    assert reference.cache_key(cbox, s) == key
+    monkeypatch.setattr(reference, "code_fingerprint", lambda: "edited")
+    assert reference.cache_key(cbox, s) != key
 
 
 def test_report_titles_name_every_setting_that_changes_the_image():

@@ -3,7 +3,7 @@
 `combined` makes one `Mistake` of several: their variant classes joined into one (each override
 in force), so the joint fit (`fit.diagnose`) can render a set made at once instead of adding the
 members' changes (two slips interact). `tell_apart` says which render of the student's would
-tell two equally good candidates apart.
+tell two equally good candidates apart; `showing` gives a scene and settings where one shows.
 """
 
 from __future__ import annotations
@@ -100,3 +100,32 @@ def tell_apart(name: str, alternatives: list[str], settings: RenderSettings | No
             "(a mirror, spheres, a light in view, two lights)"
         )
     return "; ".join(found)
+
+
+def showing(name: str, scene, settings: dict) -> tuple:
+    """(scene, settings) under which mistake `name` changes the image, at the depth its part
+    renders with: Parts 3 (direct lighting) and 5 (adaptive sampling) at ``-m 1``, Part 4 at the
+    smallest depth from 2 where it applies; a second light for the light count, ``-H`` for the
+    hemisphere's pdf, ``-o 0`` for the ``-o`` slip. `settings`: `RenderSettings` fields (the rest
+    kept). Used by the catalogue's tests and benchmark (benchmarks/check_catalogue.py)."""
+    import numpy as np
+
+    from ..scene.model import Light, LightKind
+
+    m = BY_NAME[name]
+    extra: dict = {}
+    if name == "hemisphere-pdf":
+        extra = dict(hemisphere=True)
+    elif name == "o0-accumulates":
+        extra = dict(accumulate=False)
+    elif name == "divided-by-light-count":
+        point = Light(LightKind.POINT, np.float32([1.0, 1.0, 1.0]), position=np.float32([0.5, 1.2, 0.6]))
+        scene = scene.replace(lights=[*scene.lights, point])
+    # a stale max_t first bites on the second bounce ray: the first inherits the camera ray's
+    # length, longer than any bounce inside the box
+    depths = (3,) if name == "bounce-max-t-stale" else (1, 2, 3) if m.part in (3, 5) else (2, 3)
+    for depth in depths:
+        s = {**settings, **extra, "max_depth": depth}
+        if m.applies(RenderSettings(**s).validate(), len(scene.lights)):
+            return scene, s
+    raise ValueError(f"{name} applies at no depth from {depths[0]} to {depths[-1]}")

@@ -26,6 +26,20 @@ AMPLITUDE = (0.5, 2.0)
 EXPLAINED = 0.8  # share of the deviation's excess chi-square a named mistake must explain
 MAX_CHI2_PER_BLOCK = 4.0  # ... while leaving at most this chi-square per block
 VAR_FLOOR = 1e-8  # radiance^2: quantisation-scale floor under blocks with no measured scatter
+#: ... or at least this share, when what it leaves is noise (a small deviation's excess is mostly
+#: noise: a faceted sphere at 120 x 90 moves chi2 from 964 to 728 over 666 blocks, 79 %)
+EXPLAINED_TO_NOISE = 0.5
+
+
+def explains(explained: float, chi2: float, blocks: int) -> bool:
+    """Whether a fit leaving `chi2` over `blocks` accounts for the deviation: `EXPLAINED` of its
+    excess, or `EXPLAINED_TO_NOISE` of it with a remainder the noise explains (chi-square test at
+    the family's false-alarm rate)."""
+    from scipy import stats as st
+
+    if explained >= EXPLAINED:
+        return True
+    return explained >= EXPLAINED_TO_NOISE and st.chi2.sf(chi2, max(blocks, 1)) >= stats.FAMILY_ALPHA
 
 
 @dataclass
@@ -41,7 +55,11 @@ class Fit:
 
     @property
     def fits(self) -> bool:
-        return self.visible and self.explained >= EXPLAINED and self.chi2 <= MAX_CHI2_PER_BLOCK * self.blocks
+        return (
+            self.visible
+            and explains(self.explained, self.chi2, self.blocks)
+            and self.chi2 <= MAX_CHI2_PER_BLOCK * self.blocks
+        )
 
     def as_dict(self) -> dict:
         return {
@@ -84,16 +102,27 @@ def _residuals(comparison: Comparison):
     return tested, r, var_r, nb, chi2_0, max(chi2_0 - nb, 1e-12)
 
 
+def shows(delta: np.ndarray, var_delta: np.ndarray) -> bool:
+    """Whether a mistake's expected block changes are visible in this view: all blocks together
+    (a chi-square over them), or its largest block alone (Sidak over the blocks: a change confined
+    to a few blocks, a faceted sphere, drowns in the sum of hundreds)."""
+    from scipy import stats as st
+
+    z2 = delta * delta / var_delta
+    nb = max(len(z2), 1)
+    if st.chi2.sf(float(np.sum(z2)), nb) < stats.FAMILY_ALPHA:
+        return True
+    return bool(len(z2) and st.chi2.sf(float(z2.max()), 1) < stats.sidak(stats.FAMILY_ALPHA, nb))
+
+
 def rank(comparison: Comparison, catalogue: dict[str, tuple[Mistake, np.ndarray, np.ndarray]]) -> list[Fit]:
     """Fits of every mistake of `catalogue` (name -> (mistake, delta_b, var_delta_b) per block),
     best first."""
     tested, r, var_r, nb, chi2_0, excess = _residuals(comparison)
     out = []
-    from scipy import stats as st
-
     for mistake, delta, var_delta in catalogue.values():
         dlt, vd = delta[tested], np.maximum(var_delta[tested], VAR_FLOOR)
-        visible = bool(st.chi2.sf(float(np.sum(dlt * dlt / vd)), max(nb, 1)) < stats.FAMILY_ALPHA)
+        visible = shows(dlt, vd)
         a, chi2 = fit_one(r, var_r, dlt, vd, mistake.sizes)  # its own size unless the student's code sets it
         explained = (chi2_0 - chi2) / excess
         out.append(Fit(mistake, a, chi2, nb, float(explained), visible))
@@ -171,7 +200,7 @@ class Diagnosis:
     def fits(self) -> bool:
         return (
             bool(self.named)
-            and self.explained >= EXPLAINED
+            and explains(self.explained, self.chi2, self.blocks)
             and self.chi2 <= JOINT_MAX_CHI2_PER_BLOCK * self.blocks
         )
 
@@ -226,8 +255,7 @@ def diagnose(
     pool = {
         name: term(name, m, d, v)
         for name, (m, d, v) in catalogue.items()
-        if st.chi2.sf(float(np.sum(d[tested] ** 2 / np.maximum(v[tested], VAR_FLOOR))), max(nb, 1))
-        < stats.FAMILY_ALPHA  # only mistakes this view can show
+        if shows(d[tested], np.maximum(v[tested], VAR_FLOOR))  # only mistakes this view can show
     }
     if comparison.reference_blocks is not None:
         ref = comparison.reference_blocks[tested]
@@ -252,7 +280,7 @@ def diagnose(
         return evaluated[names]
 
     def fits(chi2: float) -> bool:
-        return (chi2_0 - chi2) / excess >= EXPLAINED and chi2 <= JOINT_MAX_CHI2_PER_BLOCK * nb
+        return explains((chi2_0 - chi2) / excess, chi2, nb) and chi2 <= JOINT_MAX_CHI2_PER_BLOCK * nb
 
     ref_b = comparison.reference_blocks[tested] if comparison.reference_blocks is not None else None
 

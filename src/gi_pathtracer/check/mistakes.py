@@ -62,6 +62,9 @@ class Mistake:
     sizes: tuple[float, float] | None = None
     #: what a fitted size means in the student's code, for the report (e.g. the stray factor)
     factor: Callable[[float], float] | None = None
+    #: the catalogue renders its change with this many times `catalogue_spp` (a change carried by
+    #: rare, bright samples needs more of them to be measured)
+    samples: int = 1
 
 
 def _light_sampling(s: RenderSettings, n: int) -> bool:
@@ -264,9 +267,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         "emission is added at every bounce, counting the light twice (it is already in direct light)",
         V.EmissionEveryBounce,
         lambda s, n: s.accumulate and s.max_depth >= 2,
-        # its change comes from bounce rays that happen to hit the lamp: rare, bright samples that
-        # the catalogue's few samples per pixel measure poorly, so its size is fitted
-        sizes=(0.5, 2.0),
+        samples=4,  # carried by the rare bounce rays that hit the lamp: bright, rare samples
     ),
     Mistake(
         "direct-only",
@@ -299,7 +300,8 @@ CATALOGUE: tuple[Mistake, ...] = (
     Mistake(
         "roulette-divides-forced-bounce",
         4,
-        "the camera hit's bounce is always traced but still divided by the continuation probability",
+        "the camera hit's bounce is always traced but still divided by the continuation probability"
+        f" (rendered with p = {STUDENT_RR})",
         V.RouletteDividesForcedBounce,
         lambda s, n: s.max_depth >= 2,
         sizes=(0.25, 4.0),  # its size depends on the student's roulette constant
@@ -307,7 +309,8 @@ CATALOGUE: tuple[Mistake, ...] = (
     Mistake(
         "roulette-weight-multiplied",
         4,
-        "a path that survives Russian roulette is multiplied by the continuation probability, not divided",
+        "a path that survives Russian roulette is multiplied by the continuation probability, not divided"
+        f" (rendered with p = {STUDENT_RR})",
         V.RouletteWeightMultiplied,
         lambda s, n: s.max_depth >= 3,
         sizes=(0.25, 4.0),

@@ -11,12 +11,14 @@
 
 The cache lives in ``$XDG_CACHE_HOME/gi_pathtracer/check`` (``~/.cache/...``), one ``.npz`` per
 key: the scene's content hash, every setting that changes the expectation, the files ``-e`` and
-``-c`` name (by content), and `CACHE_VERSION`.
+``-c`` name (by content), `CACHE_VERSION` and `code_fingerprint` (the source of the code that
+renders references and mistakes: an edited variant never meets its old cached change).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -58,12 +60,27 @@ def _file_digest(path) -> str:
         return hashlib.sha256(fh.read()).hexdigest()
 
 
+@functools.cache
+def code_fingerprint() -> str:
+    """A hash of the source files whose code decides the cached images: the integrators, the
+    mistakes and their variants (so a cache never outlives a change to them, released or not)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    h = hashlib.sha256()
+    for sub in ("integrators", "check"):
+        for name in sorted(os.listdir(os.path.join(root, sub))):
+            if name.endswith(".py"):
+                with open(os.path.join(root, sub, name), "rb") as fh:
+                    h.update(name.encode() + b"\0" + fh.read())
+    return h.hexdigest()[:16]
+
+
 def cache_key(scene: Scene, s: RenderSettings) -> str:
     fields = {k: v for k, v in s.resume_key().items() if k not in ("envmap",)}
     fields["camera_settings"] = _file_digest(s.camera_settings) if s.camera_settings else None
     fields["envmap"] = _file_digest(s.envmap) if s.envmap else None
     fields["camera"] = s.camera if isinstance(s.camera, str) else repr(s.camera)
-    text = json.dumps({"v": CACHE_VERSION, "scene": scene.content_hash(), "settings": fields}, sort_keys=True)
+    key = {"v": CACHE_VERSION, "code": code_fingerprint(), "scene": scene.content_hash(), "settings": fields}
+    text = json.dumps(key, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
@@ -179,19 +196,27 @@ def _mistake_delta(ref: Reference, scene: Scene, s: RenderSettings, m) -> dict:
         full = RenderResult(ref.image, ref.counts, dataclasses.replace(s, region=None))
         v, base = m.pixel_value(full), ref.image
     else:
-        ms = _settings_for(_catalogue_settings(s), integrator=integrator_of(m))
+        cs = _catalogue_settings(s)
+        base = ref.total
+        if m.samples > 1:  # more samples of both estimators (the same random numbers again)
+            cs = dataclasses.replace(cs, spp=cs.spp * m.samples)
+            base = _quiet_render(scene, cs).region_image
+        ms = _settings_for(cs, integrator=integrator_of(m))
         if {"light-samples-not-averaged", "light-samples-over-n-plus-1"} & set(m.name.split("+")):
             ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
-        with warnings.catch_warnings():  # a variant may well render black: that is its change
-            warnings.simplefilter("ignore", SceneWarning)
-            result = render(scene, ms)
+        result = _quiet_render(scene, ms)
         v = m.pixel_value(result) if m.pixel_value is not None else result.region_image
-        base = ref.total
     return {
         "clipped": _delta_blocks(v, base, True),
         "linear": _delta_blocks(v, base, False),
         "white": (_near_white(v) | _near_white(base), None),
     }
+
+
+def _quiet_render(scene: Scene, s: RenderSettings) -> RenderResult:
+    with warnings.catch_warnings():  # a variant may well render black: that is its change
+        warnings.simplefilter("ignore", SceneWarning)
+        return render(scene, s)
 
 
 def _catalogue_settings(s: RenderSettings) -> RenderSettings:

@@ -253,10 +253,16 @@ class NoBsdfPdf(EstimatorTerms):
         return cos_theta
 
 
-class RouletteNotDivided(EstimatorTerms):
+class AtStudentRoulette(EstimatorTerms):
+    """Rendered with a student's constant continuation probability `STUDENT_RR`: a roulette slip's
+    size depends on the rule, and the reference's ``cs184`` rule is 1 on most diffuse surfaces
+    (where dividing by it, or not, changes nothing)."""
+
     def __init__(self, ctx: Context) -> None:
         super().__init__(dataclasses.replace(ctx, rr=STUDENT_RR))
 
+
+class RouletteNotDivided(AtStudentRoulette):
     def roulette_weight(self, p_continue):
         return np.ones_like(p_continue)
 
@@ -312,7 +318,7 @@ class BounceRayNoOffset(EstimatorTerms):
         return self.ctx.accel.intersect(np.take(sp.isect.p, keep, axis=0).astype(np.float32), wi)
 
 
-class RouletteDividesForcedBounce(EstimatorTerms):
+class RouletteDividesForcedBounce(AtStudentRoulette):
     def russian_roulette(self, sp, f, weight, throughput, ok):
         p_continue, survive = super().russian_roulette(sp, f, weight, throughput, ok)
         if self.ctx.forced_first_bounce and self.ctx.max_depth > 1 and sp.bounce == 0:
@@ -321,7 +327,7 @@ class RouletteDividesForcedBounce(EstimatorTerms):
         return p_continue, survive
 
 
-class RouletteWeightMultiplied(EstimatorTerms):
+class RouletteWeightMultiplied(AtStudentRoulette):
     def roulette_weight(self, p_continue):
         return p_continue.astype(np.float32)  # x p instead of / p
 
