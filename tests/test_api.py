@@ -415,3 +415,10 @@ def test_every_public_method_of_the_public_classes_has_a_docstring():
             if not (fn.__doc__ or "").strip():
                 missing.append(f"{name}.{attr}")
     assert not missing, missing
+
+
+def test_progress_false_is_silent_and_a_non_callable_is_refused(cbox, capsys):
+    gp.render(cbox, spp=1, max_depth=1, resolution=(16, 12), progress=False)
+    assert capsys.readouterr().err == ""
+    with pytest.raises(TypeError, match="render: progress must be a callable"):
+        gp.render(cbox, spp=1, resolution=(16, 12), progress=3)

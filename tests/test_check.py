@@ -3,8 +3,10 @@ mistake is detected and named, bad input exits 2.
 
 Student images are renders of our own estimator (or of a mistake's variant) with seeds and
 roulette rules other than the reference's: the check must not care about the student's noise,
-only about its expectation. The views are 240 x 180 renders of the whole Cornell box (the
-course's 480 x 360 framing, so that the lamp is in view).
+only about its expectation. The views are 120 x 90 renders of the whole Cornell box (the
+course's 480 x 360 framing, so that the lamp is in view), one size for every test so that the
+session's references and catalogues are rendered once and shared (the false-alarm rate and power
+at 240 x 180 and 480 x 360 are measured by benchmarks/check_calibration.py).
 """
 
 from __future__ import annotations
@@ -25,10 +27,10 @@ from gi_pathtracer.check.mistakes import BY_NAME, applicable, integrator_of, ren
 from gi_pathtracer.output import cs184_tonemap, write_image
 from gi_pathtracer.teaching import course_view
 
-from support.paths import SCENES
+from support.paths import SCENES, check_cache
 
 SCENE = SCENES / "CBspheres_lambertian.dae"
-SIZE = (240, 180)
+SIZE = (120, 90)
 # The student's settings: 64 spp; -l 2 so that the light sample count matters; -m 3 so that every
 # depth mistake applies (the mistake tests render each part's mistakes at that part's depth).
 STUDENT = dict(spp=64, light_samples=2, max_depth=3, resolution=SIZE)
@@ -36,8 +38,8 @@ STUDENT = dict(spp=64, light_samples=2, max_depth=3, resolution=SIZE)
 
 @pytest.fixture(autouse=True)
 def _cache(tmp_path_factory, monkeypatch):
-    """A cache folder of the session's own (never the user's)."""
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "cache"))
+    """A cache folder of the session's own (`support.paths.check_cache`), never the user's."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(check_cache(tmp_path_factory)))
 
 
 @pytest.fixture(scope="module")
@@ -162,7 +164,7 @@ WHOLE_ASSIGNMENT = {
 }
 
 
-SMALL = (120, 90)  # the catalogue renders small here: CI stays short
+SMALL = SIZE  # the catalogue renders small here: CI stays short
 #: Entries a 120 x 90 view cannot name (open gaps, measured by benchmarks/check_catalogue.py):
 #: two swapped barycentric weights change a few pixels of a smooth sphere; light samples over
 #: l + 1 at -l 2 look like a stray factor of 2/3 on direct light (`direct-scaled`).

@@ -27,7 +27,7 @@ from gi_pathtracer.check.mistakes import BY_NAME, render_mistake
 from gi_pathtracer.output import write_image
 
 from support.browser import inspect_page
-from support.paths import SCENES
+from support.paths import SCENES, check_cache
 
 SCENE = SCENES / "CBspheres_lambertian.dae"
 SIZE = (80, 60)
@@ -49,7 +49,7 @@ def gi_check(*args, cwd=None, env=None):
 @pytest.fixture(scope="module")
 def env(tmp_path_factory):
     """The subprocesses' environment: a cache folder of the session's own (never the user's)."""
-    return {**os.environ, "XDG_CACHE_HOME": str(tmp_path_factory.getbasetemp() / "cache")}
+    return {**os.environ, "XDG_CACHE_HOME": str(check_cache(tmp_path_factory))}
 
 
 @pytest.fixture(scope="module")

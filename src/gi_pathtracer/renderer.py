@@ -23,6 +23,10 @@ from .scene.model import Scene
 __all__ = ["RenderResult", "RenderSettings", "render", "save"]
 
 
+def _silent(done: int, total: int) -> None:
+    pass
+
+
 def render(
     scene: Scene,
     settings: RenderSettings | None = None,
@@ -44,8 +48,8 @@ def render(
         as a keyword for CS184's crop.
     settings : RenderSettings, optional
         All settings; keyword arguments override its fields (``render(scene, spp=16, max_depth=5)``).
-    progress : callable(done_tiles, total_tiles), optional
-        Called after each finished tile.
+    progress : callable(done_tiles, total_tiles) or False, optional
+        Called after each finished tile; False for no progress at all (no terminal bar either).
     stop : threading.Event, optional
         Set it (e.g. from a signal handler) to stop after the passes in flight; the result then
         holds the samples taken so far and ``interrupted=True``.
@@ -76,6 +80,10 @@ def render(
         expect(
             settings, RenderSettings, "render: settings", "a RenderSettings (or give its fields as keywords)"
         )
+    if progress is False:
+        progress = _silent  # no bar: the caller said so
+    elif progress is not None and not callable(progress):
+        expect(progress, (), "render: progress", "a callable(done_tiles, total_tiles), None or False")
     base = {f.name: getattr(settings, f.name) for f in fields(RenderSettings)} if settings else {}
     if scene.framing and "camera" not in kwargs and base.get("camera", "cs184") == "cs184":
         kwargs["camera"] = scene.framing  # a plain mesh: `default_lights.FRAMING` unless a camera is given

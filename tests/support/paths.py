@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pathlib
 
 import pytest
@@ -24,3 +25,11 @@ def shared_path(name: str) -> pathlib.Path:
 def shared_scenes() -> list[str]:
     """File names of the course scenes (empty when ../shared is absent)."""
     return sorted(p.name for p in SHARED.glob("*.dae")) if SHARED.is_dir() else []
+
+
+def check_cache(tmp_path_factory) -> pathlib.Path:
+    """gi-check's cache folder for the test session (never the user's), one for all pytest-xdist
+    workers (their base folders share a parent): a reference one renders, the others read
+    (entries are keyed by content and written atomically)."""
+    base = tmp_path_factory.getbasetemp()
+    return (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "gi-check-cache"

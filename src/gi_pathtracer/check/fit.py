@@ -39,7 +39,7 @@ def explains(explained: float, chi2: float, blocks: int) -> bool:
 
     if explained >= EXPLAINED:
         return True
-    return explained >= EXPLAINED_TO_NOISE and st.chi2.sf(chi2, max(blocks, 1)) >= stats.FAMILY_ALPHA
+    return bool(explained >= EXPLAINED_TO_NOISE and st.chi2.sf(chi2, max(blocks, 1)) >= stats.FAMILY_ALPHA)
 
 
 @dataclass
