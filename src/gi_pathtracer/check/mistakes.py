@@ -20,30 +20,6 @@ from ..integrators.common import keeps
 from .variants import STUDENT_RR
 
 
-def _divided_by_spp(result) -> np.ndarray:
-    """Pixels that adaptive sampling stopped early come out too dark by taken / -s."""
-    from ..driver.result import crop
-
-    counts = crop(result.counts, result.settings.region).astype(np.float32)
-    return result.region_image * (counts / np.float32(result.settings.spp))[..., None]
-
-
-def _over_n_plus_1(result) -> np.ndarray:
-    """A pixel's sum divided by its count + 1 (an off-by-one in the average)."""
-    from ..driver.result import crop
-
-    n = crop(result.counts, result.settings.region).astype(np.float32)
-    return result.region_image * (n / (n + 1))[..., None]
-
-
-def _over_n_minus_1(result) -> np.ndarray:
-    """A pixel's sum divided by its count - 1 (the variance's denominator taken for the mean's)."""
-    from ..driver.result import crop
-
-    n = crop(result.counts, result.settings.region).astype(np.float32)
-    return result.region_image * (n / np.maximum(n - 1, 1))[..., None]
-
-
 @dataclass(frozen=True)
 class Mistake:
     """One catalogued mistake: its name, what a student would recognise, its estimator, and
@@ -188,6 +164,13 @@ CATALOGUE: tuple[Mistake, ...] = (
         3,
         "the cosine term is missing in direct lighting (L * f / pdf instead of L * f * cos / pdf)",
         V.NoCosineDirect,
+    ),
+    Mistake(
+        "cosine-twice",
+        3,
+        "direct lighting multiplies by the cosine twice (L * f * cos * cos / pdf): darker at grazing light",
+        V.CosineTwice,
+        _light_sampling,
     ),
     Mistake(
         "no-light-pdf",
@@ -342,7 +325,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         5,
         "a pixel's sum is divided by its sample count + 1",
         None,
-        pixel_value=_over_n_plus_1,
+        pixel_value=V.over_n_plus_1,
     ),
     Mistake(
         "average-over-n-minus-1",
@@ -350,7 +333,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         "a pixel's sum is divided by its sample count - 1",
         None,
         lambda s, n: s.spp >= 2,
-        pixel_value=_over_n_minus_1,
+        pixel_value=V.over_n_minus_1,
     ),
     Mistake(
         "adaptive-divides-by-spp",
@@ -358,7 +341,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         "adaptive sampling divides a pixel's sum by -s instead of the samples it actually took",
         None,
         lambda s, n: s.adaptive_on,
-        pixel_value=_divided_by_spp,
+        pixel_value=V.divided_by_spp,
     ),
     Mistake(
         "o0-accumulates",

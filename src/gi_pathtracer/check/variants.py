@@ -4,7 +4,9 @@ overrides one term (or one setting of the `Context`) the way a student's slip ch
 They are grouped by the part of CS184 3-1 where the slip is made: Part 1 ray generation
 (`generate_camera_rays`), Part 2 intersection (the scene's `Accel`, copied with one method
 changed), Part 3 direct lighting and the BSDF, Part 4 global illumination. Either walk renders
-any of them (`integrators.on_walk`). The catalogue (`mistakes.CATALOGUE`) says what each is.
+any of them (`integrators.on_walk`). Part 5's slips are in the pixel loop: functions of the
+correct render's result (`divided_by_spp`, `over_n_plus_1`, `over_n_minus_1`). The catalogue
+(`mistakes.CATALOGUE`) says what each is.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -203,6 +206,11 @@ class NoCosineDirect(EstimatorTerms):
         return np.ones_like(cos_theta) / (n * UNIFORM_HEMISPHERE_PDF)
 
 
+class CosineTwice(EstimatorTerms):
+    def light_sample_weight(self, cos_theta, pdf, n):  # cos * |cos|: a sample from below stays out
+        return cos_theta * np.abs(cos_theta) / (n * pdf)
+
+
 class NoLightPdf(EstimatorTerms):
     def light_sample_weight(self, cos_theta, pdf, n):
         return cos_theta / n
@@ -337,3 +345,28 @@ class IndirectWeightIsPdf(EstimatorTerms):
         w_in, pdf, f, weight, ok = super().sample_bsdf(sp)
         grey = np.where(ok, pdf, 0).astype(np.float32)[:, None]  # L += pdf * L_next: no f, no cos
         return w_in, pdf, f, np.repeat(grey, 3, axis=1), ok
+
+
+# -- slips of the pixel loop (raytrace_pixel): applied to the correct render's result
+def _scaled_by_counts(scale: Callable, doc: str) -> Callable:
+    """A pixel-loop slip: the correct image times ``scale(n, settings)`` of each pixel's count n."""
+
+    def pixel_value(result) -> np.ndarray:
+        from ..driver.result import crop
+
+        n = crop(result.counts, result.settings.region).astype(np.float32)
+        return result.region_image * scale(n, result.settings)[..., None]
+
+    pixel_value.__doc__ = doc
+    return pixel_value
+
+
+divided_by_spp = _scaled_by_counts(
+    lambda n, s: n / np.float32(s.spp), "Pixels that adaptive sampling stopped early: too dark by taken / -s."
+)
+over_n_plus_1 = _scaled_by_counts(
+    lambda n, s: n / (n + 1), "A pixel's sum over its count + 1 (an off-by-one)."
+)
+over_n_minus_1 = _scaled_by_counts(
+    lambda n, s: n / np.maximum(n - 1, 1), "A pixel's sum over its count - 1 (the variance's denominator)."
+)
