@@ -116,6 +116,14 @@ def test_check_catalogue_reports_a_rate_per_mistake(tmp_path):
     assert "named" in run.stdout and "2 mistakes x 1 students" in run.stdout
 
 
+def test_false_alarm_benchmark_counts_independent_trials(tmp_path):
+    run, res = run_quick("benchmarks.check_false_alarms", tmp_path)
+    assert res["trials"] == len(res["rows"]) == 4 and res["design_rate"] == 1e-3
+    assert 0 <= res["rate_low_95"] <= res["rate"] <= res["rate_high_95"] <= 1
+    assert {r["trial"] for r in res["rows"]} == {0, 1, 2, 3}
+    assert "independent trials" in run.stdout
+
+
 def test_denoise_benchmark_reports_equal_time_rmse(tmp_path):
     pytest.importorskip("pyoidn", reason="the 'denoise' extra (pyoidn) is not installed")
     run, res = run_quick("benchmarks.denoise", tmp_path)
