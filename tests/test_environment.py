@@ -16,7 +16,7 @@ from gi_pathtracer.scene.model import Light, LightKind
 
 from support.chisquare import ChiSquareTest, SphericalDomain, assert_passes
 from support.paths import SCENES
-from support.scenes import plane_scene, samples_along, sky
+from support.scenes import build, horizontal_quad, plane_scene, samples_along, sky
 from support.stats import assert_z, path_samples, z_scores, z_vs_value
 
 
@@ -108,6 +108,37 @@ def test_constant_environment_lights_a_plane_like_a_furnace():
             hemisphere=H,
         )
         assert_z(z_vs_value(L, albedo * E), f"constant sky {mode} H={H}")
+
+
+def test_a_map_varying_along_both_axes_lights_a_plane_as_its_quadrature():
+    """Under a map that varies along both axes (random pixels), an unoccluded diffuse plane tilted
+    about two axes (so that neither a mirrored azimuth nor a flipped elevation leaves its cosine
+    lobe's integral unchanged: they change it by 3.1 % and 3.4 % in a channel, a quarter turn of
+    the azimuth by 5.2 %, each above the 1.7 % this test detects) reflects ``albedo / pi * integral of L(w) max(0, w . n) dw``. The
+    integral is a midpoint quadrature of the map's own look-ups on 2 M directions, which no
+    sampler enters: it checks the importance sampler's pdf and weights, and the hemisphere
+    estimator, in both modes (the sky is no quirk)."""
+    albedo = 0.5
+    env = EnvironmentMap(np.random.default_rng(11).uniform(0.1, 2.0, (16, 32, 3)).astype(np.float32))
+    a, b = math.radians(40), math.radians(25)  # about X, then about Y
+    rot = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+    rot = np.array([[math.cos(b), 0, math.sin(b)], [0, 1, 0], [-math.sin(b), 0, math.cos(b)]]) @ rot
+    corners = horizontal_quad((0, 0, 0), 20, 20) @ rot.T
+    normal = rot @ np.array([0.0, 1.0, 0.0])
+    mats = [gp.Material("plane", gp.BSDFKind.DIFFUSE, reflectance=(albedo,) * 3)]
+    dark = gp.Light(gp.LightKind.POINT, np.zeros(3, np.float32), "dark")
+    scene = with_environment(build([(corners, 0)], mats, [dark], name="tilted"), env)
+    d, dw = sphere_grid(1024)
+    cos = np.maximum(d @ normal, 0)
+    lit = cos > 0
+    expected = albedo / math.pi * (env.radiance(d[lit]) * (cos[lit] * dw[lit])[:, None]).sum(axis=0)
+    origin = normal + np.array([0.2, 0.0, 0.3])  # above the plane, looking at its centre
+    for mode, H, seed in [("cs184", False, 21), ("physical", False, 22), ("physical", True, 23)]:
+        L = samples_along(
+            scene, origin, -origin / np.linalg.norm(origin), 80000, seed=seed, mode=mode,
+            max_depth=1, light_samples=2, hemisphere=H,
+        )  # fmt: skip
+        assert_z(z_vs_value(L, expected), f"two-axis map on a tilted plane, {mode} H={H}", max_bias=0.02)
 
 
 def test_physical_hemisphere_and_importance_agree_under_a_sky():

@@ -151,6 +151,13 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_stats.py", "test_false_alarm_rate_is_as_stated"),
     ("test_stats.py", "test_power_is_as_stated"),
     ("test_stats.py", "test_chi_square_power_is_shown_by_simulation"),
+    # gi-check at 120 x 90: each renders (or waits for) a reference and its catalogue
+    ("test_check.py", "test_each_mistake_is_named_small"),
+    ("test_check.py", "test_correct_images_pass"),
+    ("test_check.py", "test_a_uniform_two_percent_error_is_detected"),
+    ("test_check.py", "test_a_uniform_scale_is_its_own_model"),
+    ("test_check.py", "test_cli_differs_and_names_the_mistake"),
+    ("test_check.py", "test_cli_match_then_cached_with_report_and_json"),
     # the class fixture checks four images (a reference and a catalogue): every test that uses it
     ("test_check_batch.py", "test_batch_prints_one_line_per_image"),
     ("test_check_batch.py", "test_batch_csv_has_a_row_per_image_with_its_report"),
