@@ -310,3 +310,26 @@ def test_adaptive_sampling_bias_is_below_a_tenth_of_a_percent_in_the_furnace(sam
     se = pixel.std(ddof=1) / np.sqrt(pixel.size)
     assert abs(pixel.mean() - truth) < 4 * se, (pixel.mean() / truth - 1, se / truth)
     assert (4 + 1.2816) * se / truth < 0.001
+
+
+def test_a_region_cell_has_the_full_frames_expectation(cbox):
+    """A ``-p`` cell rendered alone (other seeds) has the expectation of the full frame's same
+    pixels, not only its crop's bits: Welch's t on the cell's mean radiance (per channel) over
+    independent replicates, with the power it states."""
+    from gi_pathtracer import stats
+    from gi_pathtracer.driver.result import crop
+
+    region = (6, 4, 12, 9)  # x, y from the bottom, width, height
+    kw = dict(spp=32, max_depth=3, light_samples=1, resolution=(32, 24), camera="fit", sampler="independent")
+
+    def blocks(img):  # (9, 12, 3) -> the cell's mean, per channel
+        return img.reshape(-1, 3).mean(axis=0)
+
+    full = np.array([blocks(crop(gp.render(cbox, seed=s, **kw).image, region)) for s in range(1, 13)])
+    cell = np.array(
+        [blocks(gp.render(cbox, seed=100 + s, region=region, **kw).region_image) for s in range(1, 13)]
+    )
+    res = stats.welch("a -p cell vs the full frame's pixels", full, cell)
+    print(res)
+    assert res.passed, str(res)
+    assert res.min_bias <= 0.03, str(res)  # measured 2.4 %

@@ -151,6 +151,8 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_stats.py", "test_false_alarm_rate_is_as_stated"),
     ("test_stats.py", "test_power_is_as_stated"),
     ("test_stats.py", "test_chi_square_power_is_shown_by_simulation"),
+    ("test_production.py", "test_a_region_cell_has_the_full_frames_expectation"),
+    ("test_environment.py", "test_a_map_varying_along_both_axes_lights_a_plane_as_its_quadrature"),
     # gi-check at 120 x 90: each renders (or waits for) a reference and its catalogue
     ("test_check.py", "test_each_mistake_is_named_small"),
     ("test_check.py", "test_correct_images_pass"),
