@@ -237,3 +237,36 @@ def test_point_light_bounds_are_its_position_and_lights_at_infinity_have_none(cb
     assert radius == 0 and np.allclose(center, at)
     for kind in (LightKind.DIRECTIONAL, LightKind.AMBIENT):
         assert EMITTERS[kind](Light(kind, np.ones(3, np.float32)), cbox, mode).bounds() is None
+
+
+def test_a_spot_light_lights_the_floor_as_its_closed_form_across_the_whole_cone():
+    """Along a line of 81 floor points that crosses the whole cone and beyond, a tilted spot light
+    (exponent 3) gives ``albedo / pi * I cos^e(angle to the axis) / d^2 * cos(at the floor)``
+    inside the cone and 0 outside, exactly (a delta light: no noise), in physical mode; CS184's
+    spot lights emit nothing (spec 4.2)."""
+    from support.scenes import samples_along
+
+    albedo, intensity, e, full_angle = 0.5, 3.0, 3.0, 60.0
+    pos = np.array([0.3, 2.0, -0.2])
+    axis = np.array([0.4, -1.0, 0.1]) / np.linalg.norm([0.4, -1.0, 0.1])
+    spot = Light(
+        LightKind.SPOT, np.full(3, intensity, np.float32), "spot", position=pos.astype(np.float32),
+        direction=axis.astype(np.float32), falloff_angle=full_angle, falloff_exponent=e,
+    )  # fmt: skip
+    scene = plane_scene(spot, albedo)
+    x = np.linspace(-3.0, 4.0, 81)
+    floor = np.stack([x, np.zeros_like(x), 0.3 * x - 0.2], axis=1)
+    v = floor - pos
+    d = np.linalg.norm(v, axis=1)
+    cos_axis = (v / d[:, None]) @ axis
+    edge = math.cos(math.radians(full_angle / 2))
+    keep = np.abs(cos_axis - edge) > 1e-3  # no point on the cone's edge itself
+    expected = np.where(
+        cos_axis > edge, albedo / math.pi * intensity * cos_axis**e / d**2 * (pos[1] / d), 0.0
+    )
+    assert 20 < np.sum(keep & (cos_axis > edge)) and 20 < np.sum(keep & (cos_axis < edge))
+    eye = np.array([0.0, 3.0, 3.0])
+    dirs = (floor - eye) / np.linalg.norm(floor - eye, axis=1)[:, None]
+    for mode, want in (("physical", expected), ("cs184", np.zeros_like(expected))):
+        L = samples_along(scene, eye, dirs, len(x), seed=3, mode=mode, max_depth=1, light_samples=1)
+        np.testing.assert_allclose(L[keep], np.repeat(want[keep, None], 3, axis=1), rtol=2e-5, atol=1e-7)
