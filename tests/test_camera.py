@@ -12,6 +12,7 @@ import gi_pathtracer as gp
 from gi_pathtracer.camera import Camera, cs184_fov
 
 from support.paths import SCENES, shared_path
+from support.stats import assert_z, z_vs_value
 
 
 @pytest.mark.parametrize(
@@ -116,3 +117,32 @@ def test_course_camera_is_the_480x360_view_scaled(cbox_spheres):
     a = gp.render(cbox_spheres, s)
     b = gp.render(cbox_spheres, dataclasses.replace(s, camera=Camera.course(cbox_spheres, 48, 36)))
     assert np.array_equal(a.image, b.image)
+
+
+@pytest.mark.parametrize("distance", [1.5, 3.0, 6.0])
+def test_a_thin_lens_blurs_a_small_lamp_by_its_circle_of_confusion(distance):
+    """Radiance through a thin lens (radius R, focused at f): the centre pixel sees a small glowing
+    square (half-side s, radiance Le) at distance D along the axis through the lens points l with
+    ``|l_x|, |l_y| <= s / |1 - D / f|`` (the ray from l through the focal point meets the lamp's
+    plane at ``l (1 - D / f)``), so its expected radiance is ``Le (2 s / |1 - D / f|)^2 / (pi R^2)``
+    while that square lies inside the lens disk, and Le in focus (D = f). Lens points drawn
+    uniformly, both modes; a z-test of the mean."""
+    from support.scenes import build, glow, samples_along
+
+    R, f, Le = 0.2, 3.0, 2.0
+    k = abs(1 - distance / f)
+    s = 0.1 * k if k else 0.05  # its square of lens points: half-side 0.1, inside the lens disk
+    lamp = np.array([[-s, -s, -distance], [s, -s, -distance], [s, s, -distance], [-s, s, -distance]])
+    scene = build([(lamp, 0)], [glow(Le)], [], name="lamp")
+    cam = Camera(np.zeros(3), np.eye(3), 30.0, 30.0, 65, 49, 0.0, np.inf, lens_radius=R, focal_distance=f)
+    n = 200_000
+    lens_u = np.random.default_rng(int(distance * 10)).uniform(size=(n, 2)).astype(np.float32)
+    o, d = cam.generate_rays(np.full(n, 32), np.full(n, 24), np.full((n, 2), 0.5, np.float32), lens_u)
+    assert k == 0 or s / k < R / np.sqrt(2)  # the lamp's square of lens points lies inside the disk
+    expected = Le if k == 0 else Le * (2 * s / k) ** 2 / (np.pi * R**2)
+    for mode in ("cs184", "physical"):
+        L = samples_along(scene, o, d, n, seed=1, mode=mode, max_depth=0)
+        if k == 0:
+            np.testing.assert_allclose(L, Le, rtol=1e-6)  # in focus: every lens point sees the lamp
+        else:
+            assert_z(z_vs_value(L, expected), f"thin lens, D = {distance}, {mode}", max_bias=0.02)

@@ -114,10 +114,10 @@ def test_a_map_varying_along_both_axes_lights_a_plane_as_its_quadrature():
     """Under a map that varies along both axes (random pixels), an unoccluded diffuse plane tilted
     about two axes (so that neither a mirrored azimuth nor a flipped elevation leaves its cosine
     lobe's integral unchanged: they change it by 3.1 % and 3.4 % in a channel, a quarter turn of
-    the azimuth by 5.2 %, each above the 1.7 % this test detects) reflects ``albedo / pi * integral of L(w) max(0, w . n) dw``. The
-    integral is a midpoint quadrature of the map's own look-ups on 2 M directions, which no
-    sampler enters: it checks the importance sampler's pdf and weights, and the hemisphere
-    estimator, in both modes (the sky is no quirk)."""
+    the azimuth by 5.2 %, each above the 1.7 % this test detects) reflects
+    ``albedo / pi * integral of L(w) max(0, w . n) dw``. The integral is a midpoint quadrature of
+    the map's own look-ups on 2 M directions, which no sampler enters: it checks the importance
+    sampler's pdf and weights, and the hemisphere estimator, in both modes (the sky is no quirk)."""
     albedo = 0.5
     env = EnvironmentMap(np.random.default_rng(11).uniform(0.1, 2.0, (16, 32, 3)).astype(np.float32))
     a, b = math.radians(40), math.radians(25)  # about X, then about Y

@@ -8,6 +8,7 @@ import numpy as np
 from gi_pathtracer.selftest.scenes import (  # noqa: F401  (re-exported for the tests)
     box_enclosure,
     build,
+    glow,
     horizontal_quad,
     plane_scene,
     rectangle_form_factor,
