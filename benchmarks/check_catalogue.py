@@ -55,6 +55,7 @@ def rates(students: int, size: tuple[int, int], only: list[str] | None = None) -
         scene, settings = showing(m.name, box, {**STUDENT, "resolution": size})
         cam = course_view(box, *size)
         counts = {"named": 0, "other": 0, "none": 0, "missed": 0}
+        others: list[str] = []  # what was named instead
         start = time.monotonic()
         for seed in range(101, 101 + students):
             kw = dict(settings, rr=0.7, camera=cam, seed=seed, threads=2, sampler="independent")
@@ -69,6 +70,7 @@ def rates(students: int, size: tuple[int, int], only: list[str] | None = None) -
                 counts["named"] += 1
             elif slots:
                 counts["other"] += 1
+                others.append(" + ".join(n.name for n in res.mistakes))
             else:
                 counts["none"] += 1
         ci = stats.binomtest(counts["named"], students).proportion_ci(0.95)
@@ -81,13 +83,15 @@ def rates(students: int, size: tuple[int, int], only: list[str] | None = None) -
                 "named_low": round(ci.low, 3),
                 "named_high": round(ci.high, 3),
                 "seconds": round(time.monotonic() - start, 1),
+                "named_instead": sorted(set(others)),
             }
         )
         r = rows[-1]
         print(
             f"{m.name:32s} part {m.part} -m {r['max_depth']}  named {r['named']:3d}/{students} "
             f"[{r['named_low']:.2f}, {r['named_high']:.2f}]  other {r['other']:3d}  none {r['none']:3d}  "
-            f"missed {r['missed']:3d}  {r['seconds']:6.1f} s",
+            f"missed {r['missed']:3d}  {r['seconds']:6.1f} s"
+            + (f"  (instead: {', '.join(r['named_instead'])})" if r["named_instead"] else ""),
             flush=True,
         )
     return rows

@@ -389,3 +389,20 @@ def test_the_report_leaves_the_matplotlib_backend_alone(tmp_path, cbox):
         assert matplotlib.get_backend() == "svg" and (tmp_path / "r.png").stat().st_size > 10000
     finally:
         matplotlib.use(before)
+
+
+def test_changes_of_one_shape_are_the_same_mistake_to_this_view():
+    """`fit.same_shape`: b's block changes are a's times a size either may take, within noise."""
+    from gi_pathtracer.check.fit import Term, same_shape
+
+    rng = np.random.default_rng(5)
+    shape, var = rng.uniform(0.1, 1.0, 400), np.full(400, 1e-4)
+    noisy = lambda d: d + rng.normal(0, 1e-2, d.size)  # noqa: E731
+    fixed_a, fixed_b = BY_NAME["one-bounce-short"], BY_NAME["depth-unbounded"]
+    sized = BY_NAME["roulette-weight-multiplied"]  # sizes 0.25-4
+    a = Term("a", fixed_a, noisy(shape), var, None)
+    assert same_shape(a, Term("b", sized, noisy(0.6 * shape), var, sized.sizes))  # a size it can take
+    assert not same_shape(a, Term("b", fixed_b, noisy(0.6 * shape), var, None))  # both fixed: 1 only
+    assert not same_shape(a, Term("b", sized, noisy(0.1 * shape), var, sized.sizes))  # outside its range
+    other = rng.uniform(0.1, 1.0, 400)
+    assert not same_shape(a, Term("b", sized, noisy(other), var, sized.sizes))

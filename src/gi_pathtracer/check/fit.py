@@ -167,6 +167,30 @@ class Term:
     sizes: tuple[float, float] | None  # None: fitted at its own size, amplitude 1
 
 
+def same_shape(a: Term, b: Term) -> bool:
+    """Whether this view cannot tell mistake `b` from `a` at any size either may take: b's block
+    changes are ``s`` times a's within their noise (a chi-square test at the family's rate), with
+    s = 1 when both have fixed sizes, and otherwise any ratio of their sizes (at -m 3 the
+    roulette weight multiplied, roulette not divided and one bounce short all scale the last
+    bounce's light). The noise of two catalogue renders is what a chi-square gap between their
+    fits to one image is made of, so an equivalence is tested on the changes themselves."""
+    from scipy import stats as st
+
+    if a.mistake is None or b.mistake is None:
+        return False  # the uniform scale is a model of its own
+    # a student's change is t_a a or t_b b (t in the mistake's range, 1 when fixed): they are one
+    # image when b = s a with s = t_a / t_b
+    (la, ha), (lb, hb) = a.sizes or (1.0, 1.0), b.sizes or (1.0, 1.0)
+    lo, hi = la / hb, ha / lb
+    scale = 1.0
+    for _ in range(3):  # weighted least squares of b ~ s a, its variance depending on s
+        w = 1 / (b.var + scale * scale * a.var)
+        den = float(np.sum(w * a.delta * a.delta))
+        scale = float(np.clip(np.sum(w * a.delta * b.delta) / den, lo, hi)) if den > 0 else 1.0
+    chi2 = float(np.sum((b.delta - scale * a.delta) ** 2 / (b.var + scale * scale * a.var)))
+    return bool(st.chi2.sf(chi2, max(len(a.delta) - (lo < hi), 1)) >= stats.FAMILY_ALPHA)
+
+
 @dataclass
 class Named:
     """A mistake (or the uniform scale) of the named set, with its fitted size and the
@@ -331,6 +355,10 @@ def diagnose(
             if len(names) == len(chosen) and set(rest) <= set(names) and name not in names:
                 if c2 - chi2 < AMBIGUOUS:
                     alts.extend(n for n in names if n not in rest)
+        if name != SCALE_NAME:  # candidates whose change is this one's at some size
+            alts.extend(
+                c for c in pool if c not in chosen and c not in alts and same_shape(pool[name], pool[c])
+            )
         size = sizes[-1] if name == SCALE_NAME else sizes[0]  # a combination has one amplitude
         if name == SCALE_NAME:
             named.append(
