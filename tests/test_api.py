@@ -124,13 +124,13 @@ def test_load_mesh_takes_trimesh_objects_and_keeps_gltf_materials(tmp_path):
         refl = {tuple(round(float(x), 3) for x in m) for m in scene.materials.reflectance}
         assert refl == {(0.784, 0.078, 0.078), (0.078, 0.078, 0.784)}, refl
         assert scene.materials.emission.max() == pytest.approx(0.5)
-    one = gp.load_mesh(red)
+    one = gp.load_mesh(red, lights=[])
     assert one.n_triangles == 12 and one.materials.reflectance[0, 0] > 0.7
     metal = trimesh.creation.box()
     metal.visual = trimesh.visual.TextureVisuals(
         material=pbr(baseColorFactor=[230, 200, 150, 255], metallicFactor=1.0)
     )
-    m = gp.load_mesh(metal).materials.material(0)
+    m = gp.load_mesh(metal, lights=[]).materials.material(0)
     assert m.kind == gp.BSDFKind.MICROFACET and m.alpha == pytest.approx(1.0)
     f0 = ((np.array(m.eta) - 1) / (np.array(m.eta) + 1)) ** 2
     assert np.allclose(

@@ -9,6 +9,8 @@ with fixed seeds, each asserting its power (`support/stats.py`).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -175,8 +177,10 @@ def test_every_mistake_renders_through_both_walks(cbox, load, name):
         cbox = load("cbox_mesh.dae")  # only a smooth mesh shows how its normals are interpolated
     if name == "divided-by-light-count":
         cbox = cbox.replace(lights=list(cbox.lights) * 2)  # the lamp twice: two lights
-    wave = render_mistake(cbox, m, walk="wavefront", **s)
-    rec = render_mistake(cbox, m, walk="recursive", **s)
+    with warnings.catch_warnings():  # a variant may render black (shadow rays past the lamp): its change
+        warnings.simplefilter("ignore", gp.SceneWarning)
+        wave = render_mistake(cbox, m, walk="wavefront", **s)
+        rec = render_mistake(cbox, m, walk="recursive", **s)
     correct = gp.render(cbox, sampler="independent", integrator="recursive", **s).image
     np.testing.assert_allclose(rec, wave, rtol=1e-4, atol=1e-5)
     assert not np.allclose(rec, correct, rtol=1e-4, atol=1e-5), f"{name} left the recursive image unchanged"

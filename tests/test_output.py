@@ -78,6 +78,6 @@ def test_other_float_formats_round_trip(tmp_path, ext):
 
 def test_repr_png_for_jupyter():
     scene = gp.load_scene(os.path.join(os.path.dirname(__file__), "..", "scenes", "cbox_spheres.dae"))
-    r = gp.render(scene, resolution=(32, 24), max_depth=0)
+    r = gp.render(scene, resolution=(32, 24), max_depth=1)  # CS184's crop hides the lamp: -m 0 is black
     png = r._repr_png_()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"

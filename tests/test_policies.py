@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -354,7 +355,8 @@ NUMBER_CASES = {
 def test_unrepresentable_scene_numbers_are_refused_by_name(tmp_path, capsys, name):
     text, needle = NUMBER_CASES[name]
     (tmp_path / "a.dae").write_text(text)
-    with pytest.raises(gp.SceneError) as e:
+    with pytest.raises(gp.SceneError) as e, warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # refused in one line, no numpy warning first
         gp.load_scene(tmp_path / "a.dae")
     msg = str(e.value)
     assert needle in msg and msg.startswith(str(tmp_path / "a.dae") + ": ") and "\n" not in msg, msg

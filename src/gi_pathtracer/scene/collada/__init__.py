@@ -108,7 +108,10 @@ def load_collada(path: str | os.PathLike) -> Scene:
     """
     source = os.fsdecode(path)
     data = read_input(source, "scene file", "scene", missing="file")  # a regular file, with a byte limit
-    return loads_collada(data, shown(source))
+    # a number too large for float32 becomes inf, which the scene's number checks then refuse by
+    # name in one line (scene/numbers.py): no RuntimeWarning from the cast on the way
+    with np.errstate(over="ignore", invalid="ignore"):
+        return loads_collada(data, shown(source))
 
 
 def loads_collada(data: bytes, source: str = "<bytes>") -> Scene:
