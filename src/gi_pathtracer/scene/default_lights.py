@@ -48,8 +48,9 @@ def default_lights(scene: Scene | None = None) -> list[Light]:
         ``[sky, key]``: an ENVIRONMENT light without a map (uniform radiance 0.4 all around)
         named ``default-sky`` and a DIRECTIONAL light of irradiance 1.5 named ``default-key``.
     """
-    key = Light(LightKind.DIRECTIONAL, (KEY_IRRADIANCE,) * 3, "default-key", direction=KEY_DIRECTION)
-    sky = Light(LightKind.ENVIRONMENT, (SKY_RADIANCE,) * 3, "default-sky")  # no map: uniform
+    sky_name, key_name = DEFAULT_NAMES
+    key = Light(LightKind.DIRECTIONAL, (KEY_IRRADIANCE,) * 3, key_name, direction=KEY_DIRECTION)
+    sky = Light(LightKind.ENVIRONMENT, (SKY_RADIANCE,) * 3, sky_name)  # no map: uniform
     return [sky, key]
 
 

@@ -108,14 +108,18 @@ def load_collada(path: str | os.PathLike) -> Scene:
     """
     source = os.fsdecode(path)
     data = read_input(source, "scene file", "scene", missing="file")  # a regular file, with a byte limit
-    # a number too large for float32 becomes inf, which the scene's number checks then refuse by
-    # name in one line (scene/numbers.py): no RuntimeWarning from the cast on the way
-    with np.errstate(over="ignore", invalid="ignore"):
-        return loads_collada(data, shown(source))
+    return loads_collada(data, shown(source))
 
 
 def loads_collada(data: bytes, source: str = "<bytes>") -> Scene:
     """Load a CS184 COLLADA scene from bytes; `source` names it in messages (see `load_collada`)."""
+    # a number too large for float32 becomes inf, which the scene's number checks then refuse by
+    # name in one line (scene/numbers.py): no RuntimeWarning from the cast on the way
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _loads(data, source)
+
+
+def _loads(data: bytes, source: str) -> Scene:
     try:
         root = SafeET.fromstring(data, forbid_dtd=False, forbid_entities=True, forbid_external=True)
     except DefusedXmlException as e:
