@@ -159,3 +159,11 @@ def test_adaptive_benchmark_reports_bias_and_cost_for_both_samplers(tmp_path):
         r = res[sampler]
         assert r["bias_rel_se"] > 0 and 0 < r["spp_mean"] <= res["spp"] and r["seconds"] > 0
         assert np.isfinite(r["bias_rel"]) and r["rmse"] >= 0
+
+
+def test_split_runs_benchmark_reports_both_splits_for_both_samplers(tmp_path):
+    run, res = run_quick("benchmarks.split_runs", tmp_path)
+    for sampler in ("sobol", "independent"):
+        r = res[sampler]
+        assert r["parts_bit_identical"] and r["parts_over_one"] == 1.0  # the parts are the one render
+        assert np.isfinite(r["seeds_over_one"]) and r["part_pass_bytes_per_pixel"] == 40.0

@@ -96,6 +96,7 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
             if missing:
                 raise SceneError(f"{p}: checkpoint lacks the arrays {', '.join(missing)}")
             known = set(_ARRAYS) | {"meta"} | {f"aov_{k}" for k in AOV_CHANNELS}
+            known |= {f"pass_{k}" for k in known}  # a --part's pass sums (`driver.parts`)
             extra = sorted(names - known)
             if extra:
                 raise SceneError(f"{p}: checkpoint has unknown arrays {', '.join(extra)}")
@@ -149,9 +150,15 @@ def _check_arrays(p: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray
     hw = count.shape
     out = {}
     for name, a in arrays.items():
-        kind, tail = _ARRAYS.get(name, ("f", (AOV_CHANNELS.get(name[4:], 0),)))
-        if a.shape != hw + tail:
-            raise SceneError(f"{p}: checkpoint '{name}' has shape {a.shape}, expected {hw + tail}")
+        base = name[5:] if name.startswith("pass_") else name  # pass_<name>: a --part's pass sums
+        kind, tail = _ARRAYS.get(base, ("f", (AOV_CHANNELS.get(base[4:], 0),)))
+        shape = hw + tail
+        if base != name:
+            if kind != "f" or base not in arrays or a.ndim < 1 or a.shape[0] < 1:
+                raise SceneError(f"{p}: checkpoint '{name}' is not the pass sums of a checkpoint array")
+            shape = a.shape[:1] + shape
+        if a.shape != shape:
+            raise SceneError(f"{p}: checkpoint '{name}' has shape {a.shape}, expected {shape}")
         if a.dtype.kind not in kind:
             raise SceneError(f"{p}: checkpoint '{name}' has dtype {a.dtype}, expected {_KIND_NAMES[kind]}")
         if kind == "f" and not np.all(np.isfinite(a)):
@@ -159,8 +166,8 @@ def _check_arrays(p: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray
         out[name] = a.astype({"f": np.float64, "iu": np.int64, "b": bool}[kind])
     if np.any(out["count"] < 0):
         raise SceneError(f"{p}: checkpoint 'count' holds negative sample counts")
-    for name in ("sum", "sum_illum", "sum_illum_sq"):
-        if np.any(out[name] < 0):
+    for name in ("sum", "sum_illum", "sum_illum_sq", "pass_sum", "pass_sum_illum", "pass_sum_illum_sq"):
+        if name in out and np.any(out[name] < 0):
             raise SceneError(f"{p}: checkpoint '{name}' holds negative sums (radiance is never negative)")
     empty = out["count"] == 0
     if np.any(out["sum"][empty] != 0) or np.any(out["sum_illum"][empty] != 0):
@@ -202,11 +209,34 @@ def _check_records(p: str, meta: dict, arrays: dict[str, np.ndarray]) -> None:
         if v is not None and not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
             raise SceneError(f"{p}: checkpoint records {key} {v!r}, not an integer >= 1")
     most = int(arrays["count"].max())
+    _check_part_record(p, meta.get("samples"), arrays, most)
     if spp is not None and most > spp * merged:
         raise SceneError(
             f"{p}: checkpoint holds {most} samples in a pixel, more than its recorded -s {spp}"
             + (f" x {merged} merged runs" if merged > 1 else "")
         )
+
+
+def _check_part_record(p: str, samples, arrays: dict[str, np.ndarray], most: int) -> None:
+    """A --part's record [start, end) of sample indices, and its pass sums: one stack for each
+    float sum, all of one length, present exactly when the part does not start at sample 0."""
+    if samples is None:
+        if any(k.startswith("pass_") for k in arrays):
+            raise SceneError(f"{p}: checkpoint has pass sums but no sample range")
+        return
+    if not (
+        isinstance(samples, list)
+        and len(samples) == 2
+        and all(isinstance(x, int) and not isinstance(x, bool) for x in samples)
+        and 0 <= samples[0] < samples[1]
+        and most <= samples[1] - samples[0]
+    ):
+        raise SceneError(f"{p}: checkpoint records samples {samples!r}, not the range of its counts")
+    sums = [k for k in arrays if k.startswith(("sum", "aov_"))]
+    passes = {arrays[f"pass_{k}"].shape[0] for k in sums if f"pass_{k}" in arrays}
+    have = sum(f"pass_{k}" in arrays for k in sums)
+    if (samples[0] > 0 and have != len(sums)) or len(passes) > 1 or (samples[0] == 0 and have):
+        raise SceneError(f"{p}: checkpoint's pass sums do not match its sample range {samples}")
 
 
 _KIND_NAMES = {"f": "floating point", "iu": "integer", "b": "bool"}

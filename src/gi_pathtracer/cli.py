@@ -14,7 +14,15 @@ import threading
 import warnings
 
 from . import __version__
-from .cli_common import OneLineParser, adaptive_pair, failer, float_arg, install_signal_handlers, int_arg
+from .cli_common import (
+    OneLineParser,
+    adaptive_pair,
+    failer,
+    float_arg,
+    install_signal_handlers,
+    int_arg,
+    part_arg,
+)
 from .flags import SETTINGS, flags
 
 EPILOG = """\
@@ -133,6 +141,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=0,
         help="camera paths per wavefront batch; 0 = auto, about 2^20 rays per bounce [0]",
     )
+    a(
+        *flags("part"),
+        type=part_arg,
+        metavar="I/N",
+        help="render only the I-th of N sample ranges (needs -a BATCH 0); --merge joins parts bit for bit",
+    )
     a("--tonemap", choices=("cs184", "srgb"), default="cs184", help="8-bit conversion [cs184]")
     a(
         *flags("aovs"),
@@ -162,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--merge",
         nargs="+",
         metavar="NPZ",
-        help="merge checkpoints of independent runs into -f (no scene, no render)",
+        help="merge checkpoints of independent runs (other --seed) or of --part runs into -f (no scene)",
     )
     a(
         "--workers",

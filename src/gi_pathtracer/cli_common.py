@@ -68,6 +68,14 @@ def float_arg(name: str, lo: float | None = None, strict: bool = False) -> Calla
     return parse
 
 
+def part_arg(text: str) -> tuple[int, int]:
+    """An argparse type: ``--part I/N`` as (I, N), two positive integers."""
+    i, sep, n = text.partition("/")
+    if not (sep and i.strip().isdigit() and n.strip().isdigit() and 1 <= int(i) <= int(n)):
+        raise argparse.ArgumentTypeError(f"--part must be I/N with 1 <= I <= N (e.g. 2/4), got '{text}'")
+    return int(i), int(n)
+
+
 def adaptive_pair(texts: list[str]) -> tuple[int, float]:
     """``-a BATCH TOL`` as (int, float); a ValueError with the one-line message otherwise."""
     try:

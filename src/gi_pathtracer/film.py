@@ -9,6 +9,7 @@ same sums.
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import threading
@@ -34,6 +35,7 @@ class Film:
     count: np.ndarray = field(init=False)  # (H, W) int64 samples taken
     converged: np.ndarray = field(init=False)  # (H, W) bool: adaptive sampling stopped the pixel
     aov_sums: dict = field(default_factory=dict)  # name -> (H, W, C) float64 sums over samples
+    passes: dict = field(default_factory=dict)  # a --part's pass sums: name -> (passes, H, W, ...)
     meta: dict = field(default_factory=dict)  # settings the samples were taken with
 
     def __post_init__(self) -> None:
@@ -148,6 +150,7 @@ class Film:
                 count=self.count.copy(),
                 converged=self.converged.copy(),
                 **{f"aov_{k}": v.copy() for k, v in self.aov_sums.items()},
+                **{f"pass_{k}": v.copy() for k, v in self.passes.items()},
             )
         meta = json.dumps({"version": CHECKPOINT_VERSION, **self.meta})
         with atomic_path(p) as tmp, open(tmp, "wb") as fh:
@@ -164,6 +167,7 @@ class Film:
         for name in ("sum", "sum_illum", "sum_illum_sq", "count", "converged"):
             getattr(film, name)[...] = arrays[name]
         film.aov_sums = {k[4:]: v for k, v in arrays.items() if k.startswith("aov_")}
+        film.passes = {k[5:]: v for k, v in arrays.items() if k.startswith("pass_")}
         film.meta = meta
         return film
 
@@ -174,11 +178,14 @@ def merge(films: list[Film], check: bool = True) -> Film:
     Parameters
     ----------
     films : list of Film
-        Checkpoints (`load_checkpoint`) or `RenderResult.film` of runs with different seeds.
+        Checkpoints (`load_checkpoint`) or `RenderResult.film` of runs with different seeds, or
+        parts (``--part``, `RenderSettings.part`) of one seed: those are joined into the film of
+        one render of their samples, bit for bit (`driver.parts`).
     check : bool
         Refuse films that do not belong together, with every reason at once: another size,
-        scene or setting that changes the estimator (all but the seed), the same seed twice or
-        the same film twice (those samples are not independent). Default True. ``check=False``
+        scene or setting that changes the estimator (all but the seed and the part), the same
+        seed twice (not parts), parts whose samples overlap or leave a gap, or the same film
+        twice (those samples are not independent). Default True. ``check=False``
         is for experts and **unsafe**: it adds any films of the same size, and the mean of
         correlated or mismatched samples is wrong without a word.
 
@@ -187,6 +194,7 @@ def merge(films: list[Film], check: bool = True) -> Film:
     Film
         Sums and counts added (exact up to float64 rounding); its `image()` is the merged mean.
     """
+    from .driver.parts import merge_range
     from .errors import expect
 
     if isinstance(films, Film) or not isinstance(films, (list, tuple)):
@@ -208,7 +216,7 @@ def merge(films: list[Film], check: bool = True) -> Film:
     if check:
         reasons = []
         for i, f in enumerate(films[1:], start=2):
-            diff = mismatches(films[0].meta, f.meta, ignore=("seed",))
+            diff = mismatches(films[0].meta, f.meta, ignore=("seed", "part"))
             if diff:
                 reasons.append(f"checkpoint {i} differs from checkpoint 1 in " + ", ".join(diff))
         ids = [id(f) for f in films]
@@ -216,21 +224,42 @@ def merge(films: list[Film], check: bool = True) -> Film:
             reasons.append("the same film is given twice (its samples would count double)")
         seeds = [f.meta.get("settings", {}).get("seed") for f in films]
         dup = sorted({s for s in seeds if s is not None and seeds.count(s) > 1})
-        if dup:
-            reasons.append(
-                f"seed {', '.join(map(str, dup))} appears twice (not independent samples: use other --seed)"
-            )
+        for s in dup:  # one seed's films must be the parts (disjoint sample ranges) of one render
+            same = [f for f, fs in zip(films, seeds, strict=True) if fs == s]
+            if not all("samples" in f.meta for f in same):
+                reasons.append(
+                    f"seed {s} appears twice (not independent samples: use other --seed, or --part)"
+                )
         if reasons:
             raise ValueError("cannot merge: " + "; ".join(reasons))
+    groups: dict = {}
+    for f in films:  # one seed's parts are one render (`driver.parts`); seeds are independent runs
+        part = "samples" in f.meta  # a --part: grouped with its seed's other parts
+        groups.setdefault(f.meta.get("settings", {}).get("seed") if part else id(f), []).append(f)
+    runs = [merge_range(g) if len(g) > 1 else g[0] for g in groups.values()]
+    if len(runs) == 1:  # one render (a film, or the parts of one): new, with pass sums and range
+        return runs[0] if len(films) > 1 else _copy(runs[0])
     out = Film(films[0].width, films[0].height)
     for k in films[0].aov_sums:
         out.add_aov(k)
     out.converged[...] = True
-    for f in films:
+    for f in runs:
         out.add_samples(f)
-    spps = [f.meta["spp"] for f in films if isinstance(f.meta.get("spp"), int)]
-    merged = sum(int(f.meta.get("merged", 1)) for f in films)  # a merge of merges counts its runs
-    out.meta = dict(films[0].meta, merged=merged, **({"spp": max(spps)} if spps else {}))
+    spps = [f.meta["spp"] for f in runs if isinstance(f.meta.get("spp"), int)]
+    merged = sum(int(f.meta.get("merged", 1)) for f in runs)  # a merge of merges counts its runs
+    meta = {k: v for k, v in films[0].meta.items() if k != "samples"}
+    out.meta = dict(meta, merged=merged, **({"spp": max(spps)} if spps else {}))
+    return out
+
+
+def _copy(film: Film) -> Film:
+    """A copy of `film`: its arrays, pass sums and record."""
+    out = Film(film.width, film.height)
+    for name in ("sum", "sum_illum", "sum_illum_sq", "count", "converged"):
+        getattr(out, name)[...] = getattr(film, name)
+    out.aov_sums = {k: v.copy() for k, v in film.aov_sums.items()}
+    out.passes = {k: v.copy() for k, v in film.passes.items()}
+    out.meta = copy.deepcopy(film.meta)
     return out
 
 

@@ -50,6 +50,7 @@ SETTINGS: tuple[Setting, ...] = (
     Setting("envmap", ("-e", "--envmap"), True),
     Setting("camera", ("--camera",), True),
     Setting("camera_settings", ("-c", "--camera-settings"), True),
+    Setting("part", ("--part",), True),
     Setting("spp", ("-s", "--spp"), False),
     Setting("threads", ("-t", "--threads"), False),
     Setting("batch", ("--batch",), False),

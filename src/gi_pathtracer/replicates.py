@@ -39,19 +39,18 @@ def replicate_of(sample: np.ndarray, k: int = REPLICATES) -> np.ndarray:
     return (np.asarray(sample) % k).astype(np.int64)
 
 
-def accumulate(
-    sums: np.ndarray, owner: np.ndarray, replicate: np.ndarray, L64: np.ndarray, k: int = REPLICATES
-) -> None:
-    """Add one pass's samples to per-pixel replicate sums `sums` (npx, 4 k), in place: sample i
-    goes to pixel ``owner[i]``, replicate ``replicate[i]`` (`np.bincount` sums in sample order,
-    so the sums are bit-reproducible)."""
-    npx = sums.shape[0]
+def pass_sums(
+    owner: np.ndarray, replicate: np.ndarray, L64: np.ndarray, npx: int, k: int = REPLICATES
+) -> np.ndarray:
+    """One pass's per-pixel replicate sums (npx, 4 k): sample i goes to pixel ``owner[i]``,
+    replicate ``replicate[i]`` (`np.bincount` sums in sample order, so the sums are
+    bit-reproducible); the film adds them to its running sums."""
     bins = owner * k + replicate
     cells = npx * k
     per = np.stack(
         [np.bincount(bins, L64[:, c], cells) for c in range(3)] + [np.bincount(bins, None, cells)], axis=1
     )
-    sums += per.reshape(npx, 4 * k)
+    return per.reshape(npx, 4 * k)
 
 
 def _split(sums: np.ndarray, k: int = REPLICATES) -> tuple[np.ndarray, np.ndarray]:

@@ -31,6 +31,8 @@ def rounds(s: RenderSettings) -> list[int]:
 
 def render_live(scene: Scene, s: RenderSettings, render_once, resume: Film | None = None) -> RenderResult:
     """Render `scene` round by round with `render_once(scene, settings, resume)`, showing each."""
+    if s.part is not None:  # each round raises spp, which would move the part's sample range
+        raise ValueError("live=True renders one run: a part (--part) is rendered with live=False")
     from IPython.display import Image, display
 
     tqdm = _progress_bar()

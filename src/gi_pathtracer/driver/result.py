@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 
@@ -11,6 +12,7 @@ from ..checkpoint import mismatches
 from ..errors import SceneError
 from ..film import Film, merge
 from .aovs import traced_aovs
+from .parts import pass_names, sum_array
 from .settings import RenderSettings
 
 
@@ -136,6 +138,14 @@ def start_film(
                 "sampling under --sampler sobol used replicates); render it again"
             )
         film.add_aov("stderr")
+    if s.part is not None:  # a --part records its sample range; past sample 0, its pass sums too
+        start, end = s.sample_range
+        meta["samples"] = [start, end]
+        if start > 0 and not film.passes:
+            k = math.ceil((end - start) / s.pass_size)
+            for name in pass_names(film):
+                like = sum_array(film, name)
+                film.passes[name] = np.zeros((k, *like.shape), np.float64)
     film.meta = meta
     return film
 

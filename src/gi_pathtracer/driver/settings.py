@@ -20,6 +20,7 @@ from ..modes import get_mode
 from ..replicates import REPLICATES
 from ..sampling import LIGHT_STRIDE, PIXEL_STRIDE
 from ..sobol import MAX_INDEX
+from .parts import check_part, pass_size, sample_range
 
 CAMERAS = ("cs184", "file", "fit", "course")
 MAX_SPP = PIXEL_STRIDE  # a path id keeps the sample index below PIXEL_STRIDE
@@ -100,6 +101,10 @@ class RenderSettings:
     aovs : str or sequence of str, default ()
         Extra outputs: any of "albedo", "normal", "depth", "coverage", "spp", "stderr" (see
         `driver.aovs` for their definitions and units); "depth,normal" works too.
+    part : (int, int), optional
+        ``--part I/N``: render only the I-th of N contiguous ranges of each pixel's sample
+        indices (cut at passes of ``-a``'s BATCH; adaptive sampling off). The parts of one seed
+        `merge` into the film of one render of all ``spp``, bit for bit (`driver.parts`).
     envmap : str or EnvironmentMap, optional
         ``-e``: a lat-long OpenEXR/HDR map of radiance at infinity (+Y up; the convention in docs/api.md).
     checkpoint : str, optional
@@ -130,6 +135,7 @@ class RenderSettings:
     adaptive: tuple[int, float] = (32, 0.05)  # -a BATCH TOL; TOL 0 or BATCH > spp turns it off
     batch: int = 0  # camera paths per wavefront batch; 0 = auto (`tiles.auto_batch`)
     aovs: tuple[str, ...] = ()  # any of "albedo", "normal", "depth", "spp"
+    part: tuple[int, int] | None = None  # --part I/N: the I-th of N sample ranges (`driver.parts`)
     envmap: str | EnvironmentMap | None = None  # -e: an environment map (path or loaded map)
     checkpoint: str | None = None  # write the film here periodically and at the end
     checkpoint_every: float = 60.0  # seconds between checkpoints
@@ -191,6 +197,7 @@ class RenderSettings:
                 need_int(f"region {name} (-p)", v, 1)
             if x + dx > w or y + dy > h:
                 raise ValueError(f"region (-p) {x} {y} {dx} {dy} does not fit in the {w}x{h} frame")
+        self.part = check_part(self.part, self.spp, self.pass_size, self.adaptive_on)
         if isinstance(self.aovs, str):  # "depth" or "albedo,normal": names, not letters
             self.aovs = tuple(a for a in self.aovs.replace(",", " ").split())
         self.aovs = tuple(dict.fromkeys(self.aovs))
@@ -233,6 +240,16 @@ class RenderSettings:
         samples of a pixel are not independent); 0 otherwise (one sequence per pixel)."""
         needs = "stderr" in self.aovs or (self.adaptive_on and self.sampler == "sobol")
         return REPLICATES if needs else 0
+
+    @property
+    def pass_size(self) -> int:
+        """Samples per pixel per pass (``-a``'s BATCH, at most spp when adaptive sampling is off)."""
+        return pass_size(self.spp, self.adaptive, self.adaptive_on)
+
+    @property
+    def sample_range(self) -> tuple[int, int]:
+        """The sample indices [start, end) this run takes: (0, spp), or its ``part``'s range."""
+        return sample_range(self.spp, self.pass_size, self.part)
 
     @property
     def adaptive_on(self) -> bool:
@@ -298,7 +315,9 @@ class RenderSettings:
             )
         values = {k: v for k, v in meta.items() if k in RESUME_KEYS and not k.endswith("_digest")}
         values = {**RECORDED_LATER, **values}  # an older checkpoint: the sampler it was rendered with
-        for k in ("resolution", "region", "adaptive", "aovs"):
+        if values.get("part") and spp != film.meta.get("spp", spp):
+            raise ValueError(f"-s {spp}: a part's -s is fixed (it sets its samples), -s {film.meta['spp']}")
+        for k in ("resolution", "region", "adaptive", "aovs", "part"):
             if values.get(k) is not None:
                 values[k] = tuple(values[k])
         if isinstance(values.get("camera"), dict):

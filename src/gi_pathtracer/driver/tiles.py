@@ -118,6 +118,7 @@ class TileState:
     converged: np.ndarray
     aov_sums: dict
     discarded: int = 0
+    passes: dict | None = None  # a --part's pass sums by checkpoint name (`driver.parts`)
 
     @classmethod
     def from_film(cls, film: Film, py: np.ndarray, px: np.ndarray) -> TileState:
@@ -128,6 +129,7 @@ class TileState:
             film.count[py, px].copy(),
             film.converged[py, px].copy(),
             {k: v[py, px].copy() for k, v in film.aov_sums.items()},
+            passes={k: v[:, py, px].copy() for k, v in film.passes.items()},
         )
 
     def to_film(self, film: Film, py: np.ndarray, px: np.ndarray) -> None:
@@ -138,6 +140,8 @@ class TileState:
         film.converged[py, px] = self.converged
         for k, v in self.aov_sums.items():
             film.aov_sums[k][py, px] = v
+        for k, v in (self.passes or {}).items():
+            film.passes[k][:, py, px] = v
 
 
 def adaptive_converged(
@@ -174,7 +178,9 @@ class TileRenderer:
             **s.estimator_settings(),
         )
         self.integrator = integrator_class(s.integrator)(self.ctx)
-        self.pass_size, self.tol = s.adaptive if s.adaptive_on else (min(s.adaptive[0], s.spp), 0.0)
+        self.pass_size, self.tol = s.pass_size, (s.adaptive[1] if s.adaptive_on else 0.0)
+        self.start, end = s.sample_range  # sample indices [start, end): all, or a --part's
+        self.span = end - self.start  # the samples each pixel takes
         self.batch = s.batch or auto_batch(self.ctx)
         w, h = s.resolution
         # Two tiles per thread keep threads evenly busy; more, on small frames at low spp, only
@@ -230,25 +236,25 @@ class TileRenderer:
 
     def is_complete(self, state: TileState) -> bool:
         """Every pixel of the tile has its spp samples or was stopped by adaptive sampling."""
-        return bool(np.all(state.converged | (state.count >= self.settings.spp)))
+        return bool(np.all(state.converged | (state.count >= self.span)))
 
     def render_tile(
         self, tile, state: TileState, stop: threading.Event | None = None, on_pass=None
     ) -> TileState:
         """Take samples for the tile's pixels, pass by pass, until each pixel has spp samples or
         converged (CS184's adaptive rule); `state` is updated in place and returned."""
-        s = self.settings
-        w = s.resolution[0]
+        w, span, P = self.settings.resolution[0], self.span, self.pass_size
         py, px = self.pixels(tile)
         pixel = py.astype(np.uint64) * np.uint64(w) + px.astype(np.uint64)
         n = state.count
-        active = np.nonzero(~(state.converged | (n >= s.spp)))[0]
+        active = np.nonzero(~(state.converged | (n >= span)))[0]
         npx = px.size
         while active.size and not (stop is not None and stop.is_set()):
-            take = np.minimum(self.pass_size, s.spp - n[active])
+            take = np.minimum(P, span - n[active])
             owner = np.repeat(active, take)
             within = np.arange(owner.size) - np.repeat(np.cumsum(take) - take, take)  # 0..take-1 per pixel
-            pid = path_ids(pixel[owner], n[owner] + within)  # sample indices continue from n
+            index = self.start + n[owner] + within  # sample indices continue from n
+            pid = path_ids(pixel[owner], index)
             L = np.empty((owner.size, 3), np.float32)
             extra = {k: np.empty((owner.size, AOV_CHANNELS[k]), np.float32) for k in self.aov_names}
             for b0 in range(0, owner.size, self.batch):
@@ -256,41 +262,55 @@ class TileRenderer:
                 L[sl], e = self.trace(px[owner[sl]], py[owner[sl]], pid[sl])
                 for k in self.aov_names:
                     extra[k][sl] = e[k]
-            accumulate_pass(state, owner, npx, L, extra)
+            sums = pass_sums(owner, npx, L, extra)
             if self.replicates:
-                rep = replicates.replicate_of(n[owner] + within, self.replicates)
-                replicates.accumulate(
-                    state.aov_sums["stderr"], owner, rep, L.astype(np.float64), self.replicates
-                )
+                rep = replicates.replicate_of(index, self.replicates)
+                L64 = L.astype(np.float64)
+                sums["aov_stderr"] = replicates.pass_sums(owner, rep, L64, npx, self.replicates)
+            add_pass(state, sums, active, n[active] // P)
             n[active] += take
             if self.tol > 0 and self.replicate_test:  # the replicates' t test (`replicates.converged`)
-                sums = state.aov_sums["stderr"][active]
-                state.converged[active] |= replicates.converged(sums, self.tol, self.replicates)
+                rep_sums = state.aov_sums["stderr"][active]
+                state.converged[active] |= replicates.converged(rep_sums, self.tol, self.replicates)
             elif self.tol > 0:  # CS184's adaptive test (spec 5.1), after every pass
                 state.converged[active] |= adaptive_converged(
                     n[active], state.sum_illum[active], state.sum_illum_sq[active], self.tol
                 )
             if on_pass is not None:
                 on_pass(state)
-            active = active[~state.converged[active] & (n[active] < s.spp)]
+            active = active[~state.converged[active] & (n[active] < span)]
         return state
 
 
-def accumulate_pass(state: TileState, owner: np.ndarray, npx: int, L: np.ndarray, extra: dict) -> None:
-    """Add one pass's samples to the tile's per-pixel sums (``owner`` is each sample's pixel).
+def pass_sums(owner: np.ndarray, npx: int, L: np.ndarray, extra: dict) -> dict[str, np.ndarray]:
+    """One pass's per-pixel sums (``owner`` is each sample's pixel), by checkpoint name: radiance,
+    illuminance and its square, and each AOV (``aov_<name>``).
 
     `np.bincount` sums in sample order, always the same order for a given tile and pass, so the
     float64 sums are bit-reproducible.
     """
     x = illum(L).astype(np.float64)
     L64 = L.astype(np.float64)
-    state.sum += np.stack([np.bincount(owner, L64[:, c], npx) for c in range(3)], axis=1)
-    state.sum_illum += np.bincount(owner, x, npx)
-    state.sum_illum_sq += np.bincount(owner, x * x, npx)
+    out = {
+        "sum": np.stack([np.bincount(owner, L64[:, c], npx) for c in range(3)], axis=1),
+        "sum_illum": np.bincount(owner, x, npx),
+        "sum_illum_sq": np.bincount(owner, x * x, npx),
+    }
     for k, v in extra.items():
-        state.aov_sums[k] += np.stack(
+        out[f"aov_{k}"] = np.stack(
             [np.bincount(owner, v[:, c].astype(np.float64), npx) for c in range(v.shape[1])], axis=1
         )
+    return out
+
+
+def add_pass(state: TileState, sums: dict[str, np.ndarray], active: np.ndarray, j: np.ndarray) -> None:
+    """Add one pass's sums to the tile's running sums (``S = S + p``, the order a resume and a
+    merge of parts repeat); a --part also keeps them as pass ``j`` of its `active` pixels."""
+    for name, p in sums.items():
+        total = state.aov_sums[name[4:]] if name.startswith("aov_") else getattr(state, name)
+        total += p
+        if state.passes:
+            state.passes[name][j, active] = p[active]
 
 
 class TileTracker:
