@@ -121,6 +121,9 @@ def test_parts_that_do_not_make_one_render_are_refused(runs):
         gp.RenderSettings(spp=128, part=(1, 2)).validate()
     with pytest.raises(ValueError, match="fewer than 3 parts"):
         gp.RenderSettings(spp=32, adaptive=(16, 0.0), part=(1, 3)).validate()
+    gp.RenderSettings(resolution=(4000, 3000), spp=100000, adaptive=(1, 0.0)).validate()  # fits
+    with pytest.raises(ValueError, match="a larger -a BATCH"):  # its pass sums would not
+        gp.RenderSettings(resolution=(4000, 3000), spp=100000, adaptive=(1, 0.0), part=(2, 2)).validate()
     with pytest.raises(ValueError, match="a part's -s is fixed"):
         gp.RenderSettings.from_checkpoint(parts[1].film, spp=256)
 

@@ -183,11 +183,15 @@ class RenderSettings:
         need_int("adaptive batch (-a)", b, 1)
         if not (math.isfinite(tol) and tol >= 0):
             raise ValueError(f"adaptive tolerance (-a) must be >= 0, got {tol!r}")
-        need, have = film_bytes(w, h, len(self.aovs)), physical_memory()
+        self.part = check_part(self.part, self.spp, self.pass_size, self.adaptive_on)
+        start, end = self.sample_range  # a part past sample 0 keeps its pass sums (`driver.parts`)
+        passes = math.ceil((end - start) / self.pass_size) if start > 0 else 0
+        need, have = film_bytes(w, h, len(self.aovs), passes), physical_memory()
         if have and need > 0.8 * have:
             raise ValueError(
                 f"a {w}x{h} render needs about {need / 2**30:.1f} GiB for its film and images, more than "
                 f"80% of this machine's {have / 2**30:.1f} GiB; use a smaller -r (or -p regions)"
+                + (f", or fewer than {passes} passes per --part (a larger -a BATCH)" if passes else "")
             )
         if self.region is not None:
             x, y, dx, dy = self.region
@@ -197,7 +201,6 @@ class RenderSettings:
                 need_int(f"region {name} (-p)", v, 1)
             if x + dx > w or y + dy > h:
                 raise ValueError(f"region (-p) {x} {y} {dx} {dy} does not fit in the {w}x{h} frame")
-        self.part = check_part(self.part, self.spp, self.pass_size, self.adaptive_on)
         if isinstance(self.aovs, str):  # "depth" or "albedo,normal": names, not letters
             self.aovs = tuple(a for a in self.aovs.replace(",", " ").split())
         self.aovs = tuple(dict.fromkeys(self.aovs))
@@ -366,10 +369,11 @@ def need_int(name: str, v, lo: int, hi: int | None = None) -> None:
         raise ValueError(f"{name} must be an integer {rng}, got {v!r}")
 
 
-def film_bytes(width: int, height: int, n_aovs: int = 0) -> int:
+def film_bytes(width: int, height: int, n_aovs: int = 0, passes: int = 0) -> int:
     """Memory a render of this size needs besides its batches: the film's float64 sums, counts and
-    flags (49 B/pixel), AOV sums (24 B each) and the images made at the end (about 60 B/pixel)."""
-    return width * height * (49 + 24 * n_aovs + 60)
+    flags (49 B/pixel), AOV sums (24 B each), a --part's pass sums (40 B, and 24 per AOV, per
+    pass) and the images made at the end (about 60 B/pixel)."""
+    return width * height * (49 + 24 * n_aovs + passes * (40 + 24 * n_aovs) + 60)
 
 
 def physical_memory() -> int:
