@@ -40,6 +40,9 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_golden.py", "test_render_is_bit_identical_to_the_golden_image[recursive_cs184]"),
     ("test_golden.py", "test_render_is_bit_identical_to_the_golden_image[sobol_cs184_hemisphere_adaptive]"),
     ("test_integrators.py", "test_mis_agrees_with_plain_light_sampling"),
+    ("test_material_angles.py", "test_glass_slab_at_every_angle[reflected-cs184]"),
+    ("test_material_angles.py", "test_glass_slab_at_every_angle[reflected-physical]"),
+    ("test_material_angles.py", "test_microfacet_floor_under_a_sky_at_every_angle"),
     ("test_integrators.py", "test_mis_with_an_environment_and_less_noise_on_glossy_metal"),
     ("test_integrators.py", "test_russian_roulette_rules_are_unbiased"),
     (
