@@ -120,7 +120,7 @@ def test_glass_lobes_are_exact_and_chosen_with_fresnel_probability(exact, theta,
     wo = direction(theta)
     if inside:
         wo = wo * np.float32([1, 1, -1])
-    n = 100_000
+    n = 1_500_000  # the lobe frequency detects a 2 % error of a Fresnel factor near 0.04
     wi, pdf, w = sample_weights(glass, wo, n, exact)
     t_wi, eta, tir = dielectric.refract(wo[None], np.array([ior], np.float32))
     reflected = np.all(np.abs(wi - wo * np.float32([-1, -1, 1])) < 1e-6, axis=1)

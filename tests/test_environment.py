@@ -100,7 +100,7 @@ def test_constant_environment_lights_a_plane_like_a_furnace():
             scene,
             origin,
             d,
-            20000,
+            60000,
             seed=5,
             mode=mode,
             max_depth=1,

@@ -120,7 +120,7 @@ def test_bounce_decomposition_sums_to_the_accumulated_image(cbox):
     ]
     assert all(mean_se(p)[0].sum() > 0 for p in parts[1:])  # (no emitter below the lamp: bounce 0 is 0)
     # the k-th samples of independent runs, added, are samples of the sum of their expectations
-    assert_z(z_scores(sum(parts), total), "sum of -o 0 bounces vs -o 1", max_bias=0.03)
+    assert_z(z_scores(sum(parts), total), "sum of -o 0 bounces vs -o 1")  # measured 1.9 %
 
 
 @pytest.mark.parametrize("scene_name", ["cbox_microfacet.dae", "cbox_spheres.dae", "cbox_mirror_glass.dae"])

@@ -332,4 +332,4 @@ def test_a_region_cell_has_the_full_frames_expectation(cbox):
     res = stats.welch("a -p cell vs the full frame's pixels", full, cell)
     print(res)
     assert res.passed, str(res)
-    assert res.min_bias <= 0.03, str(res)  # measured 2.4 %
+    assert res.min_bias <= 0.03, str(res)  # measured 2.2 %

@@ -24,6 +24,8 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_architecture.py", "test_no_import_cycles"),
     ("test_cli.py", "test_zero_bounce_exr_is_exactly_the_visible_light_quad"),
     ("test_cli_flags.py", "test_tonemap_srgb_equals_the_api"),
+    # (test_bad_scheduler_address_is_a_clear_error takes 10 s, Dask's connect timeout, but stays:
+    # it is test_distributed's one fast-tier test, which keeps the Dask backend in the fast tier)
     ("test_distributed.py", "test_a_killed_worker_loses_only_its_tiles"),
     ("test_distributed.py", "test_local_cluster_is_bit_identical_with_adaptive_sampling"),
     ("test_ecosystem.py", "test_denoise_brings_a_noisy_render_closer_to_the_reference"),
@@ -158,6 +160,8 @@ SLOW: tuple[tuple[str, str], ...] = (
     ("test_environment.py", "test_a_map_varying_along_both_axes_lights_a_plane_as_its_quadrature"),
     # gi-check at 120 x 90: each renders (or waits for) a reference and its catalogue
     ("test_check.py", "test_each_mistake_is_named_small"),
+    ("test_check.py", "test_a_black_image_is_its_own_plain_answer"),
+    ("test_check.py", "test_a_cell_rendered_with_p_is_checked_as_that_cell"),
     ("test_check.py", "test_correct_images_pass"),
     ("test_check.py", "test_a_uniform_two_percent_error_is_detected"),
     ("test_check.py", "test_a_uniform_scale_is_its_own_model"),

@@ -39,8 +39,8 @@ def z_vs_value(a: np.ndarray, expected, what: str = "") -> stats.Result:
     return stats.against_value(what, a, expected)
 
 
-def assert_z(result: stats.Result, what: str, max_bias: float = 0.1) -> None:
-    """`result` passes its Sidak threshold, and detects a relative bias of `max_bias` (10 %
+def assert_z(result: stats.Result, what: str, max_bias: float = 0.02) -> None:
+    """`result` passes its Sidak threshold, and detects a relative bias of `max_bias` (2 %
     unless a test asks for more) with 90 % probability."""
     result.name = what
     print(result)
