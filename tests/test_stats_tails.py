@@ -101,26 +101,24 @@ def test_welch_holds_its_rate_over_hundreds_of_blocks(path_set):
     assert lo <= fails <= hi, fails
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 45 of 20,000 families (2.3x the stated 1e-3): 16 camera-path samples per "
-    "replicate are too skewed for Student's t at the 1e-5 tails; open (docs/statistics.md)",
-)
 def test_replicate_t_holds_its_rate_as_the_sobol_check_uses_it(path_set):
     """Families of `stats.replicates_against_value` as `sobol_unbiased` uses it: 3 comparisons,
-    each Student's t over 512 replicate means of 16 samples (here independent draws)."""
+    each Student's t over 2048 replicate means of 16 samples (here independent draws). With 512
+    (8192 paths) the rate was 2.3e-3 and with 1024 1.9e-3: the skew of a mean of so few
+    heavy-tailed paths, not the replicates' size (128 x 64 gave the same as 512 x 16), bends
+    Student's t at the 1e-5 tails."""
     rng = np.random.default_rng(15)
     s, _ = pool(path_set["cbox_m5"], 16, 1 << 18, rng)
     reps = s / 16
-    mu = reps.mean()
-    m, r = 3, 512
+    mu = reps.mean()  # the truth of draws from the pool
+    m, r = 3, 2048
     thr = stats.t_threshold(r - 1, ALPHA, m)
     fails = 0
     for _ in range(0, FAMILIES, 1000):
         a = reps[rng.integers(0, reps.size, (1000, m, r))]
         t = (a.mean(axis=-1) - mu) / (a.std(axis=-1, ddof=1) / np.sqrt(r))
         fails += int((np.abs(t) > thr).any(axis=-1).sum())
-    print(f"replicates_against_value, 512 x 16: {fails} false alarms in {FAMILIES} families")
+    print(f"replicates_against_value, 2048 x 16: {fails} false alarms in {FAMILIES} families")
     lo, hi = binomial_interval()
     assert lo <= fails <= hi, fails
 

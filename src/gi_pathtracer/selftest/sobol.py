@@ -21,7 +21,7 @@ from .registry import check, exact
 from .samplers import _chi2_joint, _chi2_uniform
 from .scenes import box_enclosure, ceiling_lamp, plane_scene, samples_along, sphere_directions
 
-REPLICATES = 512
+REPLICATES = 2048  # 512 x 16 paths were too few for t at the 1e-5 tails (tests/test_stats_tails.py)
 PATHS = 16  # per replicate: sample indices 0..15 of one pixel
 
 
@@ -104,7 +104,7 @@ def _replicates(scene, origin, dirs: np.ndarray | None, mode: str, seed: int, **
 @check(
     "sampler: Sobol' is unbiased (furnace and area light, both modes)",
     "both",
-    "closed forms (Le sum a^k; form factor; CS184's quadrature): t-test of 512 scramblings' means",
+    "closed forms (Le sum a^k; form factor; CS184's quadrature): t-test of 2048 scramblings' means",
 )
 def sobol_unbiased():
     a, Le = 0.5, 1.0
