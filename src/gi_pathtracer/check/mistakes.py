@@ -211,9 +211,13 @@ CATALOGUE: tuple[Mistake, ...] = (
     Mistake(
         "shadow-ray-reaches-light",
         3,
-        "shadow rays are not stopped short of the light (max_t = distance, not distance - EPS_F)",
+        "shadow rays end on the light (max_t = distance instead of distance - EPS_F, or an origin "
+        "pushed EPS_F along wi as well): the lamp's own quad shadows its light",
         V.ShadowRayNotShortened,
         _light_sampling,
+        # how often a ray ending on the lamp's plane counts its coplanar quad as a blocker is a
+        # coin of the student's float rounding: the catalogue's rays always do, a student's a fraction
+        sizes=(0.1, 1.0),
     ),
     Mistake(
         "no-zero-bounce",

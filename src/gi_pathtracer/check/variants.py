@@ -240,9 +240,16 @@ class ShadowRayNoOffset(EstimatorTerms):
 
 
 class ShadowRayNotShortened(EstimatorTerms):
+    """Shadow rays that end on the light: where the lamp's own emissive quad lies in the light's
+    plane (the course boxes), it blocks them. Whether a student's ray ending exactly there counts
+    the quad is a coin of float rounding; here the rays go epsilon past the light, so the quad
+    always blocks, and the fit finds the student's fraction (`Mistake.sizes`)."""
+
     def shadow_ray(self, p, ng, wi, dist):
         o, d, t_max = super().shadow_ray(p, ng, wi, dist)
-        return o, d, np.where(np.isfinite(dist), np.float32(1), t_max).astype(np.float32)  # max_t = dist
+        with np.errstate(divide="ignore", invalid="ignore"):
+            past = 1 + self.ctx.accel.epsilon / dist
+        return o, d, np.where(np.isfinite(dist), past, t_max).astype(np.float32)
 
 
 class NoZeroBounce(EstimatorTerms):
