@@ -225,6 +225,24 @@ def test_a_uniform_scale_is_its_own_model(cbox, small_view):
     assert res.mistakes[0].size == pytest.approx(0.9**2.2, abs=0.02)
 
 
+def test_a_uniform_scale_names_the_mistakes_that_are_one():
+    """A uniform scale's alternatives are the catalogued changes that are a uniform scale of the
+    image at a size they may take (at -m 1 a stray factor on direct light, a pixel average over
+    n + 1): the image cannot tell them apart. Synthetic block changes, no render."""
+    from gi_pathtracer.check.fit import Term, scales_alike
+
+    rng = np.random.default_rng(3)
+    ref = rng.uniform(0.1, 1.0, 600)
+    var_r, var = np.full(600, 1e-6), np.full(600, 1e-6)
+    noisy = lambda d: d + rng.normal(0, 1e-3, 600)  # noqa: E731
+    free = Term("direct-scaled", BY_NAME["direct-scaled"], noisy(-0.5 * ref), var, (-8.0, 1.8))
+    fixed = Term("average-over-n-plus-1", BY_NAME["average-over-n-plus-1"], noisy(-ref / 65), var, None)
+    assert scales_alike(free, ref, -0.5, var_r) and scales_alike(free, ref, 0.3, var_r)
+    assert scales_alike(fixed, ref, -1 / 65, var_r) and not scales_alike(fixed, ref, -0.1, var_r)
+    shaped = Term("cosine-twice", BY_NAME["cosine-twice"], noisy(-0.3 * ref * ref), var, None)
+    assert not scales_alike(shaped, ref, -0.2, var_r)  # not a uniform scale: never one
+
+
 # -- the command line ---------------------------------------------------------------------------------
 def gi_check(*args, cwd=None):
     return subprocess.run(

@@ -191,6 +191,27 @@ def same_shape(a: Term, b: Term) -> bool:
     return bool(st.chi2.sf(chi2, max(len(a.delta) - (lo < hi), 1)) >= stats.FAMILY_ALPHA)
 
 
+def scales_alike(t: Term, ref: np.ndarray, size: float, var_r: np.ndarray) -> bool:
+    """Whether mistake `t`'s change is a uniform scale (blocks ``k ref`` within their noise, at the
+    family's rate) reaching the fitted scale `size` (s - 1) at a size it may take, within 4
+    standard errors: at -m 1 a stray factor on direct light is a uniform scale of the image."""
+    from scipy import stats as st
+
+    den = float(np.sum(ref * ref / t.var))
+    k = float(np.sum(ref * t.delta / t.var)) / den if t.mistake is not None and den > 0 else 0.0
+    if (
+        k == 0
+        or st.chi2.sf(float(np.sum((t.delta - k * ref) ** 2 / t.var)), max(len(ref) - 1, 1))
+        < stats.FAMILY_ALPHA
+    ):
+        return False
+    lo, hi = sorted(k * v for v in (t.sizes or (1.0, 1.0)))
+    se = math.hypot(
+        1 / math.sqrt(float(np.sum(ref * ref / var_r))), max(abs(lo), abs(hi)) / abs(k) / math.sqrt(den)
+    )
+    return lo - 4 * se <= size <= hi + 4 * se
+
+
 @dataclass
 class Named:
     """A mistake (or the uniform scale) of the named set, with its fitted size and the
@@ -355,11 +376,15 @@ def diagnose(
             if len(names) == len(chosen) and set(rest) <= set(names) and name not in names:
                 if c2 - chi2 < AMBIGUOUS:
                     alts.extend(n for n in names if n not in rest)
-        if name != SCALE_NAME:  # candidates whose change is this one's at some size
-            alts.extend(
-                c for c in pool if c not in chosen and c not in alts and same_shape(pool[name], pool[c])
-            )
         size = sizes[-1] if name == SCALE_NAME else sizes[0]  # a combination has one amplitude
+        for c in pool:  # candidates whose change is this one's at some size
+            if c not in chosen and c not in alts:
+                if (
+                    same_shape(pool[name], pool[c])
+                    if name != SCALE_NAME
+                    else scales_alike(pool[c], pool[name].delta, size, var_r)
+                ):
+                    alts.append(c)
         if name == SCALE_NAME:
             named.append(
                 Named(
