@@ -178,3 +178,22 @@ def test_one_flag_field_table_for_parser_settings_and_checkpoints():
         "forced_first_bounce",
     }
     assert set(RenderSettings().estimator_settings()) == set(ESTIMATOR_FIELDS)
+
+
+def test_gi_check_reads_its_flags_from_the_same_table():
+    """gi-check's flags are a subset of the table (`check.cli.CHECK_FIELDS`, each a field its
+    parser sets by the field's own name) and become the same settings gi-render's would."""
+    from gi_pathtracer.check import cli as check_cli
+    from gi_pathtracer.cli import build_parser, settings_from_args
+    from gi_pathtracer.flags import BY_FIELD
+
+    parser = check_cli.build_parser()
+    dests = {a.dest for a in parser._actions}
+    assert set(check_cli.CHECK_FIELDS) <= set(BY_FIELD) and set(check_cli.CHECK_FIELDS) <= dests
+    flags = ["-s", "64", "-l", "4", "-m", "5", "-r", "240", "180", "-H", "-a", "16", "0.02", "-o", "0"]
+    flags += ["-p", "1", "2", "30", "20", "-b", "0.1", "-d", "3", "-t", "2", "--seed", "7"]
+    mine = check_cli.settings_of(parser.parse_args(["a.png", "s.dae", *flags]))
+    render = settings_from_args(build_parser().parse_args(["s.dae", *flags]))
+    for f in check_cli.CHECK_FIELDS:
+        assert getattr(mine, f) == getattr(render, f), f
+    assert check_cli.settings_of(parser.parse_args(["a.png", "s.dae", "--physical"])).mode == "physical"

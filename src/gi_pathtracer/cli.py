@@ -16,14 +16,14 @@ import warnings
 from . import __version__
 from .cli_common import (
     OneLineParser,
-    adaptive_pair,
     failer,
     float_arg,
     install_signal_handlers,
     int_arg,
     part_arg,
+    settings_values,
 )
-from .flags import SETTINGS, flags
+from .flags import flags
 
 EPILOG = """\
 examples:
@@ -246,18 +246,11 @@ def settings_from_args(args: argparse.Namespace):
         from .lights.environment import EnvironmentMap
 
         envmap = EnvironmentMap.load(args.envmap)  # a bad map fails before the scene loads
-    converted = {  # the flags whose text is not yet the field's value
-        "accumulate": args.accumulate > 0,
-        "mode": args.mode or ("physical" if args.physical else "cs184"),
-        "resolution": tuple(args.resolution),
-        "region": tuple(args.region) if args.region else None,
-        "adaptive": adaptive_pair(args.adaptive),
-        "aovs": tuple(a for a in args.aovs.split(",") if a),
-        "checkpoint": args.checkpoint or args.resume,
-        "envmap": envmap,
-    }
     values = {
-        s.field: converted[s.field] if s.field in converted else getattr(args, s.field) for s in SETTINGS
+        **settings_values(args),
+        "mode": args.mode or ("physical" if args.physical else "cs184"),
+        "checkpoint": args.checkpoint or args.resume,
+        "envmap": envmap,  # loaded: a bad map fails before the scene loads
     }
     return RenderSettings(**values).validate()
 

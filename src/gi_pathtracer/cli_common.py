@@ -76,6 +76,24 @@ def part_arg(text: str) -> tuple[int, int]:
     return int(i), int(n)
 
 
+def settings_values(args: argparse.Namespace, fields: tuple[str, ...] | None = None) -> dict:
+    """The `RenderSettings` values of the parsed flags, each read from its destination (the
+    field's own name, `flags.SETTINGS`) and converted where a flag's text is not yet the field's
+    value: every field of the table (gi-render's parser has them all), or only `fields` (the
+    subset another command's parser has: gi-check's)."""
+    from .flags import SETTINGS
+
+    convert = {
+        "accumulate": lambda v: v > 0,
+        "resolution": tuple,
+        "region": lambda v: tuple(v) if v else None,
+        "adaptive": adaptive_pair,
+        "aovs": lambda v: tuple(a for a in v.split(",") if a),
+    }
+    have = [s.field for s in SETTINGS] if fields is None else fields
+    return {f: convert[f](getattr(args, f)) if f in convert else getattr(args, f) for f in have}
+
+
 def adaptive_pair(texts: list[str]) -> tuple[int, float]:
     """``-a BATCH TOL`` as (int, float); a ValueError with the one-line message otherwise."""
     try:

@@ -14,7 +14,15 @@ import sys
 import time
 
 from .. import __version__
-from ..cli_common import OneLineParser, adaptive_pair, failer, float_arg, install_signal_handlers, int_arg
+from ..cli_common import (
+    OneLineParser,
+    adaptive_pair,
+    failer,
+    float_arg,
+    install_signal_handlers,
+    int_arg,
+    settings_values,
+)
 from .batch import add_batch_flags
 
 _fail = failer("gi-check")
@@ -191,30 +199,36 @@ def main(argv: list[str] | None = None) -> int:
     return 0 if result.matches else 1
 
 
+#: The `RenderSettings` fields gi-check's flags give (its --physical is the mode; --batch is a
+#: folder of images, not the renderer's batch size)
+CHECK_FIELDS = (
+    "spp",
+    "light_samples",
+    "max_depth",
+    "accumulate",
+    "hemisphere",
+    "resolution",
+    "threads",
+    "camera_settings",
+    "lens_radius",
+    "focal_distance",
+    "region",
+    "adaptive",
+    "envmap",
+    "seed",
+)
+
+
 def settings_of(args: argparse.Namespace):
     """The reference's `RenderSettings` for the parsed flags (a one-line ValueError for a bad
-    flag); the files -e and -c name are checked by the caller."""
+    flag), read from the flag table as gi-render reads it (`cli_common.settings_values`); the
+    files -e and -c name are checked by the caller."""
     from . import check_settings
 
-    adaptive = adaptive_pair(args.adaptive)
-    extra = {} if args.seed is None else {"seed": args.seed}
-    return check_settings(
-        spp=args.spp,
-        light_samples=args.light_samples,
-        max_depth=args.max_depth,
-        accumulate=args.accumulate > 0,
-        hemisphere=args.hemisphere,
-        mode="physical" if args.physical else "cs184",
-        resolution=tuple(args.resolution),
-        threads=args.threads,
-        camera_settings=args.camera_settings,
-        lens_radius=args.lens_radius,
-        focal_distance=args.focal_distance,
-        region=tuple(args.region) if args.region else None,
-        adaptive=adaptive,
-        envmap=args.envmap,
-        **extra,
-    )
+    values = settings_values(args, CHECK_FIELDS)
+    if values.get("seed") is None:  # no --seed: the reference's own
+        values.pop("seed", None)
+    return check_settings(**values, mode="physical" if args.physical else "cs184")
 
 
 if __name__ == "__main__":  # pragma: no cover
