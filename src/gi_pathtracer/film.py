@@ -101,6 +101,16 @@ class Film:
         return out
 
     # -- combining ---------------------------------------------------------------------------
+    def copy(self) -> Film:
+        """A copy: its arrays, AOV and pass sums and record (nothing shared with this film)."""
+        out = Film(self.width, self.height)
+        for name in ("sum", "sum_illum", "sum_illum_sq", "count", "converged"):
+            getattr(out, name)[...] = getattr(self, name)
+        out.aov_sums = {k: v.copy() for k, v in self.aov_sums.items()}
+        out.passes = {k: v.copy() for k, v in self.passes.items()}
+        out.meta = copy.deepcopy(self.meta)
+        return out
+
     def merge(self, other: Film) -> Film:
         """A new film holding both films' samples (independent runs, e.g. different seeds).
 
@@ -238,7 +248,7 @@ def merge(films: list[Film], check: bool = True) -> Film:
         groups.setdefault(f.meta.get("settings", {}).get("seed") if part else id(f), []).append(f)
     runs = [merge_range(g) if len(g) > 1 else g[0] for g in groups.values()]
     if len(runs) == 1:  # one render (a film, or the parts of one): new, with pass sums and range
-        return runs[0] if len(films) > 1 else _copy(runs[0])
+        return runs[0] if len(films) > 1 else runs[0].copy()
     out = Film(films[0].width, films[0].height)
     for k in films[0].aov_sums:
         out.add_aov(k)
@@ -249,17 +259,6 @@ def merge(films: list[Film], check: bool = True) -> Film:
     merged = sum(int(f.meta.get("merged", 1)) for f in runs)  # a merge of merges counts its runs
     meta = {k: v for k, v in films[0].meta.items() if k != "samples"}
     out.meta = dict(meta, merged=merged, **({"spp": max(spps)} if spps else {}))
-    return out
-
-
-def _copy(film: Film) -> Film:
-    """A copy of `film`: its arrays, pass sums and record."""
-    out = Film(film.width, film.height)
-    for name in ("sum", "sum_illum", "sum_illum_sq", "count", "converged"):
-        getattr(out, name)[...] = getattr(film, name)
-    out.aov_sums = {k: v.copy() for k, v in film.aov_sums.items()}
-    out.passes = {k: v.copy() for k, v in film.passes.items()}
-    out.meta = copy.deepcopy(film.meta)
     return out
 
 

@@ -91,14 +91,10 @@ def merge_range(films: list) -> object:
     if reasons:
         seed = films[0].meta.get("settings", {}).get("seed")
         raise ValueError(f"cannot merge the parts of seed {seed}: " + "; ".join(reasons))
-    first = films[0]
-    out = type(first)(first.width, first.height)  # a Film (not imported: film.py imports this)
-    out.aov_sums = {k: v.copy() for k, v in first.aov_sums.items()}
-    for name in (*SUMS, "count", "converged"):
-        getattr(out, name)[...] = getattr(first, name)
-    start = film_range(first)[0]
+    out = films[0].copy()
+    start = film_range(out)[0]
     keep = start > 0  # a union that does not start at 0 is itself a part: it keeps its passes
-    out.passes = {k: [v] for k, v in first.passes.items()} if keep else {}
+    out.passes = {k: [v] for k, v in out.passes.items()} if keep else {}
     for f in films[1:]:
         for name, stack in f.passes.items():
             total = sum_array(out, name)
@@ -111,7 +107,7 @@ def merge_range(films: list) -> object:
     out.passes = {k: np.concatenate(v) for k, v in out.passes.items()}
     end = film_range(films[-1])[1]
     spp = max(int(f.meta.get("spp", end)) for f in films)
-    out.meta = dict(first.meta, samples=[start, end], spp=spp)
+    out.meta = dict(out.meta, samples=[start, end], spp=spp)
     return out
 
 

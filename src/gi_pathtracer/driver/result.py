@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 
@@ -10,7 +9,7 @@ import numpy as np
 
 from ..checkpoint import mismatches
 from ..errors import SceneError
-from ..film import Film, merge
+from ..film import Film
 from .aovs import traced_aovs
 from .parts import pass_names, sum_array
 from .settings import RenderSettings
@@ -128,7 +127,7 @@ def start_film(
                 f"cannot resume: -s {s.spp} is below the checkpoint's -s {resume.meta['spp']} "
                 "(a resume may only raise -s)"
             )
-        film = merge([resume], check=False)  # a copy: the caller's checkpoint stays as it was
+        film = resume.copy()  # the caller's checkpoint stays as it was
     for a in traced_aovs(s.aovs):
         film.add_aov(a)
     if s.replicates:  # per-replicate sums for the standard errors (`gi_pathtracer.replicates`)
@@ -139,13 +138,11 @@ def start_film(
             )
         film.add_aov("stderr")
     if s.part is not None:  # a --part records its sample range; past sample 0, its pass sums too
-        start, end = s.sample_range
-        meta["samples"] = [start, end]
-        if start > 0 and not film.passes:
-            k = math.ceil((end - start) / s.pass_size)
+        meta["samples"] = list(s.sample_range)
+        if s.kept_passes and not film.passes:
             for name in pass_names(film):
                 like = sum_array(film, name)
-                film.passes[name] = np.zeros((k, *like.shape), np.float64)
+                film.passes[name] = np.zeros((s.kept_passes, *like.shape), np.float64)
     film.meta = meta
     return film
 

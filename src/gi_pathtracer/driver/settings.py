@@ -184,8 +184,7 @@ class RenderSettings:
         if not (math.isfinite(tol) and tol >= 0):
             raise ValueError(f"adaptive tolerance (-a) must be >= 0, got {tol!r}")
         self.part = check_part(self.part, self.spp, self.pass_size, self.adaptive_on)
-        start, end = self.sample_range  # a part past sample 0 keeps its pass sums (`driver.parts`)
-        passes = math.ceil((end - start) / self.pass_size) if start > 0 else 0
+        passes = self.kept_passes
         need, have = film_bytes(w, h, len(self.aovs), passes), physical_memory()
         if have and need > 0.8 * have:
             raise ValueError(
@@ -253,6 +252,12 @@ class RenderSettings:
     def sample_range(self) -> tuple[int, int]:
         """The sample indices [start, end) this run takes: (0, spp), or its ``part``'s range."""
         return sample_range(self.spp, self.pass_size, self.part)
+
+    @property
+    def kept_passes(self) -> int:
+        """Passes whose sums the film keeps: a part past sample 0 keeps each (`driver.parts`)."""
+        start, end = self.sample_range
+        return math.ceil((end - start) / self.pass_size) if start > 0 else 0
 
     @property
     def adaptive_on(self) -> bool:

@@ -29,6 +29,7 @@ from ..modes import get_mode
 from ..sampling import Purpose, illum, path_ids, stream_key
 from ..scene.model import Light, LightKind, Scene
 from .aovs import first_hit_aovs, traced_aovs
+from .parts import sum_array
 from .settings import RenderSettings, integrator_class
 
 TILE = 32  # the smallest tile side
@@ -262,11 +263,8 @@ class TileRenderer:
                 L[sl], e = self.trace(px[owner[sl]], py[owner[sl]], pid[sl])
                 for k in self.aov_names:
                     extra[k][sl] = e[k]
-            sums = pass_sums(owner, npx, L, extra)
-            if self.replicates:
-                rep = replicates.replicate_of(index, self.replicates)
-                L64 = L.astype(np.float64)
-                sums["aov_stderr"] = replicates.pass_sums(owner, rep, L64, npx, self.replicates)
+            rep = replicates.replicate_of(index, self.replicates) if self.replicates else None
+            sums = pass_sums(owner, npx, L, extra, rep, self.replicates)
             add_pass(state, sums, active, n[active] // P)
             n[active] += take
             if self.tol > 0 and self.replicate_test:  # the replicates' t test (`replicates.converged`)
@@ -282,9 +280,12 @@ class TileRenderer:
         return state
 
 
-def pass_sums(owner: np.ndarray, npx: int, L: np.ndarray, extra: dict) -> dict[str, np.ndarray]:
+def pass_sums(
+    owner: np.ndarray, npx: int, L: np.ndarray, extra: dict, rep: np.ndarray | None = None, k: int = 0
+) -> dict[str, np.ndarray]:
     """One pass's per-pixel sums (``owner`` is each sample's pixel), by checkpoint name: radiance,
-    illuminance and its square, and each AOV (``aov_<name>``).
+    illuminance and its square, each AOV (``aov_<name>``), and with `rep` (each sample's replicate
+    of `k`) the replicate sums (``aov_stderr``, `replicates.pass_sums`).
 
     `np.bincount` sums in sample order, always the same order for a given tile and pass, so the
     float64 sums are bit-reproducible.
@@ -296,10 +297,12 @@ def pass_sums(owner: np.ndarray, npx: int, L: np.ndarray, extra: dict) -> dict[s
         "sum_illum": np.bincount(owner, x, npx),
         "sum_illum_sq": np.bincount(owner, x * x, npx),
     }
-    for k, v in extra.items():
-        out[f"aov_{k}"] = np.stack(
+    for name, v in extra.items():
+        out[f"aov_{name}"] = np.stack(
             [np.bincount(owner, v[:, c].astype(np.float64), npx) for c in range(v.shape[1])], axis=1
         )
+    if rep is not None:
+        out["aov_stderr"] = replicates.pass_sums(owner, rep, L64, npx, k)
     return out
 
 
@@ -307,7 +310,7 @@ def add_pass(state: TileState, sums: dict[str, np.ndarray], active: np.ndarray, 
     """Add one pass's sums to the tile's running sums (``S = S + p``, the order a resume and a
     merge of parts repeat); a --part also keeps them as pass ``j`` of its `active` pixels."""
     for name, p in sums.items():
-        total = state.aov_sums[name[4:]] if name.startswith("aov_") else getattr(state, name)
+        total = sum_array(state, name)
         total += p
         if state.passes:
             state.passes[name][j, active] = p[active]
