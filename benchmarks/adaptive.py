@@ -18,13 +18,11 @@ Run: ``python -m benchmarks.adaptive [--quick] [--seeds N]``; it writes and prin
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 
 import numpy as np
 
-from .common import SCENE, camera
+from .common import SCENE, camera, seeded_args, write_results
 
 
 def measure(
@@ -78,19 +76,12 @@ def measure(
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run, not for figures)")
-    ap.add_argument("--json", default="adaptive.json", help="where to write the results [adaptive.json]")
-    ap.add_argument("--seeds", type=int, default=12)
-    a = ap.parse_args()
-    path = SCENE
+    a = seeded_args(__doc__, "adaptive", 12)
     if a.quick:
-        out = measure(path, seeds=2, ref_seeds=2, width=16, height=12, spp=16, adaptive=(8, 0.05))
+        out = measure(SCENE, seeds=2, ref_seeds=2, width=16, height=12, spp=16, adaptive=(8, 0.05))
     else:
-        out = measure(path, seeds=a.seeds)
-    with open(a.json, "w") as fh:
-        json.dump(out, fh, indent=2)
-    print(json.dumps(out))
+        out = measure(SCENE, seeds=a.seeds)
+    write_results(out, a.json)
 
 
 if __name__ == "__main__":

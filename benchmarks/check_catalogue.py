@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import pathlib
-import tempfile
 import time
+
+from .common import own_cache
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STUDENT = dict(spp=64, light_samples=2, max_depth=3)
@@ -107,8 +107,7 @@ def main() -> None:
     a = ap.parse_args()
     if a.quick:
         a.students, a.size, a.only = 1, (80, 60), a.only or ["no-cosine-direct", "fov-without-tangent"]
-    with tempfile.TemporaryDirectory() as cache:
-        os.environ["XDG_CACHE_HOME"] = cache
+    with own_cache():
         rows = rates(a.students, tuple(a.size), a.only)
     total = sum(r["named"] for r in rows)
     n = a.students * len(rows)

@@ -21,12 +21,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import pathlib
-import tempfile
 import time
 
-from .common import SCENE
+from .common import SCENE, own_cache
 
 
 def trials(n: int, size: tuple[int, int], spp: int, first: int = 0) -> dict:
@@ -83,8 +81,7 @@ def main() -> None:
     a = ap.parse_args()
     if a.quick:
         a.trials = 4
-    with tempfile.TemporaryDirectory() as cache:
-        os.environ["XDG_CACHE_HOME"] = cache  # nothing is cached (use_cache=False), never the user's
+    with own_cache():  # nothing is cached (use_cache=False), never the user's
         out = trials(a.trials, tuple(a.size), a.spp, a.first)
     print(
         f"{out['trials']} independent trials ({a.size[0]} x {a.size[1]}, -s {a.spp} -l 1 -m 5, PNG): "

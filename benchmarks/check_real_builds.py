@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import pathlib
-import tempfile
 import time
+
+from .common import own_cache
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "calibration"
@@ -109,8 +109,7 @@ def main() -> None:
     if args.images:
         DATA = pathlib.Path(args.images)
     entries = [e for e in manifest["images"] if not args.only or e["build"] in args.only]
-    with tempfile.TemporaryDirectory() as cache:
-        os.environ["XDG_CACHE_HOME"] = args.cache or cache
+    with own_cache(args.cache):
         out = evaluate(entries)
     print(
         f"\n{out['differing']} differing images: named right {out['right']}, a mistake the build lacks "

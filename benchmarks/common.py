@@ -1,12 +1,16 @@
-"""What the benchmark parts share: the scenes, the camera and running a part in a subprocess."""
+"""What the benchmark parts share: the scenes, the camera, running a part in a subprocess, the
+flags and output of a seeded measurement, and a cache of their own for gi-check's references."""
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import glob
 import json
 import os
 import subprocess
 import sys
+import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -60,3 +64,36 @@ def run_json(module: str, args: list[str], env: dict | None = None, timeout: flo
         tail = (out.stderr.strip().splitlines() or ["no output"])[-1]
         return {"error": f"exit {out.returncode}: {tail}"}
     return json.loads(lines[-1])
+
+
+def seeded_args(doc: str, name: str, seeds: int) -> argparse.Namespace:
+    """The flags of a seeded measurement: ``--quick`` (tiny sizes, a smoke run), ``--json``
+    (default ``<name>.json``) and ``--seeds`` (default `seeds`)."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run, not for figures)")
+    ap.add_argument("--json", default=f"{name}.json", help=f"where to write the results [{name}.json]")
+    ap.add_argument("--seeds", type=int, default=seeds)
+    return ap.parse_args()
+
+
+def write_results(out, path: str) -> None:
+    """Write a measurement's JSON to `path` and print it (`run_json` reads the printed line)."""
+    with open(path, "w") as fh:
+        json.dump(out, fh, indent=2)
+    print(json.dumps(out))
+
+
+@contextlib.contextmanager
+def own_cache(folder: str | None = None):
+    """gi-check's cache (``XDG_CACHE_HOME``) in `folder`, or in a temporary folder removed after:
+    a measurement never reuses, nor leaves, a reference in the user's cache."""
+    before = os.environ.get("XDG_CACHE_HOME")
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["XDG_CACHE_HOME"] = folder or tmp
+        try:
+            yield
+        finally:
+            if before is None:
+                os.environ.pop("XDG_CACHE_HOME", None)
+            else:
+                os.environ["XDG_CACHE_HOME"] = before

@@ -18,12 +18,9 @@ Run: ``python -m benchmarks.replicates [--quick]``; it writes and prints its JSO
 
 from __future__ import annotations
 
-import argparse
-import json
-
 import numpy as np
 
-from .common import SCENE, camera
+from .common import SCENE, camera, seeded_args, write_results
 
 DESIGNS = (
     ("sobol", dict(sampler="sobol")),  # today's default: one sequence per pixel
@@ -84,20 +81,12 @@ def measure(
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run, not for figures)")
-    ap.add_argument("--json", default="replicates.json", help="where to write the results [replicates.json]")
-    ap.add_argument("--seeds", type=int, default=16)
-    a = ap.parse_args()
-
-    path = SCENE
+    a = seeded_args(__doc__, "replicates", 16)
     if a.quick:
-        out = measure(path, spp=(8,), seeds=3, width=16, height=12)
+        out = measure(SCENE, spp=(8,), seeds=3, width=16, height=12)
     else:
-        out = measure(path, seeds=a.seeds)
-    with open(a.json, "w") as fh:
-        json.dump(out, fh, indent=2)
-    print(json.dumps(out))
+        out = measure(SCENE, seeds=a.seeds)
+    write_results(out, a.json)
 
 
 if __name__ == "__main__":

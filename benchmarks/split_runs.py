@@ -17,12 +17,9 @@ Run: ``python -m benchmarks.split_runs [--quick]``; it writes and prints its JSO
 
 from __future__ import annotations
 
-import argparse
-import json
-
 import numpy as np
 
-from .common import SCENE, camera
+from .common import SCENE, camera, seeded_args, write_results
 
 
 def measure(scene_path: str, spp: int = 32, seeds: int = 16, width: int = 64, height: int = 48) -> dict:
@@ -71,15 +68,9 @@ def measure(scene_path: str, spp: int = 32, seeds: int = 16, width: int = 64, he
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run, not for figures)")
-    ap.add_argument("--json", default="split_runs.json", help="where to write the results [split_runs.json]")
-    ap.add_argument("--seeds", type=int, default=16)
-    a = ap.parse_args()
+    a = seeded_args(__doc__, "split_runs", 16)
     out = measure(SCENE, spp=4, seeds=3, width=16, height=12) if a.quick else measure(SCENE, seeds=a.seeds)
-    with open(a.json, "w") as fh:
-        json.dump(out, fh, indent=2)
-    print(json.dumps(out))
+    write_results(out, a.json)
 
 
 if __name__ == "__main__":
