@@ -51,8 +51,9 @@ def fresnel(cos_i: float, n1: float, n2: float) -> float:
     return (rs * rs + rp * rp) / 2
 
 
-def slab_truth(theta_deg: float, mode: str) -> tuple[float, float]:
-    """(transmitted, reflected) radiance of the slab seen at `theta_deg` from the normal."""
+def slab_truth(theta_deg: float, mode: str, T: float = T, RHO: float = RHO) -> tuple[float, float]:
+    """(transmitted, reflected) radiance of the slab seen at `theta_deg` from the normal, of
+    transmittance `T` and reflectance `RHO`."""
     cos_i = math.cos(math.radians(theta_deg))
     cos_t = math.sqrt(1 - (1 - cos_i**2) / IOR**2)
     if mode == "cs184":  # Schlick at |cos(wo)|; the value divided by eta^2, eta = 1/ior entering
@@ -103,15 +104,9 @@ def test_glass_slab_at_every_angle(mode, lamp_below):
 def test_slab_truth_conserves_energy_and_differs_between_modes():
     """Lossless glass sends all the light somewhere: the two truths add to Le (a check of the
     series, not of the renderer); the modes' Fresnel laws differ most at grazing angles."""
-    global T, RHO
-    saved = T, RHO
-    try:
-        T = RHO = 1.0
-        for mode in ("cs184", "physical"):
-            for theta in ANGLES:
-                assert sum(slab_truth(theta, mode)) == pytest.approx(LE, rel=1e-12)
-    finally:
-        T, RHO = saved
+    for mode in ("cs184", "physical"):
+        for theta in ANGLES:
+            assert sum(slab_truth(theta, mode, T=1.0, RHO=1.0)) == pytest.approx(LE, rel=1e-12)
     assert abs(slab_truth(80, "cs184")[1] - slab_truth(80, "physical")[1]) > 0.05 * LE
 
 
