@@ -35,6 +35,7 @@ import sys
 
 import numpy as np
 
+from . import kernels
 from .sampling import PIXEL_STRIDE
 from .vec import repeat_rows
 
@@ -201,13 +202,31 @@ class SobolSampler:
         hi = (s >> np.uint64(32)).astype(_U32)
         return _fmix32(lo ^ _fmix32(hi ^ self._seed_hash))
 
-    @staticmethod
-    def _points(index_rev: np.ndarray, pair_seed, dims: int) -> np.ndarray:
-        """(M, dims) numbers for the bit-reversed indices `index_rev`; `pair_seed(pair)` gives
-        the (M,) scramble seeds of dimension pair `pair` (0, 2, ...)."""
+    def _points(
+        self, index_rev: np.ndarray, pixel_hash: np.ndarray, dim_hash, repeat: int, dims: int
+    ) -> np.ndarray:
+        """(M, dims) numbers for the bit-reversed indices `index_rev`; element i belongs to path
+        ``i // repeat``, whose pixel hash is ``pixel_hash[i // repeat]`` and dimension hash
+        `dim_hash` (one, or one per path). The compiled kernel when numba is there (the same
+        bits: `kernels.owen_sobol_points`), else the NumPy passes."""
         out = np.empty((index_rev.shape[0], dims), np.float32)
+        if kernels.ENABLED:
+            dh = np.ascontiguousarray(np.atleast_1d(dim_hash), _U32)
+            kernels.owen_sobol_points(
+                np.ascontiguousarray(index_rev, _U32),
+                np.ascontiguousarray(pixel_hash, _U32),
+                dh,
+                repeat,
+                dims,
+                _SOBOL1,
+                _FLOAT,
+                out,
+            )
+            return out
         for pair in range(0, dims, 2):  # padding: every further pair is one more dimension
-            for k, u in enumerate(_sobol_pair(index_rev, pair_seed(pair), both=pair + 1 < dims)):
+            seed = self._pair_seed(pixel_hash, dim_hash, pair)
+            seed = repeat_rows(seed, repeat) if repeat > 1 else seed
+            for k, u in enumerate(_sobol_pair(index_rev, seed, both=pair + 1 < dims)):
                 out[:, pair + k] = u
         return out
 
@@ -238,7 +257,7 @@ class SobolSampler:
         with np.errstate(over="ignore"):
             pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(stream)
             index_rev = _reverse_bits(self._sequence_index(pid))
-            return self._points(index_rev, lambda pair: self._pair_seed(pixel_hash, dim_hash, pair), dims)
+            return self._points(index_rev, pixel_hash, dim_hash, 1, dims)
 
     def uniform_samples(self, path_id: np.ndarray, streams: np.ndarray, dims: int) -> np.ndarray:
         """The n samples of `streams` (one light's ``-l`` samples, or ``-H``'s) for k paths as
@@ -257,6 +276,4 @@ class SobolSampler:
             pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(keys[0])
             sample_rev = _reverse_bits(self._sequence_index(pid)) >> _U32(bits)
             index_rev = (sample_rev[:, None] | _reverse_bits(np.arange(n, dtype=_U32))[None, :]).ravel()
-            return self._points(
-                index_rev, lambda pair: repeat_rows(self._pair_seed(pixel_hash, dim_hash, pair), n), dims
-            )
+            return self._points(index_rev, pixel_hash, dim_hash, n, dims)

@@ -11,7 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import bsdfs
+from .. import bsdfs, kernels
+from ..accel import Accel
+from ..lights import LightSet
+from ..lights.area import AreaEmitter
+from ..modes import Mode
 from ..sampling import UNIFORM_HEMISPHERE_PDF, Purpose, light_sample_index, stream_key, uniform_hemisphere
 from ..vec import channel_sum, dot, repeat_rows, scale, take
 from .common import Context, ShadingPoint, on_viewer_side, power_heuristic, zero_bounce_radiance
@@ -71,35 +75,15 @@ class DirectLighting:
             n = ctx.lights.n_samples(i, ctx.light_samples)
             stream = stream_key(sp.bounce, Purpose.LIGHT, light_sample_index(i, np.arange(n)))
             u = ctx.sampler.uniform_samples(sp.path_id, stream, ctx.lights.dims(i))
-            p = repeat_rows(sp.isect.p, n)
-            Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
-            cos_theta = self.light_cosine(sp, wi, n)
-            valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
-            valid &= on_viewer_side(ctx, repeat_rows(sp.ng, n), wi)
-            if not np.any(valid):
+            weighted, wi, valid, pdf, idx, (o, dd, t_max) = self.light_samples(sp, i, n, u)
+            if not idx.size:
                 continue
-            weighted = scale(
-                Li,
-                np.where(valid, self.light_sample_weight(cos_theta, np.where(valid, pdf, 1), n), 0).astype(
-                    np.float32
-                ),
-            )
             if ctx.mis and not ctx.lights.lights[i].is_delta:  # BSDF sampling could find it too
                 bsdf_pdf = bsdfs.pdf(ctx.scene.materials, *per_sample(sp, wi, n))
                 weighted = scale(
                     weighted, np.where(valid, power_heuristic(n, np.where(valid, pdf, 1), 1, bsdf_pdf), 0)
                 )
-            idx = np.nonzero(valid)[0]
             point = idx // n  # sample idx belongs to point idx // n
-            if idx.size == valid.size:  # every sample gets a ray (often): no gathers
-                o, dd, t_max = self.shadow_ray(p, repeat_rows(sp.ng, n), wi, dist)
-            else:
-                o, dd, t_max = self.shadow_ray(
-                    np.take(p, idx, axis=0),
-                    np.take(sp.ng, point, axis=0),
-                    np.take(wi, idx, axis=0),
-                    np.take(dist, idx),
-                )
             origins.append(o)
             dirs.append(dd)
             t_maxs.append(t_max)
@@ -123,6 +107,94 @@ class DirectLighting:
             weighted[idx[blocked[start : start + idx.size]]] = 0
             L_out += self._apply_f(sp, wi, weighted, n)
         return L_out
+
+    def light_samples(self, sp: ShadingPoint, i: int, n: int, u: np.ndarray):
+        """The n samples of light `i` at each point of `sp` drawn with the uniforms `u` (K n, dims),
+        weighted by the light-sample estimator, and the shadow rays of those that can contribute:
+        ``(weighted, wi, valid, pdf, idx, (o, d, t_max))``, with ``weighted = Li cos(theta) /
+        (n pdf)`` (0 where not `valid`) and `idx` the samples that get a ray.
+
+        An area light's samples come from the compiled kernel `kernels.area_light_samples` (the
+        same bits) when it runs and no term it fuses is overridden (gi-check's variants)."""
+        ctx = self.ctx
+        if self._fuses_area_light(i, len(sp) * n):
+            return self._area_light_samples_kernel(sp, i, n, u)
+        p = repeat_rows(sp.isect.p, n)
+        Li, wi, dist, pdf = ctx.lights.sample_L(i, p, u)
+        cos_theta = self.light_cosine(sp, wi, n)
+        valid = (cos_theta > 0) & (channel_sum(Li) > 0) & (pdf > 0)  # CS184 skips wi.z < 0
+        valid &= on_viewer_side(ctx, repeat_rows(sp.ng, n), wi)
+        idx = np.nonzero(valid)[0]
+        if not idx.size:
+            return None, wi, valid, pdf, idx, (None, None, None)
+        weighted = scale(
+            Li,
+            np.where(valid, self.light_sample_weight(cos_theta, np.where(valid, pdf, 1), n), 0).astype(
+                np.float32
+            ),
+        )
+        if idx.size == valid.size:  # every sample gets a ray (often): no gathers
+            rays = self.shadow_ray(p, repeat_rows(sp.ng, n), wi, dist)
+        else:
+            rays = self.shadow_ray(
+                np.take(p, idx, axis=0),
+                np.take(sp.ng, idx // n, axis=0),
+                np.take(wi, idx, axis=0),
+                np.take(dist, idx),
+            )
+        return weighted, wi, valid, pdf, idx, rays
+
+    def _fuses_area_light(self, i: int, rows: int) -> bool:
+        """Whether light `i`'s samples may come from the compiled kernel: it runs, the light is
+        an area light, the batch is large enough, and none of the terms it fuses is overridden."""
+        ctx = self.ctx
+        cls = type(self)
+        return (
+            kernels.ENABLED
+            and rows >= kernels.MIN_ROWS
+            and type(ctx.lights.emitters[i]) is AreaEmitter
+            and cls.light_cosine is DirectLighting.light_cosine
+            and cls.light_sample_weight is DirectLighting.light_sample_weight
+            and cls.shadow_ray is DirectLighting.shadow_ray
+            and type(ctx.lights).sample_L is LightSet.sample_L
+            and type(ctx.accel).spawn is Accel.spawn
+            and type(ctx.mode).area_light_pdf is Mode.area_light_pdf
+        )
+
+    def _area_light_samples_kernel(self, sp: ShadingPoint, i: int, n: int, u: np.ndarray):
+        """`light_samples` of area light `i` by `kernels.area_light_samples`."""
+        ctx = self.ctx
+        e = ctx.lights.emitters[i]
+        m = len(sp) * n
+        weighted = np.empty((m, 3), np.float32)
+        wi = np.empty((m, 3), np.float32)
+        pdf = np.empty(m, np.float32)
+        valid = np.empty(m, bool)
+        o, d, t_max = np.empty((m, 3), np.float32), np.empty((m, 3), np.float32), np.empty(m, np.float32)
+        idx = np.empty(m, np.int64)
+        rays = kernels.area_light_samples(
+            np.ascontiguousarray(sp.isect.p, np.float32),
+            np.ascontiguousarray(sp.frame.z, np.float32),
+            np.ascontiguousarray(sp.ng, np.float32),
+            np.ascontiguousarray(u, np.float32),
+            n,
+            e.sample_axes,
+            e.D,
+            e.color,
+            np.float32(e.area),
+            bool(ctx.mode.physical),
+            bool(ctx.mode.geometric_sides),
+            np.float32(ctx.accel.epsilon),
+            weighted,
+            wi,
+            pdf,
+            valid,
+            o,
+            d,
+            t_max,
+            idx,
+        )
+        return weighted, wi, valid, pdf, idx[:rays], (o[:rays], d[:rays], t_max[:rays])
 
     def light_cosine(self, sp: ShadingPoint, wi: np.ndarray, n: int) -> np.ndarray:
         """``cos(theta)`` of each of the n light samples `wi` (world) of every point: the cosine

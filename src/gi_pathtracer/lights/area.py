@@ -15,6 +15,11 @@ class AreaEmitter(Emitter):
         self.D = light.direction.astype(np.float32)
         self.color = light.color.astype(np.float32)
         self.area = light.area  # (a property computing two norms: once, not per call)
+        # `uniform_parallelogram`'s matrix (dim_x, dim_y, corner) as float32, for the compiled kernel
+        corner = np.asarray(light.position, np.float64) - 0.5 * (
+            np.asarray(light.dim_x, np.float64) + np.asarray(light.dim_y, np.float64)
+        )
+        self.sample_axes = np.vstack([light.dim_x, light.dim_y, corner]).astype(np.float32)
 
     def bounds(self) -> tuple[np.ndarray, float]:
         light = self.light

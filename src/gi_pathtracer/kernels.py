@@ -1,0 +1,244 @@
+"""Compiled kernels: a few hot NumPy expressions of the wavefront fused into one pass each.
+
+A NumPy expression runs as a chain of whole-array passes, each reading and writing memory and
+holding the GIL between them; a kernel compiled by numba (``@njit(nogil=True, cache=True)``)
+runs the same arithmetic element by element in one loop, without the GIL, so threads scale.
+Each kernel is named after what it computes, says in its docstring which NumPy expression it
+replaces, and is tested equal to it bit for bit (`tests/test_kernels.py`): the Sobol' kernel is
+integer arithmetic and table look-ups; the area-light kernel does the same float32 operations
+in the same order as NumPy (its matrix products as OpenBLAS rounds them). So no image changes.
+
+numba is a dependency; the NumPy expressions stay, as the readable reference: with
+``GI_PATHTRACER_KERNELS=0`` in the environment (or without numba) they run instead. Compiled
+code is cached on disk (numba's ``__pycache__``): the first process after an install compiles
+(about 2 s on this 2-core machine), later ones load the cache (about 0.4 s), in `warm_up`,
+before a render's clock starts.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+try:  # a dependency, but the NumPy expressions still run without it
+    import numba
+except ImportError:  # pragma: no cover - exercised by the NumPy fallback's tests
+    numba = None
+
+#: The kernels run: numba is installed and ``GI_PATHTRACER_KERNELS`` is not ``0``.
+ENABLED = numba is not None and os.environ.get("GI_PATHTRACER_KERNELS", "1") != "0"
+
+
+def _njit(fn):
+    # error_model="numpy": a float division by zero gives inf or nan, as in NumPy, not an exception
+    return numba.njit(nogil=True, cache=True, error_model="numpy")(fn) if numba is not None else fn
+
+
+#: Below this many rows a call runs the NumPy expressions: a kernel gains nothing there, and
+#: NumPy's matrix products of one or two rows take other BLAS paths (other roundings).
+MIN_ROWS = 64
+
+
+if numba is not None:
+    from llvmlite import ir
+    from numba.core import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _fma(typingctx, a, b, c):
+        """``a b + c`` rounded once (float32): what OpenBLAS's matrix product does per term."""
+        sig = types.float32(types.float32, types.float32, types.float32)
+
+        def codegen(context, builder, signature, args):
+            f32 = ir.FloatType()
+            fn = builder.module.declare_intrinsic("llvm.fma", [f32], ir.FunctionType(f32, [f32, f32, f32]))
+            return builder.call(fn, args)
+
+        return sig, codegen
+
+
+@_njit
+def _fmix32(x):
+    x = np.uint32(x ^ (x >> np.uint32(16)))
+    x = np.uint32(x * np.uint32(0x85EBCA6B))
+    x = np.uint32(x ^ (x >> np.uint32(13)))
+    x = np.uint32(x * np.uint32(0xC2B2AE35))
+    return np.uint32(x ^ (x >> np.uint32(16)))
+
+
+@_njit
+def _reverse_bits(x):
+    x = np.uint32((x >> np.uint32(16)) | (x << np.uint32(16)))
+    x = np.uint32(
+        ((x >> np.uint32(8)) & np.uint32(0x00FF00FF)) | ((x & np.uint32(0x00FF00FF)) << np.uint32(8))
+    )
+    x = np.uint32(
+        ((x >> np.uint32(4)) & np.uint32(0x0F0F0F0F)) | ((x & np.uint32(0x0F0F0F0F)) << np.uint32(4))
+    )
+    x = np.uint32(
+        ((x >> np.uint32(2)) & np.uint32(0x33333333)) | ((x & np.uint32(0x33333333)) << np.uint32(2))
+    )
+    return np.uint32(
+        ((x >> np.uint32(1)) & np.uint32(0x55555555)) | ((x & np.uint32(0x55555555)) << np.uint32(1))
+    )
+
+
+@_njit
+def _laine_karras(x, seed):
+    x = np.uint32(x ^ np.uint32(x * np.uint32(0x3D20ADEA)))
+    x = np.uint32(x + seed)
+    x = np.uint32(x * np.uint32((seed >> np.uint32(16)) | np.uint32(1)))
+    x = np.uint32(x ^ np.uint32(x * np.uint32(0x05526C56)))
+    return np.uint32(x ^ np.uint32(x * np.uint32(0x53A22864)))
+
+
+@_njit
+def _derived_seed(seed, k_mix):
+    s = np.uint32(seed ^ k_mix)
+    s = np.uint32(np.uint32(s ^ (s >> np.uint32(15))) * np.uint32(0x2C1B3C6D))
+    return np.uint32(s ^ (s >> np.uint32(12)))
+
+
+@_njit
+def _to_float(r, ftab):
+    return (
+        ftab[0, r & np.uint32(255)]
+        + ftab[1, (r >> np.uint32(8)) & np.uint32(255)]
+        + ftab[2, (r >> np.uint32(16)) & np.uint32(255)]
+    )
+
+
+@_njit
+def _sobol1_reversed(i, sobol1):
+    y = sobol1[0, i & np.uint32(255)] ^ sobol1[1, (i >> np.uint32(8)) & np.uint32(255)]
+    y = y ^ sobol1[2, (i >> np.uint32(16)) & np.uint32(255)]
+    return np.uint32(y ^ sobol1[3, i >> np.uint32(24)])
+
+
+@_njit
+def owen_sobol_points(index_rev, pixel_hash, dim_hash, repeat, dims, sobol1, ftab, out):
+    """Owen-scrambled padded 2D Sobol' points, (M, dims) float32 into `out`: the fused form of
+    `sobol.SobolSampler._points` with its seeds ``_pair_seed(repeat_rows(pixel_hash, repeat),
+    dim_hash, pair)`` -- per dimension pair, ``_fmix32`` of the seed, ``_laine_karras`` of the
+    index and of each coordinate, ``_sobol1_reversed`` and ``_to_float`` -- for element i of
+    `index_rev` (uint32, the bit-reversed sequence indices) with ``pixel_hash[i // repeat]``
+    and ``dim_hash[i // repeat]`` (or ``dim_hash[0]`` when it has one entry)."""
+    m = index_rev.shape[0]
+    one_dim = dim_hash.shape[0] == 1
+    mix1 = np.uint32(0x68E31DA4)  # _derived_seed(seed, k): seed ^ (0x68E31DA4 k)
+    mix2 = np.uint32((0x68E31DA4 * 2) & 0xFFFFFFFF)
+    for j in range(m // repeat):  # nested loops, not i // repeat: a 64-bit division costs ~40 cycles
+        ph = pixel_hash[j]
+        dh = dim_hash[0] if one_dim else dim_hash[j]
+        for pair in range(0, dims, 2):
+            seed = _fmix32(np.uint32(ph ^ np.uint32(dh + np.uint32((pair * 0x9E3779B9) & 0xFFFFFFFF))))
+            seed1, seed2 = _derived_seed(seed, mix1), _derived_seed(seed, mix2)
+            for i in range(j * repeat, (j + 1) * repeat):
+                idx = _reverse_bits(_laine_karras(index_rev[i], seed))
+                out[i, pair] = _to_float(_laine_karras(idx, seed1), ftab)
+                if pair + 1 < dims:
+                    out[i, pair + 1] = _to_float(_laine_karras(_sobol1_reversed(idx, sobol1), seed2), ftab)
+
+
+@_njit
+def area_light_samples(
+    p,
+    nz,
+    ng,
+    u,
+    n,
+    axes,
+    D,
+    color,
+    area,
+    physical,
+    sides,
+    eps,
+    weighted,
+    wi,
+    pdf_out,
+    valid_out,
+    ray_o,
+    ray_d,
+    ray_t,
+    ray_idx,
+):
+    """The light-sampling half of `DirectLighting.estimate_direct_lighting_importance` for one
+    area light, fused: for the n contiguous samples ``u`` (K n, 2) of each of the K points `p`
+    (normals `nz`: the frames' z, `ng`: the viewer-side geometric normals), the NumPy expressions
+
+    * ``AreaEmitter.sample_L``: ``q = affine(u, [dim_x, dim_y], corner)``, ``d = q - p``,
+      ``dist = norm(d)``, ``wi = scale(d, 1 / max(dist, 1e-30))``, ``cos_light = wi @ D``,
+      ``pdf = Mode.area_light_pdf(dist, cos_light, area)``, ``Li = outer(cos_light < 0, color)``;
+    * ``cos_theta = light_cosine(...) = dot(wi, nz)``; ``valid = (cos_theta > 0) &
+      (channel_sum(Li) > 0) & (pdf > 0)`` (and ``dot(ng, wi) > 0`` when the geometric side
+      decides, `sides`); ``weighted = scale(Li, where(valid, cos_theta / (n pdf), 0))``
+      (`light_sample_weight`);
+    * ``shadow_ray(p, ng, wi, dist)`` of the valid samples: the origin ``spawn(p, ng, wi)``,
+      the unnormalised direction ``p + wi dist - o`` and ``t_max = 1 - eps / dist``,
+
+    in the same float32 operations and order (the matrix products as OpenBLAS rounds them:
+    sums of rounded products for a vector, a chain of fused multiply-adds for `affine`), so the
+    results are the same bits. Writes `weighted` and `wi` (K n, 3), `pdf_out` and `valid_out`
+    (K n,), and the valid samples'
+    rays into the first m rows of `ray_o`, `ray_d`, `ray_t` with their sample indices in
+    `ray_idx`; returns m."""
+    m = 0
+    one = np.float32(1)
+    for k in range(p.shape[0]):
+        for i in range(k * n, (k + 1) * n):
+            u0, u1 = u[i, 0], u[i, 1]
+            d0 = _fma(one, axes[2, 0], _fma(u1, axes[1, 0], u0 * axes[0, 0])) - p[k, 0]
+            d1 = _fma(one, axes[2, 1], _fma(u1, axes[1, 1], u0 * axes[0, 1])) - p[k, 1]
+            d2 = _fma(one, axes[2, 2], _fma(u1, axes[1, 2], u0 * axes[0, 2])) - p[k, 2]
+            dist = np.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+            inv = one / max(dist, np.float32(1e-30))
+            w0, w1, w2 = d0 * inv, d1 * inv, d2 * inv
+            wi[i, 0], wi[i, 1], wi[i, 2] = w0, w1, w2
+            cos_light = (w0 * D[0] + w1 * D[1]) + w2 * D[2]
+            c_abs = abs(cos_light)
+            pdf = (dist * dist if physical else dist) / (area * c_abs)
+            lit = cos_light < 0
+            cos_theta = (w0 * nz[k, 0] + w1 * nz[k, 1]) + w2 * nz[k, 2]
+            lit_sum = (color[0] + color[1]) + color[2] if lit else np.float32(0)
+            side = (ng[k, 0] * w0 + ng[k, 1] * w1) + ng[k, 2] * w2
+            valid = (cos_theta > 0) and (lit_sum > 0) and (pdf > 0) and (side > 0 or not sides)
+            w = cos_theta / (np.float32(n) * pdf) if valid else np.float32(0)
+            pdf_out[i] = pdf
+            valid_out[i] = valid
+            for c in range(3):
+                weighted[i, c] = (color[c] if lit else np.float32(0)) * w
+            if valid:
+                push = eps if side >= 0 else -eps
+                for c in range(3):
+                    o = p[k, c] + ng[k, c] * push
+                    ray_o[m, c] = o
+                    ray_d[m, c] = (p[k, c] + wi[i, c] * dist) - o
+                ray_t[m] = one - eps / dist
+                ray_idx[m] = i
+                m += 1
+    return m
+
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Load every kernel (from numba's disk cache, or compile it the first time) by one call on
+    tiny arrays of the types a render passes, so that the first render's timing does not pay it
+    (about 0.4 s per process once cached; about 10 s the first time after an install)."""
+    global _warm
+    if _warm or not ENABLED:
+        return
+    u32, f32 = np.uint32, np.float32
+    one = np.zeros(1, u32)
+    tables = np.zeros((4, 256), u32), np.zeros((3, 256), f32)
+    owen_sobol_points(one, one, one, 1, 3, *tables, np.zeros((1, 3), f32))
+    v3, v = np.zeros((1, 3), f32), np.zeros(1, f32)
+    area_light_samples(
+        v3, v3, v3, np.zeros((1, 2), f32), 1, np.zeros((3, 3), f32), np.zeros(3, f32), np.zeros(3, f32),
+        f32(1), False, False, f32(1), v3.copy(), v3.copy(), v.copy(), np.zeros(1, bool), v3.copy(), v3.copy(),
+        v.copy(), np.zeros(1, np.int64),
+    )  # fmt: skip
+    _warm = True

@@ -1,0 +1,135 @@
+"""The compiled kernels (`gi_pathtracer.kernels`) equal the NumPy expressions they replace, bit
+for bit, and run only where no term they fuse is overridden.
+
+Each test computes the same thing twice, once with the kernels and once with
+``kernels.ENABLED = False`` (the NumPy expressions), and compares the arrays exactly. The golden
+images (`test_golden.py`) are rendered with the kernels on, so they check the same thing on
+whole renders.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import gi_pathtracer as gp
+from gi_pathtracer import kernels
+from gi_pathtracer.check import variants
+from gi_pathtracer.integrators import make_context
+from gi_pathtracer.integrators.common import shading_point
+from gi_pathtracer.integrators.wavefront import WavefrontIntegrator
+from gi_pathtracer.modes import get_mode
+from gi_pathtracer.sampling import Purpose, light_sample_index, stream_key
+from gi_pathtracer.sobol import SobolSampler
+
+from support.paths import SCENES
+
+pytestmark = pytest.mark.skipif(not kernels.ENABLED, reason="GI_PATHTRACER_KERNELS=0 is set")
+
+
+def both(monkeypatch, fn):
+    """`fn()` with the kernels, then with the NumPy expressions."""
+    with_kernels = fn()
+    monkeypatch.setattr(kernels, "ENABLED", False)
+    without = fn()
+    monkeypatch.setattr(kernels, "ENABLED", True)
+    return with_kernels, without
+
+
+@pytest.mark.parametrize("dims", [1, 2, 3, 5])
+@pytest.mark.parametrize("replicates", [0, 4])
+def test_sobol_points_are_the_numpy_bits(monkeypatch, dims, replicates):
+    """`kernels.owen_sobol_points` = `SobolSampler`'s NumPy passes: per-path streams
+    (`uniform`) and one light's n samples per path (`uniform_samples`), odd and even dims."""
+    rng = np.random.default_rng(dims)
+    sampler = SobolSampler(seed=11, replicates=replicates)
+    pid = (rng.integers(0, 5000, 3000).astype(np.uint64) << np.uint64(20)) | rng.integers(0, 64, 3000).astype(
+        np.uint64
+    )
+    streams = stream_key(2, Purpose.LIGHT, light_sample_index(0, np.arange(16)))
+    keys = rng.integers(0, 1 << 40, pid.size).astype(np.uint64)  # a stream per path
+    for call in (
+        lambda: sampler.uniform(pid, stream_key(1, Purpose.BSDF), dims),
+        lambda: sampler.uniform(pid, keys, dims),
+        lambda: sampler.uniform_samples(pid, streams, dims),
+    ):
+        fast, slow = both(monkeypatch, call)
+        assert fast.dtype == slow.dtype == np.float32
+        np.testing.assert_array_equal(fast, slow)
+
+
+def _shading_points(mode: str, scene_file: str = "CBspheres_lambertian.dae", n_points: int = 4000):
+    """A context and real shading points: hits of rays in every direction from the middle of
+    the box (the ceiling's points, behind the light, get no shadow rays)."""
+    scene = gp.load_scene(SCENES / scene_file)
+    ctx = make_context(scene, get_mode(mode), seed=5, sampler="sobol", light_samples=16)
+    rng = np.random.default_rng(3)
+    center = np.mean(scene.bounds(), axis=0)
+    d = rng.standard_normal((n_points, 3)).astype(np.float32)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    o = np.broadcast_to(center, d.shape).astype(np.float32)
+    hits = ctx.accel.intersect(o, d)
+    h = np.nonzero(hits.hit)[0]
+    ids = np.arange(h.size, dtype=np.uint64)
+    return ctx, shading_point(hits.take(h), d[h], ctx.mode, ctx.scene.materials, ids, 1)
+
+
+@pytest.mark.parametrize("mode", ["cs184", "physical"])
+@pytest.mark.parametrize("n", [1, 16])
+def test_area_light_samples_are_the_numpy_bits(monkeypatch, mode, n):
+    """`kernels.area_light_samples` = `DirectLighting.light_samples`'s NumPy expressions: the
+    weighted samples, directions, pdfs, validity and the shadow rays, exactly (both modes: the
+    cs184 pdf quirk and the geometric side test of physical mode)."""
+    ctx, sp = _shading_points(mode)
+    integ = WavefrontIntegrator(ctx)
+    i = next(j for j, e in enumerate(ctx.lights.emitters) if type(e).__name__ == "AreaEmitter")
+    assert integ._fuses_area_light(i, len(sp) * n)
+    u = ctx.sampler.uniform_samples(sp.path_id, stream_key(1, Purpose.LIGHT, np.arange(n)), 2)
+    fast, slow = both(monkeypatch, lambda: integ.light_samples(sp, i, n, u))
+    for a, b in zip(fast[:5], slow[:5], strict=True):
+        np.testing.assert_array_equal(a, b)
+    for a, b in zip(fast[5], slow[5], strict=True):  # the shadow rays (o, d, t_max)
+        np.testing.assert_array_equal(a, b)
+    assert 0 < fast[4].size < len(sp) * n  # some samples get no ray, so the compaction is tested
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        dict(light_samples=16, max_depth=3),
+        dict(light_samples=1, max_depth=5, mode="physical", mis=True),
+        dict(light_samples=4, max_depth=2, mode="physical", sampler="independent"),
+    ],
+)
+def test_whole_renders_are_the_same_bits(monkeypatch, settings):
+    """A render with the kernels is the render without them, bit for bit."""
+    scene = gp.load_scene(SCENES / "CBspheres_lambertian.dae")
+
+    def render():
+        return gp.render(scene, resolution=(40, 30), spp=4, seed=2, threads=2, **settings).image
+
+    fast, slow = both(monkeypatch, render)
+    np.testing.assert_array_equal(fast, slow)
+
+
+def test_an_overridden_term_turns_the_kernel_off():
+    """A gi-check variant that overrides a term the kernel fuses (the light-sample weight, the
+    shadow ray, the cosine) renders through the NumPy expressions, so its slip is in the image."""
+    ctx, sp = _shading_points("cs184")
+    for cls in (variants.LightSamplesNotAveraged, variants.ShadowRayNoOffset, variants.CosineInWorldFrame):
+        assert not cls(ctx)._fuses_area_light(0, 10**6), cls.__name__
+    assert WavefrontIntegrator(ctx)._fuses_area_light(0, 10**6)
+    assert not WavefrontIntegrator(ctx)._fuses_area_light(0, kernels.MIN_ROWS - 1)  # tiny batches: NumPy
+
+
+def test_the_environment_variable_turns_the_kernels_off():
+    """``GI_PATHTRACER_KERNELS=0`` runs the NumPy expressions (the reference, and the
+    benchmark's "without kernels")."""
+    code = "from gi_pathtracer import kernels; print(kernels.ENABLED)"
+    env = {**os.environ, "GI_PATHTRACER_KERNELS": "0"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
