@@ -88,6 +88,7 @@ def main() -> None:
     ap.add_argument("--base", help="the baseline checkout's src directory (e.g. ../main-before/src)")
     ap.add_argument("--runs", type=int, default=3, help="runs per build and setting; the fastest counts [3]")
     ap.add_argument("--scale", type=float, default=1.0, help="fraction of the settings' 64 spp [1]")
+    ap.add_argument("--only", choices=list(SETTINGS), help="one setting only")
     ap.add_argument("--json", default="side_by_side.json", help="where to write the results")
     ap.add_argument("--one", help=argparse.SUPPRESS)  # internal: one render in this process
     ap.add_argument("--spp", type=int, help=argparse.SUPPRESS)
@@ -98,7 +99,7 @@ def main() -> None:
     builds = (["base"] if a.base else []) + ["kernels", "numpy"]
     spp = max(1, round(64 * a.scale))
     out: dict = {"base": a.base, "spp": spp, "runs": a.runs, "settings": {}}
-    for name in SETTINGS:
+    for name in [a.only] if a.only else SETTINGS:
         runs = {b: [] for b in builds}
         for _ in range(a.runs):
             for b in builds:  # alternating: drift hits every build alike

@@ -133,3 +133,61 @@ def test_the_environment_variable_turns_the_kernels_off():
     env = {**os.environ, "GI_PATHTRACER_KERNELS": "0"}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("culled", [False, True])
+def test_sphere_occlusion_is_the_numpy_answer(monkeypatch, culled):
+    """`kernels.spheres_block` blocks exactly the rays `Accel.occluded`'s NumPy sphere tests
+    block: segments from the box's middle toward random points, many of them grazing or
+    ending inside the spheres (with and without the per-point cull)."""
+    ctx, sp = _shading_points("cs184", n_points=6000)
+    accel = ctx.accel
+    rng = np.random.default_rng(8)
+    m = len(sp)
+    o = accel.spawn(sp.isect.p, sp.ng, -sp.ng)
+    target = accel.sphere_center[rng.integers(0, accel.sphere_radius.size, m)]
+    target = target + rng.normal(0, 1, (m, 3)) * accel.sphere_radius.max()
+    d = (target - o).astype(np.float32)
+    t_max = rng.uniform(0.2, 1.0, m).astype(np.float32)
+    cand = accel.spheres_near_segments(sp.isect.p, np.mean(target, axis=0), 10.0) if culled else None
+    fast, slow = both(monkeypatch, lambda: accel.occluded(o, d, t_max, sphere_candidates=cand))
+    np.testing.assert_array_equal(fast, slow)
+    assert 0.1 < fast.mean() < 0.9
+    for cls in (variants._FarRootAccel, variants._AnyRootAccel):
+        assert not variants._with_accel(ctx, cls).accel._compiled_sphere_tests(10**6)
+    assert accel._compiled_sphere_tests(10**6)
+
+
+def test_sphere_hits_are_the_numpy_hits(monkeypatch):
+    """`kernels.spheres_nearest` gives `Accel.intersect` the same hits as its NumPy sphere loop:
+    distances, primitives, materials, normals and points, for rays from the box's surfaces in
+    every direction and toward the spheres, and rays that start inside a sphere."""
+    ctx, sp = _shading_points("physical", n_points=6000)
+    accel = ctx.accel
+    rng = np.random.default_rng(9)
+    m = len(sp)
+    aim = accel.sphere_center[rng.integers(0, accel.sphere_radius.size, m)] - sp.isect.p
+    d = np.where(rng.random((m, 1)) < 0.5, aim, rng.standard_normal((m, 3))).astype(np.float32)
+    inside = accel.sphere_center[0] + rng.uniform(-0.3, 0.3, (500, 3)) * accel.sphere_radius[0]
+    o = np.concatenate([accel.spawn(sp.isect.p, sp.ng, d), inside.astype(np.float32)])
+    d = np.concatenate([d, rng.standard_normal((500, 3)).astype(np.float32)])
+    fast, slow = both(monkeypatch, lambda: accel.intersect(o, d))
+    for name in ("hit", "t", "p", "ng", "ns", "material", "prim"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+    assert 0.2 < np.mean(fast.prim >= accel.n_tri) < 0.8
+
+
+def test_a_mutated_numpy_function_turns_its_kernel_off(monkeypatch):
+    """A test that replaces a NumPy function a kernel fuses (the self-test's teeth do, to see the
+    self-test fail) gets the NumPy, with its change: `kernels.unchanged`."""
+    from gi_pathtracer import sobol
+    from gi_pathtracer.modes import Mode
+
+    ctx, _ = _shading_points("cs184")
+    integ = WavefrontIntegrator(ctx)
+    assert integ._fuses_area_light(0, 10**6)
+    assert kernels.unchanged(sobol._NUMPY_PASSES, ctx.sampler)
+    monkeypatch.setattr(Mode, "area_light_pdf", lambda self, dist, cos, area: dist)
+    monkeypatch.setattr(sobol, "_to_float", lambda r: r)
+    assert not integ._fuses_area_light(0, 10**6)
+    assert not kernels.unchanged(sobol._NUMPY_PASSES, ctx.sampler)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels
 from .scene.model import Scene
 from .vec import dot, normalize, scale, take
 
@@ -94,6 +95,7 @@ class Accel:
         self._c32 = self.sphere_center.astype(np.float32)
         self._cc = np.sum(self.sphere_center**2, axis=1).astype(np.float32)[:, None]
         self._r2 = (self.sphere_radius**2).astype(np.float32)[:, None]
+        self._radius2 = self.sphere_radius**2  # float64, as `_sphere_roots` squares it
         lo, hi = scene.bounds()
         size = float(max(np.max(np.abs(lo)), np.max(np.abs(hi)), 1.0))
         #: Spawn/shadow offset, relative to the scene's coordinate magnitude (float32 safety).
@@ -171,7 +173,24 @@ class Accel:
             ns = np.zeros((n, 3), np.float32)
             material = np.full(n, -1, np.int32)
 
-        if self.sphere_radius.size and n:
+        if self.sphere_radius.size and n and self._compiled_sphere_tests(n):
+            kernels.spheres_nearest(
+                o,
+                d,
+                np.ascontiguousarray(t_min, np.float32),
+                np.ascontiguousarray(t_max, np.float32),
+                self.sphere_center,
+                self.sphere_radius,
+                self._radius2,
+                self.sphere_material,
+                self.n_tri,
+                t,
+                prim,
+                ng,
+                ns,
+                material,
+            )
+        elif self.sphere_radius.size and n:
             self._intersect_spheres(o, d, t_min, t_max, t, prim, ng, ns, material)
 
         hit = prim >= 0
@@ -290,7 +309,13 @@ class Accel:
         blocked = np.zeros(n, bool)
         if self._embree is not None and n:
             blocked |= self._embree_query(o, d, t_min, t_max, query="OCCLUDED") != -1
-        if self.sphere_radius.size and n:
+        if self.sphere_radius.size and n and self._compiled_sphere_tests(n):
+            culled = sphere_candidates is not None
+            cand = np.ascontiguousarray(sphere_candidates) if culled else np.zeros((1, 1), bool)
+            t_lo = np.ascontiguousarray(t_min, np.float32)
+            t_hi = np.ascontiguousarray(t_max, np.float32)
+            kernels.spheres_block(o, d, t_lo, t_hi, self.sphere_center, self._radius2, cand, culled, blocked)
+        elif self.sphere_radius.size and n:
             candidates = self._sphere_candidates(o, d) if sphere_candidates is None else sphere_candidates
             for s in range(self.sphere_radius.size):
                 idx = np.nonzero(candidates[s] & ~blocked)[0]
@@ -310,6 +335,12 @@ class Accel:
                 blocked[idx[np.isfinite(root)]] = True
         self._timed(start)
         return blocked
+
+    def _compiled_sphere_tests(self, n: int) -> bool:
+        """Whether `occluded` may test its n rays against the spheres by `kernels.spheres_block`:
+        the kernels run, the batch is large enough, and the sphere tests are not overridden
+        (gi-check's root mistakes)."""
+        return kernels.ENABLED and n >= kernels.MIN_ROWS and kernels.unchanged(_SPHERE_TESTS, self)
 
     def spheres_near_segments(self, p: np.ndarray, center: np.ndarray, radius: float) -> np.ndarray:
         """(S, K) bool: may sphere s block a shadow ray from (near) p[k] to any point of the ball
@@ -371,3 +402,9 @@ class Accel:
         the geometric normal `ng`, to the side `w` points to."""
         side = np.where(dot(ng, w) >= 0, self.epsilon, -self.epsilon).astype(np.float32, copy=False)
         return (p + scale(ng, side)).astype(np.float32, copy=False)
+
+
+#: What `kernels.spheres_block` and `kernels.spheres_nearest` compute, as written here.
+_SPHERE_TESTS = kernels.originals(
+    (Accel, "_sphere_roots"), (Accel, "_sphere_candidates"), (Accel, "_intersect_spheres")
+)

@@ -210,7 +210,7 @@ class SobolSampler:
         `dim_hash` (one, or one per path). The compiled kernel when numba is there (the same
         bits: `kernels.owen_sobol_points`), else the NumPy passes."""
         out = np.empty((index_rev.shape[0], dims), np.float32)
-        if kernels.ENABLED:
+        if kernels.ENABLED and kernels.unchanged(_NUMPY_PASSES, self):
             dh = np.ascontiguousarray(np.atleast_1d(dim_hash), _U32)
             kernels.owen_sobol_points(
                 np.ascontiguousarray(index_rev, _U32),
@@ -277,3 +277,11 @@ class SobolSampler:
             sample_rev = _reverse_bits(self._sequence_index(pid)) >> _U32(bits)
             index_rev = (sample_rev[:, None] | _reverse_bits(np.arange(n, dtype=_U32))[None, :]).ravel()
             return self._points(index_rev, pixel_hash, dim_hash, n, dims)
+
+
+#: The NumPy passes `kernels.owen_sobol_points` computes, as written here (`kernels.unchanged`).
+_NUMPY_PASSES = kernels.originals(
+    *((sys.modules[__name__], f) for f in ("_fmix32", "_laine_karras", "_reverse_bits", "_derived_seed")),
+    *((sys.modules[__name__], f) for f in ("_to_float", "_sobol1_reversed", "_sobol_pair")),
+    (SobolSampler, "_pair_seed"),
+)

@@ -148,17 +148,12 @@ class DirectLighting:
         """Whether light `i`'s samples may come from the compiled kernel: it runs, the light is
         an area light, the batch is large enough, and none of the terms it fuses is overridden."""
         ctx = self.ctx
-        cls = type(self)
+        emitter = ctx.lights.emitters[i]
         return (
             kernels.ENABLED
             and rows >= kernels.MIN_ROWS
-            and type(ctx.lights.emitters[i]) is AreaEmitter
-            and cls.light_cosine is DirectLighting.light_cosine
-            and cls.light_sample_weight is DirectLighting.light_sample_weight
-            and cls.shadow_ray is DirectLighting.shadow_ray
-            and type(ctx.lights).sample_L is LightSet.sample_L
-            and type(ctx.accel).spawn is Accel.spawn
-            and type(ctx.mode).area_light_pdf is Mode.area_light_pdf
+            and type(emitter) is AreaEmitter
+            and kernels.unchanged(_AREA_LIGHT_FUSES, self, ctx.lights, ctx.accel, ctx.mode, emitter)
         )
 
     def _area_light_samples_kernel(self, sp: ShadingPoint, i: int, n: int, u: np.ndarray):
@@ -239,6 +234,19 @@ class DirectLighting:
             return bsdfs.f(mats, sp.isect.material, None, None) * per_point_sum(weighted, k, n)
         f = bsdfs.f(mats, *per_sample(sp, wi, n), exact=self.ctx.mode.exact_bsdfs)
         return per_point_sum(f * weighted, k, n)
+
+
+#: What `kernels.area_light_samples` computes, as written here (`kernels.unchanged`).
+_AREA_LIGHT_FUSES = kernels.originals(
+    (DirectLighting, "light_cosine"),
+    (DirectLighting, "light_sample_weight"),
+    (DirectLighting, "shadow_ray"),
+    (LightSet, "sample_L"),
+    (Accel, "spawn"),
+    (Mode, "area_light_pdf"),
+    (AreaEmitter, "sample_L"),
+    (AreaEmitter, "solid_angle_pdf"),
+)
 
 
 def per_sample(sp: ShadingPoint, wi: np.ndarray, n: int):
