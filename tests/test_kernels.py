@@ -191,3 +191,23 @@ def test_a_mutated_numpy_function_turns_its_kernel_off(monkeypatch):
     monkeypatch.setattr(sobol, "_to_float", lambda r: r)
     assert not integ._fuses_area_light(0, 10**6)
     assert not kernels.unchanged(sobol._NUMPY_PASSES, ctx.sampler)
+
+
+def test_row_gathers_are_np_take(monkeypatch):
+    """`vec.take` through `kernels.take_rows3` is ``np.take(a, idx, axis=0)``: the same rows for
+    indices and masks, negative indices counted from the end, and an out-of-bounds index an
+    IndexError, not a wild read."""
+    from gi_pathtracer.vec import take
+
+    rng = np.random.default_rng(4)
+    a = rng.random((5000, 3)).astype(np.float32)
+    idx = rng.integers(-5000, 5000, 3000)
+    mask = rng.random(5000) < 0.5
+    for sel in (idx, mask):
+        fast, slow = both(monkeypatch, lambda sel=sel: take(a, sel))
+        np.testing.assert_array_equal(fast, slow)
+        np.testing.assert_array_equal(
+            fast, np.take(a, np.flatnonzero(sel) if sel.dtype == bool else sel, axis=0)
+        )
+    with pytest.raises(IndexError):
+        take(a, np.append(idx, 5000))

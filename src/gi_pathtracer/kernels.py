@@ -206,40 +206,48 @@ def area_light_samples(
     (K n,), and the valid samples'
     rays into the first m rows of `ray_o`, `ray_d`, `ray_t` with their sample indices in
     `ray_idx`; returns m."""
-    m = 0
-    one = np.float32(1)
+    one, zero, nf = np.float32(1), np.float32(0), np.float32(n)
+    color_sum = (color[0] + color[1]) + color[2]
+    # first every sample, branch-free (so that LLVM vectorizes it), then the rays of the valid ones
     for k in range(p.shape[0]):
+        px, py, pz = p[k, 0], p[k, 1], p[k, 2]
         for i in range(k * n, (k + 1) * n):
             u0, u1 = u[i, 0], u[i, 1]
-            d0 = _fma(one, axes[2, 0], _fma(u1, axes[1, 0], u0 * axes[0, 0])) - p[k, 0]
-            d1 = _fma(one, axes[2, 1], _fma(u1, axes[1, 1], u0 * axes[0, 1])) - p[k, 1]
-            d2 = _fma(one, axes[2, 2], _fma(u1, axes[1, 2], u0 * axes[0, 2])) - p[k, 2]
+            d0 = _fma(one, axes[2, 0], _fma(u1, axes[1, 0], u0 * axes[0, 0])) - px
+            d1 = _fma(one, axes[2, 1], _fma(u1, axes[1, 1], u0 * axes[0, 1])) - py
+            d2 = _fma(one, axes[2, 2], _fma(u1, axes[1, 2], u0 * axes[0, 2])) - pz
             dist = np.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
             inv = one / max(dist, np.float32(1e-30))
             w0, w1, w2 = d0 * inv, d1 * inv, d2 * inv
             wi[i, 0], wi[i, 1], wi[i, 2] = w0, w1, w2
             cos_light = (w0 * D[0] + w1 * D[1]) + w2 * D[2]
-            c_abs = abs(cos_light)
-            pdf = (dist * dist if physical else dist) / (area * c_abs)
+            pdf = (dist * dist if physical else dist) / (area * abs(cos_light))
             lit = cos_light < 0
             cos_theta = (w0 * nz[k, 0] + w1 * nz[k, 1]) + w2 * nz[k, 2]
-            lit_sum = (color[0] + color[1]) + color[2] if lit else np.float32(0)
             side = (ng[k, 0] * w0 + ng[k, 1] * w1) + ng[k, 2] * w2
-            valid = (cos_theta > 0) and (lit_sum > 0) and (pdf > 0) and (side > 0 or not sides)
-            w = cos_theta / (np.float32(n) * pdf) if valid else np.float32(0)
+            valid = (cos_theta > 0) & lit & (color_sum > 0) & (pdf > 0) & ((side > 0) | (not sides))
+            w = cos_theta / (nf * pdf) if valid else zero
             pdf_out[i] = pdf
             valid_out[i] = valid
+            ray_t[i] = dist  # scratch: the distance, for the rays below
+            weighted[i, 0] = (color[0] if lit else zero) * w
+            weighted[i, 1] = (color[1] if lit else zero) * w
+            weighted[i, 2] = (color[2] if lit else zero) * w
+    m = 0
+    for k in range(p.shape[0]):
+        for i in range(k * n, (k + 1) * n):
+            if not valid_out[i]:
+                continue
+            dist = ray_t[i]
+            side = (ng[k, 0] * wi[i, 0] + ng[k, 1] * wi[i, 1]) + ng[k, 2] * wi[i, 2]
+            push = eps if side >= 0 else -eps
             for c in range(3):
-                weighted[i, c] = (color[c] if lit else np.float32(0)) * w
-            if valid:
-                push = eps if side >= 0 else -eps
-                for c in range(3):
-                    o = p[k, c] + ng[k, c] * push
-                    ray_o[m, c] = o
-                    ray_d[m, c] = (p[k, c] + wi[i, c] * dist) - o
-                ray_t[m] = one - eps / dist
-                ray_idx[m] = i
-                m += 1
+                o = p[k, c] + ng[k, c] * push
+                ray_o[m, c] = o
+                ray_d[m, c] = (p[k, c] + wi[i, c] * dist) - o
+            ray_t[m] = one - eps / dist  # m <= i: the scratch of sample i is read before it is overwritten
+            ray_idx[m] = i
+            m += 1
     return m
 
 
@@ -311,6 +319,23 @@ def spheres_nearest(
                     ns[i, c] = nrm
 
 
+@_njit
+def take_rows3(a, idx, out):
+    """``np.take(a, idx, axis=0)`` of an (N, 3) array into `out` (NumPy copies each 12-byte row
+    through a general strided loop, about half as fast); False if an index is out of bounds."""
+    n = a.shape[0]
+    for i in range(idx.shape[0]):
+        j = idx[i]
+        if j < 0:
+            j += n
+        if j < 0 or j >= n:
+            return False
+        out[i, 0] = a[j, 0]
+        out[i, 1] = a[j, 1]
+        out[i, 2] = a[j, 2]
+    return True
+
+
 _warm = False
 
 
@@ -350,4 +375,5 @@ def warm_up() -> None:
         v3.copy(),
         i32.copy(),
     )
+    take_rows3(v3, np.zeros(1, np.int64), v3.copy())
     _warm = True

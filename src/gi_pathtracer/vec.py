@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
+
 _ONES3 = np.ones(3, np.float32)
 
 
@@ -84,4 +86,18 @@ def take(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
     idx = np.asarray(idx)
     if idx.dtype == bool:
         idx = np.flatnonzero(idx)
+    if (
+        kernels.ENABLED
+        and idx.size >= kernels.MIN_ROWS
+        and a.dtype == np.float32
+        and a.ndim == 2
+        and a.shape[1] == 3
+        and a.flags.c_contiguous
+        and idx.dtype == np.int64
+        and idx.ndim == 1
+    ):
+        out = np.empty((idx.size, 3), np.float32)
+        if not kernels.take_rows3(a, idx, out):  # np.take's error, not a wild read
+            raise IndexError(f"index out of bounds for axis 0 with size {a.shape[0]}")
+        return out
     return np.take(a, idx, axis=0)
