@@ -211,3 +211,13 @@ def test_row_gathers_are_np_take(monkeypatch):
         )
     with pytest.raises(IndexError):
         take(a, np.append(idx, 5000))
+
+
+@pytest.mark.parametrize("n", [2, 5, 16])
+def test_per_point_sums_are_einsums(monkeypatch, n):
+    """`direct.per_point_sum` through `kernels.per_point_sums` adds in einsum's order: the same bits."""
+    from gi_pathtracer.integrators.direct import per_point_sum
+
+    x = np.random.default_rng(n).standard_normal((3000 * n, 3)).astype(np.float32)
+    fast, slow = both(monkeypatch, lambda: per_point_sum(x, 3000, n))
+    np.testing.assert_array_equal(fast, slow)

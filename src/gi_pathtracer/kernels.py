@@ -336,6 +336,19 @@ def take_rows3(a, idx, out):
     return True
 
 
+@_njit
+def per_point_sums(x, n, out):
+    """``np.einsum("knc->kc", x.reshape(k, n, 3))``, the (k, 3) sums of each point's n contiguous
+    rows of `x` (k n, 3), added in einsum's order (row 0, then + row 1, ...)."""
+    for k in range(out.shape[0]):
+        s0, s1, s2 = x[k * n, 0], x[k * n, 1], x[k * n, 2]
+        for i in range(k * n + 1, (k + 1) * n):
+            s0 += x[i, 0]
+            s1 += x[i, 1]
+            s2 += x[i, 2]
+        out[k, 0], out[k, 1], out[k, 2] = s0, s1, s2
+
+
 _warm = False
 
 
@@ -376,4 +389,5 @@ def warm_up() -> None:
         i32.copy(),
     )
     take_rows3(v3, np.zeros(1, np.int64), v3.copy())
+    per_point_sums(v3, 1, v3.copy())
     _warm = True

@@ -266,6 +266,10 @@ def per_point_sum(x: np.ndarray, k: int, n: int) -> np.ndarray:
     """
     if n == 1:
         return x
+    if kernels.ENABLED and x.dtype == np.float32 and x.flags.c_contiguous and k >= kernels.MIN_ROWS:
+        out = np.empty((k, 3), np.float32)
+        kernels.per_point_sums(x, n, out)  # the same additions, in one pass
+        return out
     return np.einsum("knc->kc", x.reshape(k, n, 3))
 
 
