@@ -14,7 +14,8 @@ with the compiled kernels (`gi_pathtracer.kernels`) and this checkout with
 machine's drift out of the ratios. Each run also checks that all builds rendered the same image
 bits (a kernel must change no image; a baseline that renders other bits is reported). The
 seconds are the render's own (`RenderStats.seconds`: scene loading, imports and the kernels'
-one-time loading are outside); each process's wall time is printed too.
+one-time loading are outside); each process's wall time and peak memory (``VmHWM``) are
+printed too. ``--only "seed command -t 1"`` gives the one-thread time for the thread speed-up.
 """
 
 from __future__ import annotations
@@ -43,7 +44,12 @@ SETTINGS = {
         seed=101,
         framing=(240, 180),
     ),
+    # not run by default (--only): with "seed command", the 1 -> 2 thread speed-up
+    "seed command -t 1": dict(
+        spp=64, light_samples=16, max_depth=5, resolution=(480, 360), threads=1, seed=1
+    ),
 }
+DEFAULT = ("seed command", "240x180 equal quality")
 
 
 def render_once(name: str, spp: int) -> dict:
@@ -58,7 +64,10 @@ def render_once(name: str, spp: int) -> dict:
 
         kw["camera"] = camera(scene, *framing)
     r = gp.render(scene, **kw)
+    from .one import peak_rss_mib
+
     return {
+        "peak_MiB": peak_rss_mib(),
         "seconds": r.stats.seconds,
         "rays": r.stats.rays,
         "samples": r.stats.camera_samples,
@@ -89,6 +98,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3, help="runs per build and setting; the fastest counts [3]")
     ap.add_argument("--scale", type=float, default=1.0, help="fraction of the settings' 64 spp [1]")
     ap.add_argument("--only", choices=list(SETTINGS), help="one setting only")
+    ap.add_argument("--quick", action="store_true", help="1 spp, one run each (a smoke run, not for figures)")
     ap.add_argument("--json", default="side_by_side.json", help="where to write the results")
     ap.add_argument("--one", help=argparse.SUPPRESS)  # internal: one render in this process
     ap.add_argument("--spp", type=int, help=argparse.SUPPRESS)
@@ -97,9 +107,11 @@ def main() -> None:
         print(json.dumps(render_once(a.one, a.spp)))
         return
     builds = (["base"] if a.base else []) + ["kernels", "numpy"]
+    if a.quick:
+        a.scale, a.runs = 1 / 64, 1
     spp = max(1, round(64 * a.scale))
     out: dict = {"base": a.base, "spp": spp, "runs": a.runs, "settings": {}}
-    for name in [a.only] if a.only else SETTINGS:
+    for name in [a.only] if a.only else DEFAULT:
         runs = {b: [] for b in builds}
         for _ in range(a.runs):
             for b in builds:  # alternating: drift hits every build alike
@@ -128,6 +140,7 @@ def main() -> None:
             print(
                 f"  {b:8s} {r['seconds']:7.2f} s  {r['us_per_sample']:6.3f} us/sample  "
                 f"{r['rays'] / r['seconds'] / 1e6:5.2f} Mrays/s  wall {r['wall']:6.2f} s  "
+                f"{r['peak_MiB']:5.0f} MiB  "
                 f"{ratio:4.2f}x faster than {'base' if 'base' in best else 'numpy'}  image {r['image']}"
             )
         print(f"  same image bits in every build: {out['settings'][name]['same_image']}")

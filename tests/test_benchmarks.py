@@ -167,3 +167,33 @@ def test_split_runs_benchmark_reports_both_splits_for_both_samplers(tmp_path):
         r = res[sampler]
         assert r["parts_bit_identical"] and r["parts_over_one"] == 1.0  # the parts are the one render
         assert np.isfinite(r["seeds_over_one"]) and r["part_pass_bytes_per_pixel"] == 40.0
+
+
+def test_side_by_side_benchmark_times_every_build_on_the_same_image(tmp_path):
+    """The side-by-side run (a baseline checkout, this one with and without the kernels) times
+    each build on both settings and finds the same image bits; here the baseline is this
+    checkout itself."""
+    out = tmp_path / "out.json"
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "benchmarks.side_by_side",
+            "--quick",
+            "--base",
+            os.path.join(ROOT, "src"),
+            "--json",
+            str(out),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    res = json.loads(out.read_text())
+    assert set(res["settings"]) == {"seed command", "240x180 equal quality"}
+    for name, r in res["settings"].items():
+        assert set(r["best"]) == {"base", "kernels", "numpy"}, name
+        assert all(b["seconds"] > 0 and b["us_per_sample"] > 0 for b in r["best"].values()), name
+        assert r["same_image"], name
