@@ -221,3 +221,33 @@ def test_per_point_sums_are_einsums(monkeypatch, n):
     x = np.random.default_rng(n).standard_normal((3000 * n, 3)).astype(np.float32)
     fast, slow = both(monkeypatch, lambda: per_point_sum(x, 3000, n))
     np.testing.assert_array_equal(fast, slow)
+
+
+def test_row_arithmetic_is_the_numpy_arithmetic(monkeypatch):
+    """`vec.dot`, `vec.scale` and `wavefront.add_rows` through their kernels: the same bits as
+    the matrix-vector product, the column passes and the channel-wise fancy additions."""
+    from gi_pathtracer.integrators.wavefront import add_rows
+    from gi_pathtracer.vec import dot, scale
+
+    rng = np.random.default_rng(6)
+    a, b = rng.standard_normal((2, 4000, 3)).astype(np.float32)
+    s = rng.standard_normal(4000).astype(np.float32)
+    for fn in (lambda: dot(a, b), lambda: scale(a, s)):
+        fast, slow = both(monkeypatch, fn)
+        assert fast.dtype == slow.dtype == np.float32
+        np.testing.assert_array_equal(fast, slow)
+    idx = rng.permutation(9000)[:4000]
+
+    def added():
+        L = rng.standard_normal((3, 9000)).astype(np.float32)
+        add_rows(L, idx, a)
+        return L
+
+    state = rng.bit_generator.state
+    fast = added()
+    rng.bit_generator.state = state
+    monkeypatch.setattr(kernels, "ENABLED", False)
+    np.testing.assert_array_equal(fast, added())
+    monkeypatch.setattr(kernels, "ENABLED", True)
+    with pytest.raises(IndexError):
+        add_rows(np.zeros((3, 10), np.float32), np.arange(100), a[:100])

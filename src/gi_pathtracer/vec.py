@@ -15,8 +15,30 @@ from . import kernels
 _ONES3 = np.ones(3, np.float32)
 
 
+def _rows3(*arrays: np.ndarray) -> bool:
+    """Whether the arrays are float32 (N, 3) rows (or (N,) scalars) for the compiled kernels:
+    C-contiguous, of one length, at least `kernels.MIN_ROWS` long."""
+    n = arrays[0].shape[0]
+    return (
+        kernels.ENABLED
+        and n >= kernels.MIN_ROWS
+        and all(
+            isinstance(x, np.ndarray)
+            and x.dtype == np.float32
+            and x.shape[0] == n
+            and (x.ndim == 1 or (x.ndim == 2 and x.shape[1] == 3))
+            and x.flags.c_contiguous
+            for x in arrays
+        )
+    )
+
+
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(N,) dot products of matching rows."""
+    if a.ndim == 2 and b.ndim == 2 and _rows3(a, b):
+        out = np.empty(a.shape[0], np.float32)
+        kernels.dot_rows(a, b, out)  # one pass, the same sums
+        return out
     return (a * b) @ _ONES3
 
 
@@ -32,6 +54,10 @@ def norm(a: np.ndarray) -> np.ndarray:
 
 def scale(a: np.ndarray, s: np.ndarray) -> np.ndarray:
     """``a * s[:, None]``: rows of `a` (N, 3) times the scalars `s` (N,), one pass per column."""
+    if isinstance(s, np.ndarray) and a.ndim == 2 and s.ndim == 1 and _rows3(a, s):
+        out = np.empty(a.shape, np.float32)
+        kernels.scale_rows(a, s, out)  # one pass, the same products
+        return out
     out = np.empty(a.shape, np.result_type(a, s))
     for c in range(3):
         np.multiply(a[:, c], s, out=out[:, c])

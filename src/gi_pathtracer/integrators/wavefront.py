@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import bsdfs
+from .. import bsdfs, kernels
 from ..accel import Hits
 from ..vec import scale, take
 from .common import shading_point
@@ -141,6 +141,19 @@ class WavefrontIntegrator(EstimatorTerms):
 
 def add_rows(L: np.ndarray, idx: np.ndarray, x: np.ndarray) -> None:
     """``L[:, idx] += x.T`` for distinct indices `idx` (live paths are distinct, so no add.at),
-    channel by channel: 1-D fancy indexing is several times faster than on (N, 3) rows."""
+    channel by channel: 1-D fancy indexing is several times faster than on (N, 3) rows (or all
+    three in one pass by `kernels.add_rows`: the same additions)."""
+    if (
+        kernels.ENABLED
+        and idx.size >= kernels.MIN_ROWS
+        and idx.dtype == np.int64
+        and x.dtype == L.dtype == np.float32
+        and x.shape == (idx.size, 3)
+        and x.flags.c_contiguous
+        and L.flags.c_contiguous
+    ):
+        if not kernels.add_rows(L, idx, x):
+            raise IndexError(f"index out of bounds for axis 1 with size {L.shape[1]}")
+        return
     for c in range(3):
         L[c, idx] += x[:, c]
