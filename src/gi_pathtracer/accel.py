@@ -96,6 +96,7 @@ class Accel:
         self._cc = np.sum(self.sphere_center**2, axis=1).astype(np.float32)[:, None]
         self._r2 = (self.sphere_radius**2).astype(np.float32)[:, None]
         self._radius2 = self.sphere_radius**2  # float64, as `_sphere_roots` squares it
+        self._spheres = (self.sphere_center, self.sphere_radius, self._radius2, self.sphere_material)
         lo, hi = scene.bounds()
         size = float(max(np.max(np.abs(lo)), np.max(np.abs(hi)), 1.0))
         #: Spawn/shadow offset, relative to the scene's coordinate magnitude (float32 safety).
@@ -174,22 +175,8 @@ class Accel:
             material = np.full(n, -1, np.int32)
 
         if self.sphere_radius.size and n and self._compiled_sphere_tests(n):
-            kernels.spheres_nearest(
-                o,
-                d,
-                np.ascontiguousarray(t_min, np.float32),
-                np.ascontiguousarray(t_max, np.float32),
-                self.sphere_center,
-                self.sphere_radius,
-                self._radius2,
-                self.sphere_material,
-                self.n_tri,
-                t,
-                prim,
-                ng,
-                ns,
-                material,
-            )
+            lo, hi = np.ascontiguousarray(t_min, np.float32), np.ascontiguousarray(t_max, np.float32)
+            kernels.spheres_nearest(o, d, lo, hi, *self._spheres, self.n_tri, t, prim, ng, ns, material)
         elif self.sphere_radius.size and n:
             self._intersect_spheres(o, d, t_min, t_max, t, prim, ng, ns, material)
 

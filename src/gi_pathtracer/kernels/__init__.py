@@ -1,0 +1,92 @@
+"""Compiled kernels: a few hot NumPy expressions of the wavefront fused into one pass each.
+
+A NumPy expression runs as a chain of whole-array passes, each reading and writing memory and
+holding the GIL between them; a kernel compiled by numba (``@njit(nogil=True, cache=True)``)
+runs the same arithmetic element by element in one loop, without the GIL, so threads scale.
+Each kernel is named after what it computes, says in its docstring which NumPy expression it
+replaces, and is tested equal to it bit for bit (`tests/test_kernels.py`): the Sobol' kernel is
+integer arithmetic and table look-ups; the area-light kernel does the same float32 operations
+in the same order as NumPy (its matrix products as OpenBLAS rounds them). So no image changes.
+
+numba is a dependency; the NumPy expressions stay, as the readable reference: with
+``GI_PATHTRACER_KERNELS=0`` in the environment (or without numba) they run instead. Compiled
+code is cached on disk (numba's ``__pycache__``): the first process after an install compiles
+(about 2 s on this 2-core machine), later ones load the cache (about 0.4 s), in `warm_up`,
+before a render's clock starts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import base
+from .base import ENABLED, MIN_ROWS, numba, originals, unchanged
+from .lights import area_light_samples, per_point_sums
+from .rows import add_rows, dot_rows, scale_rows, take_rows3
+from .sobol import owen_sobol_points
+from .spheres import spheres_block, spheres_nearest
+
+__all__ = [
+    "ENABLED",
+    "MIN_ROWS",
+    "add_rows",
+    "area_light_samples",
+    "base",
+    "dot_rows",
+    "numba",
+    "originals",
+    "owen_sobol_points",
+    "per_point_sums",
+    "scale_rows",
+    "spheres_block",
+    "spheres_nearest",
+    "take_rows3",
+    "unchanged",
+    "warm_up",
+]
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Load every kernel (from numba's disk cache, or compile it the first time) by one call on
+    tiny arrays of the types a render passes, so that the first render's timing does not pay it
+    (about 0.4 s per process once cached; about 10 s the first time after an install)."""
+    global _warm
+    if _warm or not ENABLED:
+        return
+    u32, f32 = np.uint32, np.float32
+    one = np.zeros(1, u32)
+    tables = np.zeros((4, 256), u32), np.zeros((3, 256), f32)
+    owen_sobol_points(one, one, one, 1, 3, *tables, np.zeros((1, 3), f32))
+    v3, v = np.zeros((1, 3), f32), np.zeros(1, f32)
+    area_light_samples(
+        v3, v3, v3, np.zeros((1, 2), f32), 1, np.zeros((3, 3), f32), np.zeros(3, f32), np.zeros(3, f32),
+        f32(1), False, False, f32(1), v3.copy(), v3.copy(), v.copy(), np.zeros(1, bool), v3.copy(), v3.copy(),
+        v.copy(), np.zeros(1, np.int64),
+    )  # fmt: skip
+    c64 = np.zeros((1, 3))
+    spheres_block(v3, v3, v, v, c64, np.ones(1), np.zeros((1, 1), bool), True, np.zeros(1, bool))
+    i32 = np.zeros(1, np.int32)
+    spheres_nearest(
+        v3,
+        v3,
+        v,
+        v,
+        c64,
+        np.ones(1),
+        np.ones(1),
+        i32,
+        0,
+        v.copy(),
+        i32.copy(),
+        v3.copy(),
+        v3.copy(),
+        i32.copy(),
+    )
+    take_rows3(v3, np.zeros(1, np.int64), v3.copy())
+    per_point_sums(v3, 1, v3.copy())
+    scale_rows(v3, v, v3.copy())
+    dot_rows(v3, v3, v.copy())
+    add_rows(np.zeros((3, 1), f32), np.zeros(1, np.int64), v3)
+    _warm = True
