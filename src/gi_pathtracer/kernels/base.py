@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import os
 
-try:  # a dependency, but the NumPy expressions still run without it
-    import numba
-except ImportError:  # pragma: no cover - exercised by the NumPy fallback's tests
-    numba = None
+numba = None
+if os.environ.get("GI_PATHTRACER_KERNELS", "1") != "0":  # (=0: not even imported, ~60 MiB saved)
+    try:  # a dependency, but the NumPy expressions still run without it
+        import numba
+    except ImportError:  # pragma: no cover - exercised by the NumPy fallback's tests
+        numba = None
 
 #: The kernels run: numba is installed and ``GI_PATHTRACER_KERNELS`` is not ``0``.
-ENABLED = numba is not None and os.environ.get("GI_PATHTRACER_KERNELS", "1") != "0"
+ENABLED = numba is not None
 
 
 def _njit(fn):
