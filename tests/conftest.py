@@ -51,3 +51,13 @@ def pytest_collection_modifyitems(config, items):
 def pytest_report_header(config):
     shared = SHARED if SHARED.is_dir() else "absent (" + SHARED_REASON + ")"
     return f"CS184 course scenes: {shared}; cores: {os.cpu_count()}"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels():
+    """The compiled kernels loaded for every test in this process (a render loads them only when
+    it is large enough to repay it; they give the same bits, so every test exercises them, and
+    `test_kernels.py` compares them with the NumPy)."""
+    from gi_pathtracer import kernels
+
+    kernels.warm_up()

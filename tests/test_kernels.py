@@ -28,7 +28,7 @@ from gi_pathtracer.sobol import SobolSampler
 
 from support.paths import SCENES
 
-pytestmark = pytest.mark.skipif(not kernels.ENABLED, reason="GI_PATHTRACER_KERNELS=0 is set")
+pytestmark = pytest.mark.skipif(not kernels.WANTED, reason="GI_PATHTRACER_KERNELS=0 is set")
 
 
 def both(monkeypatch, fn):
@@ -128,11 +128,21 @@ def test_an_overridden_term_turns_the_kernel_off():
 
 def test_the_environment_variable_turns_the_kernels_off():
     """``GI_PATHTRACER_KERNELS=0`` runs the NumPy expressions (the reference, and the
-    benchmark's "without kernels")."""
-    code = "from gi_pathtracer import kernels; print(kernels.ENABLED)"
+    benchmark's "without kernels") and does not import numba; otherwise a small render keeps the
+    NumPy (loading would cost more than it saves) and a large one loads the kernels."""
+    code = (
+        "import sys; from gi_pathtracer import kernels; kernels.warm_up(); "
+        "print(kernels.ENABLED, 'numba' in sys.modules, kernels.wants(48 * 36 * 4), kernels.wants(1 << 22))"
+    )
     env = {**os.environ, "GI_PATHTRACER_KERNELS": "0"}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.split() == ["False", "False", "False", "False"]
+    code = (
+        "import sys; from gi_pathtracer import kernels; import gi_pathtracer.cli; "
+        "print('numba' in sys.modules, kernels.wants(48 * 36 * 4), kernels.wants(1 << 22))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False", "True"]  # nothing loaded by importing the CLI
 
 
 @pytest.mark.parametrize("culled", [False, True])

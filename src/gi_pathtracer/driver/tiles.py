@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import replicates
+from .. import kernels, replicates
 from ..camera import Camera
 from ..film import AOV_CHANNELS, Film
 from ..integrators import Context, make_context
@@ -179,6 +179,10 @@ class TileRenderer:
             **s.estimator_settings(),
         )
         self.integrator = integrator_class(s.integrator)(self.ctx)
+        # the compiled kernels (the same bits) for a render large enough to repay loading them,
+        # loaded here, before the render's clock starts
+        if kernels.wants(s.resolution[0] * s.resolution[1] * s.spp * max(1, s.light_samples)):
+            kernels.warm_up()
         self.pass_size, self.tol = s.pass_size, (s.adaptive[1] if s.adaptive_on else 0.0)
         self.start, end = s.sample_range  # sample indices [start, end): all, or a --part's
         self.span = end - self.start  # the samples each pixel takes

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import bsdfs, kernels
+from .. import bsdfs
 from ..accel import Accel, Hits
 from ..lights import LightSet
 from ..modes import Mode
@@ -80,7 +80,6 @@ def make_context(
     (the self-test, the notebooks' path samples) rely on it; renders pass their settings' sampler.
     `replicates` > 1 gives the Sobol' sampler independent replicates per pixel (`SobolSampler`).
     """
-    kernels.warm_up()  # before any render's clock starts
     prepared, texels = with_texels(mode.prepare_scene(scene))  # a material per texel, if textured
     mode = mode.for_scene(scene)
     return Context(

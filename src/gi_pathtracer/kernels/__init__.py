@@ -17,58 +17,77 @@ before a render's clock starts.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
-from . import base
-from .base import ENABLED, MIN_ROWS, numba, originals, unchanged
-from .lights import area_light_samples, per_point_sums
-from .rows import add_rows, dot_rows, scale_rows, take_rows3
-from .sobol import owen_sobol_points
-from .spheres import spheres_block, spheres_nearest
+from .base import MIN_ROWS, WANTED, originals, unchanged
 
-__all__ = [
-    "ENABLED",
-    "MIN_ROWS",
-    "add_rows",
-    "area_light_samples",
-    "base",
-    "dot_rows",
-    "numba",
-    "originals",
-    "owen_sobol_points",
-    "per_point_sums",
-    "scale_rows",
-    "spheres_block",
-    "spheres_nearest",
-    "take_rows3",
-    "unchanged",
-    "warm_up",
-]
+#: The kernels run: `warm_up` loaded them (until then, and if not `WANTED`, the NumPy runs).
+ENABLED = False
+_lock = threading.Lock()
 
-_warm = False
+#: Renders of at least this many ``pixels x spp x max(1, -l)`` load the kernels (`wants`): below
+#: it the NumPy's time is about what loading them costs (0.35 s to import numba, 0.5 s to load).
+WORTH_LOADING = 1 << 21
+
+_KERNELS = {
+    "lights": ("area_light_samples", "per_point_sums"),
+    "rows": ("add_rows", "dot_rows", "scale_rows", "take_rows3"),
+    "sobol": ("owen_sobol_points",),
+    "spheres": ("spheres_block", "spheres_nearest"),
+}
+
+__all__ = ["ENABLED", "MIN_ROWS", "WANTED", "WORTH_LOADING", "originals", "unchanged", "wants", "warm_up"]
+__all__ += [name for names in _KERNELS.values() for name in names]
+
+
+def wants(work: float) -> bool:
+    """Whether a render of `work` (``pixels x spp x max(1, -l)``) should load the kernels: they
+    may run and are loaded already, or the render is large enough to repay loading them."""
+    return WANTED and (ENABLED or work >= WORTH_LOADING)
 
 
 def warm_up() -> None:
     """Load every kernel (from numba's disk cache, or compile it the first time) by one call on
     tiny arrays of the types a render passes, so that the first render's timing does not pay it
-    (about 0.4 s per process once cached; about 10 s the first time after an install)."""
-    global _warm
-    if _warm or not ENABLED:
+    (about 0.5 s per process once cached, plus 0.35 s to import numba; 2-3 s the first
+    time after an install). Called by a render that `wants` them; thread-safe."""
+    global ENABLED
+    if ENABLED or not WANTED:
         return
+    with _lock:
+        if ENABLED:
+            return
+        _load()
+        ENABLED = True
+
+
+def _load() -> None:
+    """Import the kernel modules (numba compiles or loads each kernel) and call each once."""
+    import importlib
+    from types import SimpleNamespace
+
+    loaded = {}
+    for module, names in _KERNELS.items():
+        m = importlib.import_module(f"{__name__}.{module}")
+        loaded.update({name: getattr(m, name) for name in names})
+    globals().update(loaded)
+    k = SimpleNamespace(**loaded)
     u32, f32 = np.uint32, np.float32
     one = np.zeros(1, u32)
     tables = np.zeros((4, 256), u32), np.zeros((3, 256), f32)
-    owen_sobol_points(one, one, one, 1, 3, *tables, np.zeros((1, 3), f32))
+    k.owen_sobol_points(one, one, one, 1, 3, *tables, np.zeros((1, 3), f32))
     v3, v = np.zeros((1, 3), f32), np.zeros(1, f32)
-    area_light_samples(
+    k.area_light_samples(
         v3, v3, v3, np.zeros((1, 2), f32), 1, np.zeros((3, 3), f32), np.zeros(3, f32), np.zeros(3, f32),
         f32(1), False, False, f32(1), v3.copy(), v3.copy(), v.copy(), np.zeros(1, bool), v3.copy(), v3.copy(),
         v.copy(), np.zeros(1, np.int64),
     )  # fmt: skip
     c64 = np.zeros((1, 3))
-    spheres_block(v3, v3, v, v, c64, np.ones(1), np.zeros((1, 1), bool), True, np.zeros(1, bool))
+    k.spheres_block(v3, v3, v, v, c64, np.ones(1), np.zeros((1, 1), bool), True, np.zeros(1, bool))
     i32 = np.zeros(1, np.int32)
-    spheres_nearest(
+    k.spheres_nearest(
         v3,
         v3,
         v,
@@ -84,9 +103,8 @@ def warm_up() -> None:
         v3.copy(),
         i32.copy(),
     )
-    take_rows3(v3, np.zeros(1, np.int64), v3.copy())
-    per_point_sums(v3, 1, v3.copy())
-    scale_rows(v3, v, v3.copy())
-    dot_rows(v3, v3, v.copy())
-    add_rows(np.zeros((3, 1), f32), np.zeros(1, np.int64), v3)
-    _warm = True
+    k.take_rows3(v3, np.zeros(1, np.int64), v3.copy())
+    k.per_point_sums(v3, 1, v3.copy())
+    k.scale_rows(v3, v, v3.copy())
+    k.dot_rows(v3, v3, v.copy())
+    k.add_rows(np.zeros((3, 1), f32), np.zeros(1, np.int64), v3)

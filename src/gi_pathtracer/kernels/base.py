@@ -3,22 +3,20 @@ size below which NumPy runs, and the check that the NumPy a kernel fuses is unch
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
-numba = None
-if os.environ.get("GI_PATHTRACER_KERNELS", "1") != "0":  # (=0: not even imported, ~60 MiB saved)
-    try:  # a dependency, but the NumPy expressions still run without it
-        import numba
-    except ImportError:  # pragma: no cover - exercised by the NumPy fallback's tests
-        numba = None
-
-#: The kernels run: numba is installed and ``GI_PATHTRACER_KERNELS`` is not ``0``.
-ENABLED = numba is not None
+#: The kernels may run: numba is installed and ``GI_PATHTRACER_KERNELS`` is not ``0``. (numba is
+#: imported only when they are loaded, `kernels.warm_up`: a command that fails on its input, or
+#: a small render, does not pay its 0.35 s.)
+WANTED = os.environ.get("GI_PATHTRACER_KERNELS", "1") != "0" and importlib.util.find_spec("numba") is not None
 
 
 def _njit(fn):
+    import numba  # the kernel modules are imported by `warm_up` only
+
     # error_model="numpy": a float division by zero gives inf or nan, as in NumPy, not an exception
-    return numba.njit(nogil=True, cache=True, error_model="numpy")(fn) if numba is not None else fn
+    return numba.njit(nogil=True, cache=True, error_model="numpy")(fn)
 
 
 def originals(*places: tuple[object, str]) -> dict:

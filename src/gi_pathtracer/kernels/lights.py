@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import _njit, numba
+from .base import _njit
 
-if numba is not None:
+if True:  # (this module is imported by `kernels.warm_up` only, so numba is there)
     from llvmlite import ir
     from numba.core import types
     from numba.extending import intrinsic
