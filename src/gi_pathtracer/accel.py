@@ -174,11 +174,12 @@ class Accel:
             ns = np.zeros((n, 3), np.float32)
             material = np.full(n, -1, np.int32)
 
-        if self.sphere_radius.size and n and self._compiled_sphere_tests(n):
-            lo, hi = np.ascontiguousarray(t_min, np.float32), np.ascontiguousarray(t_max, np.float32)
-            kernels.spheres_nearest(o, d, lo, hi, *self._spheres, self.n_tri, t, prim, ng, ns, material)
-        elif self.sphere_radius.size and n:
-            self._intersect_spheres(o, d, t_min, t_max, t, prim, ng, ns, material)
+        if self.sphere_radius.size and n:
+            if self._compiled_sphere_tests(n):
+                lo, hi = np.ascontiguousarray(t_min, np.float32), np.ascontiguousarray(t_max, np.float32)
+                kernels.spheres_nearest(o, d, lo, hi, *self._spheres, self.n_tri, t, prim, ng, ns, material)
+            else:
+                self._intersect_spheres(o, d, t_min, t_max, t, prim, ng, ns, material)
 
         hit = prim >= 0
         p = o + scale(d, np.where(hit, t, 0).astype(np.float32))
@@ -299,9 +300,8 @@ class Accel:
         if self.sphere_radius.size and n and self._compiled_sphere_tests(n):
             culled = sphere_candidates is not None
             cand = np.ascontiguousarray(sphere_candidates) if culled else np.zeros((1, 1), bool)
-            t_lo = np.ascontiguousarray(t_min, np.float32)
-            t_hi = np.ascontiguousarray(t_max, np.float32)
-            kernels.spheres_block(o, d, t_lo, t_hi, self.sphere_center, self._radius2, cand, culled, blocked)
+            lo, hi = np.ascontiguousarray(t_min, np.float32), np.ascontiguousarray(t_max, np.float32)
+            kernels.spheres_block(o, d, lo, hi, self.sphere_center, self._radius2, cand, culled, blocked)
         elif self.sphere_radius.size and n:
             candidates = self._sphere_candidates(o, d) if sphere_candidates is None else sphere_candidates
             for s in range(self.sphere_radius.size):
@@ -324,9 +324,9 @@ class Accel:
         return blocked
 
     def _compiled_sphere_tests(self, n: int) -> bool:
-        """Whether `occluded` may test its n rays against the spheres by `kernels.spheres_block`:
-        the kernels run, the batch is large enough, and the sphere tests are not overridden
-        (gi-check's root mistakes)."""
+        """Whether `intersect` and `occluded` may test their n rays against the spheres by
+        `kernels.spheres_nearest` and `kernels.spheres_block`: the kernels run, the batch is large
+        enough, and the sphere tests are not overridden (gi-check's root mistakes)."""
         return kernels.ENABLED and n >= kernels.MIN_ROWS and kernels.unchanged(_SPHERE_TESTS, self)
 
     def spheres_near_segments(self, p: np.ndarray, center: np.ndarray, radius: float) -> np.ndarray:

@@ -155,10 +155,15 @@ def uniform_parallelogram(
     center: np.ndarray, dim_x: np.ndarray, dim_y: np.ndarray, u: np.ndarray
 ) -> np.ndarray:
     """Uniform points ``center + (u0 - 1/2) dim_x + (u1 - 1/2) dim_y``; pdf 1/area."""
-    corner = np.asarray(center, np.float64) - 0.5 * (
+    return affine(u[:, :2], np.stack([dim_x, dim_y]), parallelogram_corner(center, dim_x, dim_y))
+
+
+def parallelogram_corner(center: np.ndarray, dim_x: np.ndarray, dim_y: np.ndarray) -> np.ndarray:
+    """The corner ``center - (dim_x + dim_y) / 2`` where `uniform_parallelogram`'s u = (0, 0) lands
+    (float64)."""
+    return np.asarray(center, np.float64) - 0.5 * (
         np.asarray(dim_x, np.float64) + np.asarray(dim_y, np.float64)
     )
-    return affine(u[:, :2], np.stack([dim_x, dim_y]), corner)
 
 
 def uniform_triangle(u: np.ndarray) -> np.ndarray:

@@ -112,16 +112,7 @@ def take(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
     idx = np.asarray(idx)
     if idx.dtype == bool:
         idx = np.flatnonzero(idx)
-    if (
-        kernels.ENABLED
-        and idx.size >= kernels.MIN_ROWS
-        and a.dtype == np.float32
-        and a.ndim == 2
-        and a.shape[1] == 3
-        and a.flags.c_contiguous
-        and idx.dtype == np.int64
-        and idx.ndim == 1
-    ):
+    if idx.size >= kernels.MIN_ROWS and idx.dtype == np.int64 and idx.ndim == 1 and a.ndim == 2 and _rows3(a):
         out = np.empty((idx.size, 3), np.float32)
         if not kernels.take_rows3(a, idx, out):  # np.take's error, not a wild read
             raise IndexError(f"index out of bounds for axis 0 with size {a.shape[0]}")

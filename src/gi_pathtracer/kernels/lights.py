@@ -4,25 +4,24 @@ over each point's samples."""
 from __future__ import annotations
 
 import numpy as np
+from llvmlite import ir  # (this module is imported by `kernels.warm_up` only: numba is there)
+from numba.core import types
+from numba.extending import intrinsic
 
 from .base import _njit
 
-if True:  # (this module is imported by `kernels.warm_up` only, so numba is there)
-    from llvmlite import ir
-    from numba.core import types
-    from numba.extending import intrinsic
 
-    @intrinsic
-    def _fma(typingctx, a, b, c):
-        """``a b + c`` rounded once (float32): what OpenBLAS's matrix product does per term."""
-        sig = types.float32(types.float32, types.float32, types.float32)
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """``a b + c`` rounded once (float32): what OpenBLAS's matrix product does per term."""
+    sig = types.float32(types.float32, types.float32, types.float32)
 
-        def codegen(context, builder, signature, args):
-            f32 = ir.FloatType()
-            fn = builder.module.declare_intrinsic("llvm.fma", [f32], ir.FunctionType(f32, [f32, f32, f32]))
-            return builder.call(fn, args)
+    def codegen(context, builder, signature, args):
+        f32 = ir.FloatType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [f32], ir.FunctionType(f32, [f32, f32, f32]))
+        return builder.call(fn, args)
 
-        return sig, codegen
+    return sig, codegen
 
 
 @_njit

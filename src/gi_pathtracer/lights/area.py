@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sampling import uniform_parallelogram
+from ..sampling import parallelogram_corner, uniform_parallelogram
 from ..vec import norm, outer, scale
 from .base import Emitter
 
@@ -16,9 +16,7 @@ class AreaEmitter(Emitter):
         self.color = light.color.astype(np.float32)
         self.area = light.area  # (a property computing two norms: once, not per call)
         # `uniform_parallelogram`'s matrix (dim_x, dim_y, corner) as float32, for the compiled kernel
-        corner = np.asarray(light.position, np.float64) - 0.5 * (
-            np.asarray(light.dim_x, np.float64) + np.asarray(light.dim_y, np.float64)
-        )
+        corner = parallelogram_corner(light.position, light.dim_x, light.dim_y)
         self.sample_axes = np.vstack([light.dim_x, light.dim_y, corner]).astype(np.float32)
 
     def bounds(self) -> tuple[np.ndarray, float]:
