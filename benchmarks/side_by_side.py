@@ -24,11 +24,9 @@ import argparse
 import hashlib
 import json
 import os
-import subprocess
-import sys
 import time
 
-from .common import ROOT, SCENE, write_results
+from .common import SCENE, run_json, write_results
 
 SETTINGS = {
     "seed command": dict(spp=64, light_samples=16, max_depth=5, resolution=(480, 360), threads=2, seed=1),
@@ -76,20 +74,13 @@ def render_once(name: str, spp: int) -> dict:
 
 
 def _run(build: str, base_src: str, name: str, spp: int) -> dict:
-    env = dict(os.environ)
-    env.pop("GI_PATHTRACER_KERNELS", None)
+    """Render setting `name` with `build` in a fresh process (`common.run_json`), timed whole."""
+    env = {"GI_PATHTRACER_KERNELS": "0" if build == "numpy" else "1"}
     if build == "base":
-        env["PYTHONPATH"] = os.pathsep.join(filter(None, [base_src, env.get("PYTHONPATH")]))
-    elif build == "numpy":
-        env["GI_PATHTRACER_KERNELS"] = "0"
-    cmd = [sys.executable, "-m", "benchmarks.side_by_side", "--one", name, "--spp", str(spp)]
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [base_src, os.environ.get("PYTHONPATH")]))
     t = time.perf_counter()
-    out = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
-    wall = time.perf_counter() - t
-    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
-    if out.returncode or not lines:
-        return {"error": (out.stderr.strip().splitlines() or ["no output"])[-1]}
-    return {**json.loads(lines[-1]), "wall": wall}
+    r = run_json("side_by_side", ["--one", name, "--spp", str(spp)], env=env)
+    return r if "error" in r else {**r, "wall": time.perf_counter() - t}
 
 
 def main() -> None:
