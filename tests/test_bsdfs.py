@@ -173,3 +173,41 @@ def test_microfacet_reciprocity_in_physical_mode():
     # Diffuse is reciprocal by construction.
     d = table(DIFFUSE)
     np.testing.assert_array_equal(bsdfs.f(d, mat, a, b), bsdfs.f(d, mat, b, a))
+
+
+def test_a_batch_of_diffuse_surfaces_and_emitters_is_the_split_by_kind(monkeypatch):
+    """`bsdfs.sample_f`, `f` and `pdf` on a batch that mixes diffuse surfaces and emitters (physical
+    mode's lamps) run both kinds at once (`_lambertian_only`): the same bits as each kind's own
+    module on its rows, an emitter's f exactly 0."""
+    mats = table(
+        Material("red", reflectance=(0.6, 0.1, 0.1)),
+        Material("lamp", kind=BSDFKind.EMISSION, reflectance=(0.5, 0.5, 0.5), emission=(4, 4, 4)),
+        Material("white", reflectance=(0.7, 0.7, 0.7)),
+    )
+    rng = np.random.default_rng(2)
+    k = 3000
+    mat = rng.integers(0, 3, k).astype(np.int32)
+    wo = np.broadcast_to(direction(30), (k, 3)).copy()
+    u = rng.random((k, bsdfs.SAMPLE_DIMS)).astype(np.float32)
+    wi, pdf, f = bsdfs.sample_f(mats, mat, wo, u)
+    assert bsdfs._lambertian_only(mats, mat)
+    for kind in (BSDFKind.DIFFUSE, BSDFKind.EMISSION):
+        rows = np.nonzero(mats.kind[mat] == kind)[0]
+        w_k, p_k, f_k = bsdfs.BSDFS[kind].sample_f(mats, mat[rows], wo[rows], u[rows])
+        for a, b in ((wi[rows], w_k), (pdf[rows], p_k), (f[rows], f_k)):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(
+            bsdfs.f(mats, mat, wo, wi)[rows], bsdfs.BSDFS[kind].f(mats, mat[rows], wo[rows], wi[rows])
+        )
+        np.testing.assert_array_equal(
+            bsdfs.pdf(mats, mat, wo, wi)[rows], bsdfs.BSDFS[kind].pdf(mats, mat[rows], wo[rows], wi[rows])
+        )
+    assert np.all(f[mats.kind[mat] == BSDFKind.EMISSION] == 0) and np.all(f[mat != 1] > 0)
+    # another kind in the batch, or a replaced diffuse function, splits it by kind again
+    mixed = table(Material("red", reflectance=(0.6, 0.1, 0.1)), Material("mirror", kind=BSDFKind.MIRROR))
+    assert bsdfs._lambertian_only(mixed, np.zeros(5, np.int32))
+    assert not bsdfs._lambertian_only(mixed, np.array([0, 1, 0], np.int32))
+    from gi_pathtracer.bsdfs import diffuse
+
+    monkeypatch.setattr(diffuse, "f", lambda *a: None)
+    assert not bsdfs._lambertian_only(mats, mat)

@@ -261,3 +261,54 @@ def test_row_arithmetic_is_the_numpy_arithmetic(monkeypatch):
     monkeypatch.setattr(kernels, "ENABLED", True)
     with pytest.raises(IndexError):
         add_rows(np.zeros((3, 10), np.float32), np.arange(100), a[:100])
+
+
+@pytest.mark.parametrize("mode", ["cs184", "physical"])
+def test_shading_frames_are_the_numpy_frames(monkeypatch, mode):
+    """`kernels.shading_frames` = `shading_frame`'s NumPy passes: the frame, wo and the
+    viewer-side geometric normal, exactly, at real hits (glass spheres included: a refractive
+    normal is not turned) and at made-up ones with normals of any length and side (zero rows
+    and back faces included)."""
+    from gi_pathtracer.accel import Hits
+    from gi_pathtracer.integrators.common import _fuses_shading_frame, shading_frame
+
+    ctx, sp = _shading_points(mode, "cbox_mirror_glass.dae")
+    rng = np.random.default_rng(8)
+    k = 5000
+    ns = rng.standard_normal((k, 3)).astype(np.float32) * rng.choice([0, 1e-3, 1, 40], (k, 1)).astype(
+        np.float32
+    )
+    made_up = Hits(
+        np.ones(k, bool),
+        np.ones(k, np.float32),
+        np.zeros((k, 3), np.float32),
+        rng.standard_normal((k, 3)).astype(np.float32),
+        ns,
+        rng.integers(0, len(ctx.scene.materials), k).astype(np.int32),
+        np.zeros(k, np.int32),
+    )
+    d = rng.standard_normal((k, 3)).astype(np.float32)
+    real_d = -sp.frame.to_world(sp.wo)
+    for hits, rays in ((sp.isect, real_d), (made_up, d)):
+        assert _fuses_shading_frame(hits)
+        fast, slow = both(
+            monkeypatch, lambda h=hits, r=rays: shading_frame(h, r, ctx.mode, ctx.scene.materials)
+        )
+        for a, b in zip(
+            (fast[0].x, fast[0].y, fast[0].z, *fast[1:]),
+            (slow[0].x, slow[0].y, slow[0].z, *slow[1:]),
+            strict=True,
+        ):
+            assert a.dtype == np.float32
+            np.testing.assert_array_equal(a, b)
+
+
+def test_a_mutated_frame_turns_the_shading_frame_kernel_off(monkeypatch):
+    """A replaced `Frame.to_local` (the frame's NumPy) is what the shading frame then uses."""
+    from gi_pathtracer.integrators.common import _fuses_shading_frame
+    from gi_pathtracer.sampling import Frame
+
+    _, sp = _shading_points("physical")
+    assert _fuses_shading_frame(sp.isect)
+    monkeypatch.setattr(Frame, "to_local", lambda self, w: w)
+    assert not _fuses_shading_frame(sp.isect)

@@ -104,6 +104,14 @@ def repeat_rows(a: np.ndarray, n: int) -> np.ndarray:
     return np.take(a, np.broadcast_to(np.arange(k)[:, None], (k, n)).reshape(k * n), axis=0)
 
 
+def rows_where(mask: np.ndarray) -> tuple[np.ndarray | slice, int]:
+    """``(np.nonzero(mask)[0], count)``, with ``slice(None)`` for the rows when `mask` holds on
+    every row: every `take` of them is then the array itself (a view), not a copy of it (a
+    wavefront step of diffuse surfaces lights all of its vertices)."""
+    idx = np.nonzero(mask)[0]
+    return (slice(None) if idx.size == mask.shape[0] else idx), idx.size
+
+
 def take(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Rows `idx` (indices or a boolean mask) of `a`: `np.take` along axis 0, which is several
     times faster than ``a[idx]`` on (N, 3) arrays."""

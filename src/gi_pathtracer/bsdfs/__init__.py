@@ -17,13 +17,16 @@ Lambda, radiance scaling across refractive interfaces). Delta BSDFs (mirror, ref
 return ``f / pdf`` pairs whose ratio is the sampled weight; their `f` and `pdf` for given
 direction pairs are 0 (a delta is never hit by chance). The functions below split a batch by
 kind and call each kind's module on its part; a batch of one kind (the common case) is passed
-through whole, without gathers or scatters.
+through whole, without gathers or scatters, and so is a batch of diffuse surfaces and emitters
+(`_lambertian_only`: both draw CS184's cosine-weighted direction; physical mode's lamps are
+emitter geometry, so most of its batches are such a mix).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .. import kernels
 from ..scene.model import BSDFKind, MaterialTable
 from ..vec import take
 from . import diffuse, emission, glass, microfacet, mirror, refraction
@@ -77,6 +80,37 @@ def _single_kind(materials: MaterialTable, mat: np.ndarray) -> BSDFKind | None:
     return BSDFKind(int(kinds[0]))
 
 
+#: The functions `_lambertian_only`'s batches stand for, as written (`kernels.unchanged`: a test
+#: that replaces one to see the self-test catch it gets the split by kind).
+_LAMBERTIAN = kernels.originals(
+    *((module, name) for module in (diffuse, emission) for name in ("f", "pdf", "sample_f")),
+    (diffuse, "cosine_hemisphere"),
+    (emission, "cosine_hemisphere"),
+)
+_IS_LAMBERTIAN = np.zeros(max(BSDFS) + 1, bool)
+_IS_LAMBERTIAN[[BSDFKind.DIFFUSE, BSDFKind.EMISSION]] = True
+
+
+def _lambertian_only(materials: MaterialTable, mat: np.ndarray) -> bool:
+    """Whether a batch of several kinds holds only diffuse surfaces and emitters. Their `sample_f`
+    and `pdf` are the same cosine-weighted warp and density, and their `f` is diffuse's with an
+    emitter's reflectance taken as 0 (`_lambertian_f`): each row gets the same bits as split by
+    kind, without the split's gathers and scatters."""
+    lambertian = _IS_LAMBERTIAN[materials.kind]
+    if not lambertian.all():  # the scene's other kinds may be elsewhere: look at the batch's
+        present = np.bincount(materials.kind[mat], minlength=_IS_LAMBERTIAN.size) > 0
+        if np.any(present & ~_IS_LAMBERTIAN):
+            return False
+    return kernels.unchanged(_LAMBERTIAN)
+
+
+def _lambertian_f(materials: MaterialTable, mat: np.ndarray, wo, wi, exact: bool) -> np.ndarray:
+    """`f` of a `_lambertian_only` batch: diffuse's, zero on the emitters (emission's f)."""
+    out = diffuse.f(materials, mat, wo, wi, exact)
+    out[materials.kind[mat] == BSDFKind.EMISSION] = 0
+    return out
+
+
 def _part(a: np.ndarray | None, idx) -> np.ndarray | None:
     return None if a is None else a[idx]
 
@@ -92,6 +126,8 @@ def f(
     kind = _single_kind(materials, mat)
     if kind is not None:
         return BSDFS[kind].f(materials, mat, wo, wi, exact)
+    if _lambertian_only(materials, mat):
+        return _lambertian_f(materials, mat, wo, wi, exact)
     out = np.zeros((mat.shape[0], 3), np.float32)
     for kind, idx in _groups(materials, mat):
         out[idx] = BSDFS[kind].f(materials, mat[idx], _part(wo, idx), _part(wi, idx), exact)
@@ -103,6 +139,8 @@ def pdf(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, wi: np.ndarra
     kind = _single_kind(materials, mat)
     if kind is not None:
         return BSDFS[kind].pdf(materials, mat, wo, wi)
+    if _lambertian_only(materials, mat):
+        return diffuse.pdf(materials, mat, wo, wi)  # emission's is the same density
     out = np.zeros(mat.shape[0], np.float32)
     for kind, idx in _groups(materials, mat):
         out[idx] = BSDFS[kind].pdf(materials, mat[idx], wo[idx], wi[idx])
@@ -118,6 +156,9 @@ def sample_f(materials: MaterialTable, mat: np.ndarray, wo: np.ndarray, u: np.nd
     kind = _single_kind(materials, mat)
     if kind is not None:
         return BSDFS[kind].sample_f(materials, mat, wo, u, exact)
+    if _lambertian_only(materials, mat):
+        wi, p, _ = diffuse.sample_f(materials, mat, wo, u, exact)  # emission's is the same warp
+        return wi, p, _lambertian_f(materials, mat, wo, wi, exact)
     n = mat.shape[0]
     wi = np.zeros((n, 3), np.float32)
     p = np.zeros(n, np.float32)

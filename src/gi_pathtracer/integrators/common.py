@@ -6,11 +6,12 @@ code; they differ only in how they walk the paths (one at a time, or all at once
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
-from .. import bsdfs
+from .. import bsdfs, kernels, sampling
 from ..accel import Accel, Hits
 from ..lights import LightSet
 from ..modes import Mode
@@ -102,7 +103,11 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Fra
     shading normal is turned to that side too (dielectrics keep theirs: it tells inside from
     outside). `ng` pushes new rays off the surface (`Accel.spawn`, either orientation works) and
     tells which samples stay on the viewer's side (`on_viewer_side`).
+
+    The compiled kernel `kernels.shading_frames` computes the same bits in one pass when it runs.
     """
+    if _fuses_shading_frame(hits):
+        return _shading_frame_kernel(hits, d, mode, materials)
     n, ng = hits.ns, hits.ng
     wo_world = -d
     if mode.geometric_sides:
@@ -111,6 +116,35 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Fra
         n = scale(n, np.where(back, np.float32(-1), np.float32(1)))
     frame = Frame(n)
     return frame, frame.to_local(wo_world), ng
+
+
+def _fuses_shading_frame(hits: Hits) -> bool:
+    """Whether `kernels.shading_frames` may run on these hits (float32 rows, the fused NumPy as
+    written)."""
+    k = len(hits)
+    return (
+        kernels.ENABLED
+        and k >= kernels.MIN_ROWS
+        and all(
+            a.dtype == np.float32 and a.shape == (k, 3) and a.flags.c_contiguous for a in (hits.ns, hits.ng)
+        )
+        and kernels.unchanged(_SHADING_FRAME_FUSES)
+    )
+
+
+def _shading_frame_kernel(
+    hits: Hits, d: np.ndarray, mode: Mode, materials
+) -> tuple[Frame, np.ndarray, np.ndarray]:
+    """`shading_frame` by `kernels.shading_frames`."""
+    k = len(hits)
+    frame = Frame.__new__(Frame)
+    frame.x, frame.y, frame.z, wo = (np.empty((k, 3), np.float32) for _ in range(4))
+    sides = bool(mode.geometric_sides)
+    ng = np.empty((k, 3), np.float32) if sides else hits.ng
+    refractive = bsdfs.is_refractive(materials, hits.material) if sides else np.zeros(1, bool)
+    d = np.ascontiguousarray(d, np.float32)
+    kernels.shading_frames(hits.ns, hits.ng, d, sides, refractive, frame.x, frame.y, frame.z, wo, ng)
+    return frame, wo, ng
 
 
 def on_viewer_side(
@@ -181,3 +215,14 @@ def power_heuristic(n_f: int, pdf_f: np.ndarray, n_g: int, pdf_g: np.ndarray) ->
     b = (n_g * pdf_g.astype(np.float64)) ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(a + b > 0, a / (a + b), 0).astype(np.float32)
+
+
+#: What `kernels.shading_frames` computes, as written here (`kernels.unchanged`).
+_SHADING_FRAME_FUSES = kernels.originals(
+    (sys.modules[__name__], "shading_frame"),
+    (sys.modules[__name__], "dot"),
+    (sys.modules[__name__], "scale"),
+    (Frame, "__init__"),
+    (Frame, "to_local"),
+    (sampling, "normalize"),
+)

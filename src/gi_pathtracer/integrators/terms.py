@@ -17,7 +17,7 @@ import numpy as np
 from .. import bsdfs
 from ..accel import Hits
 from ..sampling import Purpose, stream_key
-from ..vec import channel_sum, scale, take
+from ..vec import channel_sum, rows_where, scale, take
 from .common import Context, ShadingPoint, on_viewer_side, power_heuristic, zero_bounce_radiance
 from .direct import DirectLighting
 from .roulette import RussianRoulette
@@ -121,7 +121,9 @@ class EstimatorTerms(DirectLighting, RussianRoulette):
         is_delta = np.asarray(is_delta, bool)
         rows, light = [], []
         if ctx.mis and not np.all(is_delta):
-            nd = np.nonzero(~is_delta)[0]
+            nd, n_nd = rows_where(~is_delta)
+            if n_nd == len(hit):  # no delta bounce: the emission of them all, without copies
+                return np.arange(n_nd), self.mis_emission(hit, p_prev, wi, bsdf_pdf)
             rows.append(nd)
             light.append(self.mis_emission(hit.take(nd), take(p_prev, nd), take(wi, nd), bsdf_pdf[nd]))
         if np.any(is_delta):

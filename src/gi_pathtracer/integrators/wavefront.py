@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import bsdfs, kernels
 from ..accel import Hits
-from ..vec import scale, take
+from ..vec import rows_where, scale, take
 from .common import shading_point
 from .terms import EstimatorTerms
 
@@ -98,8 +98,8 @@ class WavefrontIntegrator(EstimatorTerms):
 
         # -- emitter sampling: direct light, except at delta vertices
         if count_here:
-            lit = np.nonzero(~is_delta)[0]
-            if lit.size:
+            lit, n_lit = rows_where(~is_delta)
+            if n_lit:
                 add_rows(
                     L, paths.index[lit], take(paths.throughput, lit) * self.one_bounce_radiance(sp.take(lit))
                 )
