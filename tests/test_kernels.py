@@ -312,3 +312,21 @@ def test_a_mutated_frame_turns_the_shading_frame_kernel_off(monkeypatch):
     assert _fuses_shading_frame(sp.isect)
     monkeypatch.setattr(Frame, "to_local", lambda self, w: w)
     assert not _fuses_shading_frame(sp.isect)
+
+
+@pytest.mark.parametrize("n", [1, 4])
+def test_frame_changes_are_the_numpy_sums(monkeypatch, n):
+    """`Frame.to_world` / `Frame.to_local` through `kernels.frames_to_world` / `frames_to_local`,
+    one frame per row or n rows per frame: the same bits as the column passes of the repeated
+    frames."""
+    from gi_pathtracer.sampling import Frame
+
+    rng = np.random.default_rng(n)
+    frame = Frame(rng.standard_normal((3000, 3)).astype(np.float32))
+    w = rng.standard_normal((3000 * n, 3)).astype(np.float32)
+    assert frame._compiled(w, n)
+    for fn in (lambda: frame.to_world(w, n), lambda: frame.to_local(w, n)):
+        fast, slow = both(monkeypatch, fn)
+        assert fast.dtype == slow.dtype == np.float32
+        np.testing.assert_array_equal(fast, slow)
+    np.testing.assert_array_equal(frame.to_local(w, n), frame.repeat(n).to_local(w))

@@ -11,9 +11,11 @@ a well-tested 64-bit mixer; numbers are its top 24 bits, so they are exact float
 from __future__ import annotations
 
 import enum
+import sys
 
 import numpy as np
 
+from . import kernels
 from .vec import affine, dot, normalize, repeat_rows, scale, take
 
 _M64 = (1 << 64) - 1
@@ -201,13 +203,37 @@ class Frame:
         y[:, 0], y[:, 1], y[:, 2] = b, sign + ny * ny * a, -ny
         self.x, self.y, self.z = x, y, z
 
-    def to_local(self, w: np.ndarray) -> np.ndarray:
+    def to_local(self, w: np.ndarray, n: int = 1) -> np.ndarray:
+        """World directions `w` in the local frames, n consecutive rows per frame (n samples per
+        shading point: the frames are not repeated first)."""
         out = np.empty((w.shape[0], 3), np.float32)
-        out[:, 0], out[:, 1], out[:, 2] = dot(w, self.x), dot(w, self.y), dot(w, self.z)
+        if self._compiled(w, n):
+            kernels.frames_to_local(self.x, self.y, self.z, w, n, out)  # the same sums, one pass
+            return out
+        f = self.repeat(n)
+        out[:, 0], out[:, 1], out[:, 2] = dot(w, f.x), dot(w, f.y), dot(w, f.z)
         return out
 
-    def to_world(self, w: np.ndarray) -> np.ndarray:
-        return scale(self.x, w[:, 0]) + scale(self.y, w[:, 1]) + scale(self.z, w[:, 2])
+    def to_world(self, w: np.ndarray, n: int = 1) -> np.ndarray:
+        """Local directions `w` in world space, n consecutive rows per frame (see `to_local`)."""
+        if self._compiled(w, n):
+            out = np.empty((w.shape[0], 3), np.float32)
+            kernels.frames_to_world(self.x, self.y, self.z, w, n, out)  # the same sums, one pass
+            return out
+        f = self.repeat(n)
+        return scale(f.x, w[:, 0]) + scale(f.y, w[:, 1]) + scale(f.z, w[:, 2])
+
+    def _compiled(self, w: np.ndarray, n: int) -> bool:
+        """Whether `kernels.frames_to_world` / `frames_to_local` may run: float32 rows, the row
+        operations they fuse as written (`kernels.unchanged`)."""
+        k = self.x.shape[0]
+        return (
+            kernels.ENABLED
+            and k * n >= kernels.MIN_ROWS
+            and w.shape == (k * n, 3)
+            and all(a.dtype == np.float32 and a.flags.c_contiguous for a in (w, self.x, self.y, self.z))
+            and kernels.unchanged(_FRAME_FUSES)
+        )
 
     def cos_theta(self, w_world: np.ndarray) -> np.ndarray:
         """cos(theta) = w . n of world directions (the local z coordinate)."""
@@ -224,6 +250,10 @@ class Frame:
         f = Frame.__new__(Frame)
         f.x, f.y, f.z = (repeat_rows(a, n) for a in (self.x, self.y, self.z))
         return f
+
+
+#: What the frames' kernels compute, as written here (`kernels.unchanged`).
+_FRAME_FUSES = kernels.originals((sys.modules[__name__], "dot"), (sys.modules[__name__], "scale"))
 
 
 def illum(c: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from ..lights import LightSet
 from ..lights.area import AreaEmitter
 from ..modes import Mode
 from ..sampling import UNIFORM_HEMISPHERE_PDF, Purpose, light_sample_index, stream_key, uniform_hemisphere
-from ..vec import channel_sum, dot, repeat_rows, scale, take
+from ..vec import channel_sum, dot, repeat_rows, scale
 from .common import Context, ShadingPoint, on_viewer_side, power_heuristic, zero_bounce_radiance
 
 
@@ -254,8 +254,7 @@ def per_sample(sp: ShadingPoint, wi: np.ndarray, n: int):
     from the points' material, frame and wo and per-sample world wi."""
     if n == 1:
         return sp.isect.material, sp.wo, sp.frame.to_local(wi)
-    rep = repeat_rows(np.arange(len(sp)), n)
-    return sp.isect.material[rep], take(sp.wo, rep), sp.frame.take(rep).to_local(wi)
+    return repeat_rows(sp.isect.material, n), repeat_rows(sp.wo, n), sp.frame.to_local(wi, n)
 
 
 def per_point_sum(x: np.ndarray, k: int, n: int) -> np.ndarray:

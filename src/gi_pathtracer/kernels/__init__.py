@@ -32,7 +32,7 @@ _lock = threading.Lock()
 WORTH_LOADING = 1 << 21
 
 _KERNELS = {
-    "frames": ("shading_frames",),
+    "frames": ("frames_to_local", "frames_to_world", "shading_frames"),
     "lights": ("area_light_samples", "per_point_sums"),
     "rows": ("add_rows", "dot_rows", "scale_rows", "take_rows3"),
     "sobol": ("owen_sobol_points",),
@@ -105,6 +105,8 @@ def _load() -> None:
         i32.copy(),
     )
     k.shading_frames(v3, v3, v3, True, np.zeros(1, bool), *(v3.copy() for _ in range(5)))
+    k.frames_to_local(v3, v3, v3, v3, 1, v3.copy())
+    k.frames_to_world(v3, v3, v3, v3, 1, v3.copy())
     k.take_rows3(v3, np.zeros(1, np.int64), v3.copy())
     k.per_point_sums(v3, 1, v3.copy())
     k.scale_rows(v3, v, v3.copy())

@@ -52,3 +52,27 @@ def shading_frames(ns, ng, d, geometric_sides, refractive, x, y, z, wo, ng_out):
         wo[i, 0] = (d0 * x0 + d1 * x1) + d2 * x2
         wo[i, 1] = (d0 * y0 + d1 * y1) + d2 * y2
         wo[i, 2] = (d0 * nx + d1 * ny) + d2 * nz
+
+
+@_njit
+def frames_to_world(x, y, z, w, n, out):
+    """``Frame.to_world``: ``scale(x, w0) + scale(y, w1) + scale(z, w2)`` for local directions
+    `w` (M, 3) in frames (x, y, z) (K, 3), sample i in frame ``i // n`` (n = 1: one each)."""
+    for j in range(x.shape[0]):
+        for i in range(j * n, (j + 1) * n):
+            w0, w1, w2 = w[i, 0], w[i, 1], w[i, 2]
+            out[i, 0] = (x[j, 0] * w0 + y[j, 0] * w1) + z[j, 0] * w2
+            out[i, 1] = (x[j, 1] * w0 + y[j, 1] * w1) + z[j, 1] * w2
+            out[i, 2] = (x[j, 2] * w0 + y[j, 2] * w1) + z[j, 2] * w2
+
+
+@_njit
+def frames_to_local(x, y, z, w, n, out):
+    """``Frame.to_local``: ``(dot(w, x), dot(w, y), dot(w, z))`` for world directions `w`
+    (M, 3) in frames (x, y, z) (K, 3), sample i in frame ``i // n`` (n = 1: one each)."""
+    for j in range(x.shape[0]):
+        for i in range(j * n, (j + 1) * n):
+            w0, w1, w2 = w[i, 0], w[i, 1], w[i, 2]
+            out[i, 0] = (w0 * x[j, 0] + w1 * x[j, 1]) + w2 * x[j, 2]
+            out[i, 1] = (w0 * y[j, 0] + w1 * y[j, 1]) + w2 * y[j, 2]
+            out[i, 2] = (w0 * z[j, 0] + w1 * z[j, 1]) + w2 * z[j, 2]
