@@ -330,3 +330,17 @@ def test_frame_changes_are_the_numpy_sums(monkeypatch, n):
         assert fast.dtype == slow.dtype == np.float32
         np.testing.assert_array_equal(fast, slow)
     np.testing.assert_array_equal(frame.to_local(w, n), frame.repeat(n).to_local(w))
+
+
+def test_the_sobol_kernels_arithmetic_is_the_tables():
+    """The Sobol' kernel's table-free forms are the NumPy's tables: ``rev(C1 i)`` as five masked
+    shift-XORs (both are linear over GF(2), so the 32 unit vectors prove it; random numbers
+    check the test) and the float conversion as the top 24 bits times 2^-24."""
+    from gi_pathtracer import sobol
+    from gi_pathtracer.kernels import sobol as compiled
+
+    basis = np.uint32(1) << np.arange(32, dtype=np.uint32)
+    rand = np.random.default_rng(9).integers(0, 2**32, 2000, dtype=np.uint64).astype(np.uint32)
+    for x in (basis, rand):
+        np.testing.assert_array_equal([compiled._sobol1_reversed(v) for v in x], sobol._sobol1_reversed(x))
+        np.testing.assert_array_equal([compiled._to_float(v) for v in x], sobol._to_float(x))

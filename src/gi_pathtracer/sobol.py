@@ -218,8 +218,6 @@ class SobolSampler:
                 dh,
                 repeat,
                 dims,
-                _SOBOL1,
-                _FLOAT,
                 out,
             )
             return out
@@ -238,6 +236,18 @@ class SobolSampler:
             h = _fmix32(h ^ _fmix32(r + _U32(0x2545F491)))
         return h
 
+    def _path_hashes(self, pid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(_pixel_hash(pid), _reverse_bits(_sequence_index(pid)))``: what every number of a
+        path derives from (one pass of `kernels.path_hashes` when it runs: the same bits)."""
+        if kernels.ENABLED and pid.size >= kernels.MIN_ROWS and kernels.unchanged(_NUMPY_PASSES, self):
+            pixel_hash, index_rev = np.empty(pid.size, _U32), np.empty(pid.size, _U32)
+            rep_bits = self.replicates.bit_length() - 1 if self.replicates else 0
+            kernels.path_hashes(
+                np.ascontiguousarray(pid), self._seed_hash, int(_PIXEL_SHIFT), rep_bits, pixel_hash, index_rev
+            )
+            return pixel_hash, index_rev
+        return self._pixel_hash(pid), _reverse_bits(self._sequence_index(pid))
+
     def _sequence_index(self, pid: np.ndarray) -> np.ndarray:
         """The index of each camera sample in its pixel's (or replicate's) sequence, as uint32."""
         s = pid & _SAMPLE_MASK
@@ -255,9 +265,8 @@ class SobolSampler:
         dimension. `stream` is a scalar or an (N,) array of `sampling.stream_key` values."""
         pid = np.asarray(path_id, dtype=np.uint64)
         with np.errstate(over="ignore"):
-            pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(stream)
-            index_rev = _reverse_bits(self._sequence_index(pid))
-            return self._points(index_rev, pixel_hash, dim_hash, 1, dims)
+            pixel_hash, index_rev = self._path_hashes(pid)
+            return self._points(index_rev, pixel_hash, self._dimension_hash(stream), 1, dims)
 
     def uniform_samples(self, path_id: np.ndarray, streams: np.ndarray, dims: int) -> np.ndarray:
         """The n samples of `streams` (one light's ``-l`` samples, or ``-H``'s) for k paths as
@@ -273,8 +282,9 @@ class SobolSampler:
         n = keys.shape[0]
         bits = max(0, n - 1).bit_length()  # P = 2^bits >= n
         with np.errstate(over="ignore"):
-            pixel_hash, dim_hash = self._pixel_hash(pid), self._dimension_hash(keys[0])
-            sample_rev = _reverse_bits(self._sequence_index(pid)) >> _U32(bits)
+            pixel_hash, sample_rev = self._path_hashes(pid)
+            dim_hash = self._dimension_hash(keys[0])
+            sample_rev = sample_rev >> _U32(bits)
             index_rev = (sample_rev[:, None] | _reverse_bits(np.arange(n, dtype=_U32))[None, :]).ravel()
             return self._points(index_rev, pixel_hash, dim_hash, n, dims)
 
@@ -284,4 +294,6 @@ _NUMPY_PASSES = kernels.originals(
     *((sys.modules[__name__], f) for f in ("_fmix32", "_laine_karras", "_reverse_bits", "_derived_seed")),
     *((sys.modules[__name__], f) for f in ("_to_float", "_sobol1_reversed", "_sobol_pair")),
     (SobolSampler, "_pair_seed"),
+    (SobolSampler, "_pixel_hash"),
+    (SobolSampler, "_sequence_index"),
 )

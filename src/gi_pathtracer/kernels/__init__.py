@@ -35,7 +35,7 @@ _KERNELS = {
     "frames": ("frames_to_local", "frames_to_world", "shading_frames"),
     "lights": ("area_light_samples", "per_point_sums"),
     "rows": ("add_rows", "dot_rows", "scale_rows", "take_rows3"),
-    "sobol": ("owen_sobol_points",),
+    "sobol": ("owen_sobol_points", "path_hashes"),
     "spheres": ("spheres_block", "spheres_nearest"),
 }
 
@@ -77,8 +77,8 @@ def _load() -> None:
     k = SimpleNamespace(**loaded)
     u32, f32 = np.uint32, np.float32
     one = np.zeros(1, u32)
-    tables = np.zeros((4, 256), u32), np.zeros((3, 256), f32)
-    k.owen_sobol_points(one, one, one, 1, 3, *tables, np.zeros((1, 3), f32))
+    k.owen_sobol_points(one, one, one, 1, 3, np.zeros((1, 3), f32))
+    k.path_hashes(np.zeros(1, np.uint64), u32(1), 24, 0, one.copy(), one.copy())
     v3, v = np.zeros((1, 3), f32), np.zeros(1, f32)
     k.area_light_samples(
         v3, v3, v3, np.zeros((1, 2), f32), 1, np.zeros((3, 3), f32), np.zeros(3, f32), np.zeros(3, f32),
