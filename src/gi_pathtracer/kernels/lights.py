@@ -25,6 +25,47 @@ def _fma(typingctx, a, b, c):
 
 
 @_njit
+def _light_points(p, k0, step, u, i0, i1, axes, wi, dist_out):
+    # samples i0..i1: the light point affine(u, axes) (a chain of fused multiply-adds, as OpenBLAS),
+    # d = q - p (sample i's point: row k0 + step (i - i0) of p), dist = |d|, wi = d / max(dist, 1e-30)
+    one = np.float32(1)
+    a00, a01, a02, a10, a11, a12 = axes[0, 0], axes[0, 1], axes[0, 2], axes[1, 0], axes[1, 1], axes[1, 2]
+    a20, a21, a22 = axes[2, 0], axes[2, 1], axes[2, 2]
+    for i in range(i0, i1):
+        k = k0 + step * (i - i0)
+        u0, u1 = u[2 * i], u[2 * i + 1]
+        d0 = _fma(one, a20, _fma(u1, a10, u0 * a00)) - p[3 * k]
+        d1 = _fma(one, a21, _fma(u1, a11, u0 * a01)) - p[3 * k + 1]
+        d2 = _fma(one, a22, _fma(u1, a12, u0 * a02)) - p[3 * k + 2]
+        dist = np.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+        inv = one / max(dist, np.float32(1e-30))
+        wi[3 * i], wi[3 * i + 1], wi[3 * i + 2] = d0 * inv, d1 * inv, d2 * inv
+        dist_out[i] = dist
+
+
+@_njit
+def _light_weights(
+    nz, ng, k0, step, i0, i1, wi, dist_in, nf, D, color_sum, area, physical, sides, pdf_out, valid_out, w_out
+):
+    # samples i0..i1 (sample i's normals: row k0 + step (i - i0)): cos_light, the pdf, validity and
+    # the weight cos_theta / (n pdf) (0 where not valid)
+    zero = np.float32(0)
+    D0, D1, D2 = D[0], D[1], D[2]
+    for i in range(i0, i1):
+        k = k0 + step * (i - i0)
+        w0, w1, w2 = wi[3 * i], wi[3 * i + 1], wi[3 * i + 2]
+        dist = dist_in[i]
+        cos_light = (w0 * D0 + w1 * D1) + w2 * D2
+        pdf = (dist * dist if physical else dist) / (area * abs(cos_light))
+        cos_theta = (w0 * nz[3 * k] + w1 * nz[3 * k + 1]) + w2 * nz[3 * k + 2]
+        side = (ng[3 * k] * w0 + ng[3 * k + 1] * w1) + ng[3 * k + 2] * w2
+        valid = (cos_theta > 0) & (cos_light < 0) & (color_sum > 0) & (pdf > 0) & ((side > 0) | (not sides))
+        pdf_out[i] = pdf
+        valid_out[i] = valid
+        w_out[i] = cos_theta / (nf * pdf) if valid else zero
+
+
+@_njit
 def area_light_samples(
     p,
     nz,
@@ -67,33 +108,63 @@ def area_light_samples(
     (K n,), and the valid samples'
     rays into the first m rows of `ray_o`, `ray_d`, `ray_t` with their sample indices in
     `ray_idx`; returns m."""
-    one, zero, nf = np.float32(1), np.float32(0), np.float32(n)
+    nf = np.float32(n)
     color_sum = (color[0] + color[1]) + color[2]
-    # first every sample, branch-free (so that LLVM vectorizes it), then the rays of the valid ones
-    for k in range(p.shape[0]):
-        px, py, pz = p[k, 0], p[k, 1], p[k, 2]
-        for i in range(k * n, (k + 1) * n):
-            u0, u1 = u[i, 0], u[i, 1]
-            d0 = _fma(one, axes[2, 0], _fma(u1, axes[1, 0], u0 * axes[0, 0])) - px
-            d1 = _fma(one, axes[2, 1], _fma(u1, axes[1, 1], u0 * axes[0, 1])) - py
-            d2 = _fma(one, axes[2, 2], _fma(u1, axes[1, 2], u0 * axes[0, 2])) - pz
-            dist = np.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
-            inv = one / max(dist, np.float32(1e-30))
-            w0, w1, w2 = d0 * inv, d1 * inv, d2 * inv
-            wi[i, 0], wi[i, 1], wi[i, 2] = w0, w1, w2
-            cos_light = (w0 * D[0] + w1 * D[1]) + w2 * D[2]
-            pdf = (dist * dist if physical else dist) / (area * abs(cos_light))
-            lit = cos_light < 0
-            cos_theta = (w0 * nz[k, 0] + w1 * nz[k, 1]) + w2 * nz[k, 2]
-            side = (ng[k, 0] * w0 + ng[k, 1] * w1) + ng[k, 2] * w2
-            valid = (cos_theta > 0) & lit & (color_sum > 0) & (pdf > 0) & ((side > 0) | (not sides))
-            w = cos_theta / (nf * pdf) if valid else zero
-            pdf_out[i] = pdf
-            valid_out[i] = valid
-            ray_t[i] = dist  # scratch: the distance, for the rays below
-            weighted[i, 0] = (color[0] if lit else zero) * w
-            weighted[i, 1] = (color[1] if lit else zero) * w
-            weighted[i, 2] = (color[2] if lit else zero) * w
+    # First every sample, in three flat loops of few arrays each, through flat views (a row
+    # stride known only at run time, or one loop over all ten arrays, keeps LLVM from turning
+    # them into SIMD code: 4x slower). Then the rays of the valid samples.
+    samples = u.shape[0]
+    uf, wf, weightedf = u.reshape(u.size), wi.reshape(wi.size), weighted.reshape(weighted.size)
+    w = np.empty(samples, np.float32)
+    pf, nzf, ngf = p.reshape(p.size), nz.reshape(nz.size), ng.reshape(ng.size)
+    if n == 1:  # one flat loop over all points
+        _light_points(pf, 0, 1, uf, 0, samples, axes, wf, ray_t)
+        _light_weights(
+            nzf,
+            ngf,
+            0,
+            1,
+            0,
+            samples,
+            wf,
+            ray_t,
+            nf,
+            D,
+            color_sum,
+            area,
+            physical,
+            sides,
+            pdf_out,
+            valid_out,
+            w,
+        )
+    else:  # a loop over each point's n samples
+        for k in range(p.shape[0]):
+            i0, i1 = k * n, (k + 1) * n
+            _light_points(pf, k, 0, uf, i0, i1, axes, wf, ray_t)
+            _light_weights(
+                nzf,
+                ngf,
+                k,
+                0,
+                i0,
+                i1,
+                wf,
+                ray_t,
+                nf,
+                D,
+                color_sum,
+                area,
+                physical,
+                sides,
+                pdf_out,
+                valid_out,
+                w,
+            )
+    c0, c1, c2 = color[0], color[1], color[2]
+    for i in range(samples):  # (color where cos_light < 0) x w: w is 0 unless valid, hence lit
+        weightedf[3 * i], weightedf[3 * i + 1], weightedf[3 * i + 2] = c0 * w[i], c1 * w[i], c2 * w[i]
+    one = np.float32(1)
     m = 0
     for k in range(p.shape[0]):
         for i in range(k * n, (k + 1) * n):
