@@ -10,12 +10,18 @@ In one run on one machine it prints a table and writes JSON with:
    (`benchmarks.ours`);
 3. ``mitsuba_scalar_rgb`` / ``mitsuba_llvm_ad_rgb``: Mitsuba 3 on the same scene converted from
    our Scene, same resolution, spp and depth (max_depth = m + 1) (`benchmarks.peers`);
-4. ``quality``: RMSE against a high-spp reference vs time for both renderers in --physical mode,
+4. ``quality`` / ``quality_480``: RMSE against a high-spp reference vs time for both renderers
+   in --physical mode at 240 x 180 and 480 x 360 (ours with each sampler, with and without the
+   compiled kernels; Mitsuba with each sampler in each variant), printed as one table per view,
    and the ratio of their times to equal RMSE (`benchmarks.quality`);
 5. ``scaling``: time and peak memory vs resolution, spp, triangle count and threads
    (`benchmarks.scaling`);
 
-and ``targets``: the issue's targets, each with its measured value and whether it is met.
+6. ``side_by_side`` (with ``--base SRC``, another checkout's ``src``): time per sample of the
+   seed command and the 240 x 180 equal-quality render against that checkout, side by side in
+   one run (`benchmarks.side_by_side`);
+
+and ``targets``: the issues' targets, each with its measured value and whether it is met.
 Nothing here is a test: tests check behaviour, this measures speed.
 """
 
@@ -46,6 +52,10 @@ def main() -> None:
     ap.add_argument("--json", default="benchmark.json", help="where to write the results [benchmark.json]")
     ap.add_argument(
         "--skip", default="", help="comma-separated parts to skip: limit,ours,split,mitsuba,quality,scaling"
+    )
+    ap.add_argument(
+        "--base",
+        help="another checkout's src directory: time per sample against it (benchmarks.side_by_side)",
     )
     a = ap.parse_args()
     skip = set(filter(None, a.skip.split(",")))
@@ -91,10 +101,14 @@ def main() -> None:
                 48, 36, spp=(4, 16), ref_spp=64, target_spp=16, mitsuba_samplers=samplers
             )
         else:
-            res["quality"] = equal_quality(160, 120)
+            res["quality"] = equal_quality(240, 180)
             res["quality_480"] = equal_quality(480, 360, ref_spp=2048)
     if "scaling" not in skip:
         res["scaling"] = scaling((96, 72), 1, (2_000, 20_000), quick=True) if a.quick else scaling()
+    if a.base:
+        from .side_by_side import compare
+
+        res["side_by_side"] = compare(a.base, 1 if a.quick else 3, spp)
     res["targets"] = targets(res)
     res["total_seconds"] = time.perf_counter() - t0
     report(res)
@@ -145,7 +159,7 @@ def targets(res: dict) -> list[dict]:
         if not q:
             continue
         view = "x".join(map(str, q["resolution"]))
-        for variant, bound in (("scalar_rgb", 0.5), ("llvm_ad_rgb", 2.0)):
+        for variant, bound in (("scalar_rgb", 1.0), ("llvm_ad_rgb", 2.0)):  # issue 31
             best = q.get(f"best_{variant}")
             out.append(
                 {
@@ -155,6 +169,17 @@ def targets(res: dict) -> list[dict]:
                     "met": best["ratio"] <= bound if best else None,
                 }
             )
+    for name, r in (get("side_by_side", "settings") or {}).items():
+        base, ours = r["best"].get("base", {}), r["best"].get("kernels", {})
+        ratio = base["seconds"] / ours["seconds"] if "seconds" in base and "seconds" in ours else None
+        out.append(
+            {
+                "target": f"time per sample >= 1.5x lower than --base ({name}, fastest of "
+                f"{res['side_by_side']['runs']})",
+                "value": ratio,
+                "met": ratio >= 1.5 if ratio is not None else None,
+            }
+        )
     for part in ("resolution", "spp"):
         m = get("scaling", f"{part}_marginal_us_per_path") or []
         ratio = m[-1] / m[0] if len(m) >= 2 and m[0] > 0 else None
@@ -180,7 +205,10 @@ def targets(res: dict) -> list[dict]:
 
 
 def report(res: dict) -> None:
+    from .quality import table
+
     rows = [("machine", f"{res['machine']['cores']} cores")]
+    tables = []
     for k, v in res.get("limit", {}).items():
         rows.append((f"embreex {k}", v))
     for k, label in (("ours_l16", "-l 16"), ("ours_l1", "-l 1")):
@@ -208,16 +236,8 @@ def report(res: dict) -> None:
         if "error" in q:
             rows.append((f"quality {view}", q["error"]))
             continue
-        for who, pts in q["curves"].items():
-            line = "  ".join(f"{p['spp']}: {p['seconds']:.2f} s {p['rmse']:.4f}" for p in pts)
-            rows.append((f"quality {view} {who} (spp: s RMSE)", line))
-        rows.append((f"quality {view} target RMSE ({q['target']['from']})", q["target"]["rmse"]))
-        for who, tt in q["time_to_target"].items():
-            rows.append((f"quality {view} {who}: s to target", tt["seconds"]))
-        for who, ratio in q["ratios"].items():
-            rows.append((f"quality {view} time ratio ours / {who}", ratio))
-        for who, why in q.get("errors", {}).items():
-            rows.append((f"quality {view} {who}", why))
+        rows.append((f"quality {view}: equal quality (table below)", ""))
+        tables.append((view, q))
     sc = res.get("scaling")
     if sc:
         for part in ("resolution", "spp", "threads", "triangles"):
@@ -248,6 +268,11 @@ def report(res: dict) -> None:
     width = max(len(r[0]) for r in rows)
     for name, v in rows:
         print(f"{name:{width}s} {_fmt(v) if not isinstance(v, str) else v:>14}")
+    for view, q in tables:
+        print(
+            f"\nequal quality at {view} (physical --mis -l 1 -m 5, 2 threads; fastest of 3, mean RMSE of 3):"
+        )
+        print("\n".join(table(q)))
 
 
 if __name__ == "__main__":

@@ -83,6 +83,48 @@ def _run(build: str, base_src: str, name: str, spp: int) -> dict:
     return r if "error" in r else {**r, "wall": time.perf_counter() - t}
 
 
+def compare(base: str | None, runs: int, spp: int, names=DEFAULT) -> dict:
+    """Render each setting of `names` at `spp` with each build (the checkout at `base`, if
+    given, this one with the kernels and without), `runs` times alternating, fresh processes;
+    print and return the fastest of each and whether all rendered the same bits."""
+    builds = (["base"] if base else []) + ["kernels", "numpy"]
+    out: dict = {"base": base, "spp": spp, "runs": runs, "settings": {}}
+    for name in names:
+        per_build = {b: [] for b in builds}
+        for _ in range(runs):
+            for b in builds:  # alternating: drift hits every build alike
+                per_build[b].append(_run(b, base, name, spp))
+        best = {}
+        for b, rs in per_build.items():
+            ok = [r for r in rs if "error" not in r]
+            if not ok:
+                best[b] = {"error": rs[0]["error"]}
+                continue
+            r = min(ok, key=lambda r: r["seconds"])
+            best[b] = {
+                **r,
+                "us_per_sample": 1e6 * r["seconds"] / r["samples"],
+                "all_seconds": [x["seconds"] for x in ok],
+            }
+        images = {b: r.get("image") for b, r in best.items()}
+        out["settings"][name] = {"best": best, "same_image": len(set(images.values())) == 1, "images": images}
+        print(f"\n{name} ({spp} spp), fastest of {runs}:")
+        ref = best.get("base") or best["numpy"]
+        for b, r in best.items():
+            if "error" in r:
+                print(f"  {b:8s} error: {r['error']}")
+                continue
+            ratio = ref["seconds"] / r["seconds"] if "seconds" in ref else float("nan")
+            print(
+                f"  {b:8s} {r['seconds']:7.2f} s  {r['us_per_sample']:6.3f} us/sample  "
+                f"{r['rays'] / r['seconds'] / 1e6:5.2f} Mrays/s  wall {r['wall']:6.2f} s  "
+                f"{r['peak_MiB']:5.0f} MiB  "
+                f"{ratio:4.2f}x faster than {'base' if 'base' in best else 'numpy'}  image {r['image']}"
+            )
+        print(f"  same image bits in every build: {out['settings'][name]['same_image']}")
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--base", help="the baseline checkout's src directory (e.g. ../main-before/src)")
@@ -97,45 +139,10 @@ def main() -> None:
     if a.one:
         print(json.dumps(render_once(a.one, a.spp)))
         return
-    builds = (["base"] if a.base else []) + ["kernels", "numpy"]
     if a.quick:
         a.scale, a.runs = 1 / 64, 1
     spp = max(1, round(64 * a.scale))
-    out: dict = {"base": a.base, "spp": spp, "runs": a.runs, "settings": {}}
-    for name in [a.only] if a.only else DEFAULT:
-        runs = {b: [] for b in builds}
-        for _ in range(a.runs):
-            for b in builds:  # alternating: drift hits every build alike
-                runs[b].append(_run(b, a.base, name, spp))
-        best = {}
-        for b, rs in runs.items():
-            ok = [r for r in rs if "error" not in r]
-            if not ok:
-                best[b] = {"error": rs[0]["error"]}
-                continue
-            r = min(ok, key=lambda r: r["seconds"])
-            best[b] = {
-                **r,
-                "us_per_sample": 1e6 * r["seconds"] / r["samples"],
-                "all_seconds": [x["seconds"] for x in ok],
-            }
-        images = {b: r.get("image") for b, r in best.items()}
-        out["settings"][name] = {"best": best, "same_image": len(set(images.values())) == 1, "images": images}
-        print(f"\n{name} ({spp} spp), fastest of {a.runs}:")
-        ref = best.get("base") or best["numpy"]
-        for b, r in best.items():
-            if "error" in r:
-                print(f"  {b:8s} error: {r['error']}")
-                continue
-            ratio = ref["seconds"] / r["seconds"] if "seconds" in ref else float("nan")
-            print(
-                f"  {b:8s} {r['seconds']:7.2f} s  {r['us_per_sample']:6.3f} us/sample  "
-                f"{r['rays'] / r['seconds'] / 1e6:5.2f} Mrays/s  wall {r['wall']:6.2f} s  "
-                f"{r['peak_MiB']:5.0f} MiB  "
-                f"{ratio:4.2f}x faster than {'base' if 'base' in best else 'numpy'}  image {r['image']}"
-            )
-        print(f"  same image bits in every build: {out['settings'][name]['same_image']}")
-    write_results(out, a.json)
+    write_results(compare(a.base, a.runs, spp, [a.only] if a.only else DEFAULT), a.json)
 
 
 if __name__ == "__main__":

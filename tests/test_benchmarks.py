@@ -71,11 +71,18 @@ def test_peers_run_or_say_why_not(report):
 
 def test_quality_and_scaling_figures(report):
     q, sc = report[0]["quality"], report[0]["scaling"]
-    for who in ("ours sobol", "ours independent", "scalar_rgb independent", "scalar_rgb ldsampler"):
+    names = ("ours sobol", "ours independent", "ours sobol (NumPy)", "ours independent (NumPy)")
+    for who in (*names, "scalar_rgb independent", "scalar_rgb ldsampler"):
         pts = q["curves"][who]
         assert pts[-1]["rmse"] < pts[0]["rmse"], who  # more samples, less error
         assert q["time_to_target"][who]["seconds"] > 0
     assert q["ratios"]["scalar_rgb independent"] > 0 and q["best_scalar_rgb"]["ratio"] > 0
+    # the NumPy build renders the same images (the same MSE), every point the fastest of 3 renders
+    for sampler in ("sobol", "independent"):
+        fast, slow = q["curves"][f"ours {sampler}"], q["curves"][f"ours {sampler} (NumPy)"]
+        assert [p["mse"] for p in fast] == [p["mse"] for p in slow], sampler
+        assert all(p["renders"] == 3 for p in fast + slow)
+    assert "equal quality at 48x36" in report[1] and "ours sobol (NumPy)" in report[1]
     for part in ("resolution", "spp", "threads", "triangles"):
         assert sc[part] and all(p["seconds"] > 0 and p["peak_MiB"] > 0 for p in sc[part]), part
     assert sc["triangles"][-1]["triangles"] > sc["triangles"][0]["triangles"]
