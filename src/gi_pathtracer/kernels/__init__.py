@@ -5,8 +5,10 @@ holding the GIL between them; a kernel compiled by numba (``@njit(nogil=True, ca
 runs the same arithmetic element by element in one loop, without the GIL, so threads scale.
 Each kernel is named after what it computes, says in its docstring which NumPy expression it
 replaces, and is tested equal to it bit for bit (`tests/test_kernels.py`): the Sobol' kernel is
-integer arithmetic and table look-ups; the area-light kernel does the same float32 operations
-in the same order as NumPy (its matrix products as OpenBLAS rounds them). So no image changes.
+integer arithmetic (its tables' exact arithmetic forms); the others do the same float32
+operations in the same order as NumPy (its matrix products as OpenBLAS rounds them). So no image
+changes. The loops are written so that LLVM turns them into SIMD code (flat loops of few arrays,
+constant strides, no look-ups): a loop it leaves scalar is several times slower.
 
 numba is a dependency; the NumPy expressions stay, as the readable reference: with
 ``GI_PATHTRACER_KERNELS=0`` in the environment (or without numba) they run instead. Compiled
