@@ -117,50 +117,19 @@ def area_light_samples(
     uf, wf, weightedf = u.reshape(u.size), wi.reshape(wi.size), weighted.reshape(weighted.size)
     w = np.empty(samples, np.float32)
     pf, nzf, ngf = p.reshape(p.size), nz.reshape(nz.size), ng.reshape(ng.size)
-    if n == 1:  # one flat loop over all points
+    # The two branches differ only in constants, written out so that each loop is compiled with
+    # its step known: one call with the step chosen at run time leaves the n = 1 loop scalar
+    # (346k samples: 4.6 -> 8.9 ms).
+    if n == 1:  # one flat loop over all points: sample i is point i
         _light_points(pf, 0, 1, uf, 0, samples, axes, wf, ray_t)
-        _light_weights(
-            nzf,
-            ngf,
-            0,
-            1,
-            0,
-            samples,
-            wf,
-            ray_t,
-            nf,
-            D,
-            color_sum,
-            area,
-            physical,
-            sides,
-            pdf_out,
-            valid_out,
-            w,
-        )
+        _light_weights(nzf, ngf, 0, 1, 0, samples, wf, ray_t, nf, D, color_sum, area, physical, sides,
+                       pdf_out, valid_out, w)  # fmt: skip
     else:  # a loop over each point's n samples
         for k in range(p.shape[0]):
             i0, i1 = k * n, (k + 1) * n
             _light_points(pf, k, 0, uf, i0, i1, axes, wf, ray_t)
-            _light_weights(
-                nzf,
-                ngf,
-                k,
-                0,
-                i0,
-                i1,
-                wf,
-                ray_t,
-                nf,
-                D,
-                color_sum,
-                area,
-                physical,
-                sides,
-                pdf_out,
-                valid_out,
-                w,
-            )
+            _light_weights(nzf, ngf, k, 0, i0, i1, wf, ray_t, nf, D, color_sum, area, physical, sides,
+                           pdf_out, valid_out, w)  # fmt: skip
     c0, c1, c2 = color[0], color[1], color[2]
     for i in range(samples):  # (color where cos_light < 0) x w: w is 0 unless valid, hence lit
         weightedf[3 * i], weightedf[3 * i + 1], weightedf[3 * i + 2] = c0 * w[i], c1 * w[i], c2 * w[i]
