@@ -87,6 +87,20 @@ def time_to(points: list[dict], target: float) -> tuple[float, bool]:
     return math.exp(ly[k] + slope * (lt - lx[k])), not inside
 
 
+def _add_curve(out: dict, curves: dict, name: str, r: dict, images: str, ref: np.ndarray) -> None:
+    """Curve `name` from a renderer's subprocess result `r` (its runs' spp and seconds) and the
+    images it saved to `images` (``run<i>``), or its error in ``out["errors"]``."""
+    if "error" in r:
+        out.setdefault("errors", {})[name] = r["error"]
+        return
+    imgs = np.load(images)
+    pts = [
+        {"spp": run["spp"], "seconds": run["seconds"], "mse": mse(imgs[f"run{i}"], ref)}
+        for i, run in enumerate(r["runs"])
+    ]
+    curves[name] = curve(pts)
+
+
 def equal_quality(
     width: int = 160,
     height: int = 120,
@@ -129,28 +143,12 @@ def equal_quality(
                     [*args, "--threads", str(threads), "--save", f],
                     {"GI_PATHTRACER_KERNELS": kernels_env},
                 )
-                if "error" in r:
-                    out.setdefault("errors", {})[f"ours {sampler}{suffix}"] = r["error"]
-                    continue
-                imgs = np.load(f)
-                pts = [
-                    {"spp": run["spp"], "seconds": run["seconds"], "mse": mse(imgs[f"run{i}"], ref)}
-                    for i, run in enumerate(r["runs"])
-                ]
-                curves[f"ours {sampler}{suffix}"] = curve(pts)
+                _add_curve(out, curves, f"ours {sampler}{suffix}", r, f, ref)
         for variant in VARIANTS:
             for sampler in mitsuba_samplers:
                 f = os.path.join(tmp, f"{variant}-{sampler}.npz")
                 r = mitsuba(variant, SCENE, runs, width, height, max_depth, seed=300, save=f, sampler=sampler)
-                if "error" in r:
-                    out.setdefault("errors", {})[f"{variant} {sampler}"] = r["error"]
-                    continue
-                imgs = np.load(f)
-                pts = [
-                    {"spp": run["spp"], "seconds": run["seconds"], "mse": mse(imgs[f"run{i}"], ref)}
-                    for i, run in enumerate(r["runs"])
-                ]
-                curves[f"{variant} {sampler}"] = curve(pts)
+                _add_curve(out, curves, f"{variant} {sampler}", r, f, ref)
     out["curves"] = curves
     base = curves.get("scalar_rgb independent")
     if base is None:

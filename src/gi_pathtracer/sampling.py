@@ -16,7 +16,7 @@ import sys
 import numpy as np
 
 from . import kernels
-from .vec import affine, dot, normalize, repeat_rows, scale, take
+from .vec import affine, dot, normalize, repeat_rows, rows3, scale, take
 
 _M64 = (1 << 64) - 1
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -226,12 +226,10 @@ class Frame:
     def _compiled(self, w: np.ndarray, n: int) -> bool:
         """Whether `kernels.frames_to_world` / `frames_to_local` may run: float32 rows, the row
         operations they fuse as written (`kernels.unchanged`)."""
-        k = self.x.shape[0]
         return (
-            kernels.ENABLED
-            and k * n >= kernels.MIN_ROWS
-            and w.shape == (k * n, 3)
-            and all(a.dtype == np.float32 and a.flags.c_contiguous for a in (w, self.x, self.y, self.z))
+            w.shape == (self.x.shape[0] * n, 3)
+            and rows3(w)
+            and rows3(self.x, self.y, self.z)
             and kernels.unchanged(_FRAME_FUSES)
         )
 

@@ -15,7 +15,7 @@ from . import kernels
 _ONES3 = np.ones(3, np.float32)
 
 
-def _rows3(*arrays: np.ndarray) -> bool:
+def rows3(*arrays: np.ndarray) -> bool:
     """Whether the arrays are float32 (N, 3) rows (or (N,) scalars) for the compiled kernels:
     C-contiguous, of one length, at least `kernels.MIN_ROWS` long."""
     n = arrays[0].shape[0]
@@ -35,7 +35,7 @@ def _rows3(*arrays: np.ndarray) -> bool:
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(N,) dot products of matching rows."""
-    if a.ndim == 2 and b.ndim == 2 and _rows3(a, b):
+    if a.ndim == 2 and b.ndim == 2 and rows3(a, b):
         out = np.empty(a.shape[0], np.float32)
         kernels.dot_rows(a, b, out)  # one pass, the same sums
         return out
@@ -54,7 +54,7 @@ def norm(a: np.ndarray) -> np.ndarray:
 
 def scale(a: np.ndarray, s: np.ndarray) -> np.ndarray:
     """``a * s[:, None]``: rows of `a` (N, 3) times the scalars `s` (N,), one pass per column."""
-    if isinstance(s, np.ndarray) and a.ndim == 2 and s.ndim == 1 and _rows3(a, s):
+    if isinstance(s, np.ndarray) and a.ndim == 2 and s.ndim == 1 and rows3(a, s):
         out = np.empty(a.shape, np.float32)
         kernels.scale_rows(a, s, out)  # one pass, the same products
         return out
@@ -120,7 +120,7 @@ def take(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
     idx = np.asarray(idx)
     if idx.dtype == bool:
         idx = np.flatnonzero(idx)
-    if idx.size >= kernels.MIN_ROWS and idx.dtype == np.int64 and idx.ndim == 1 and a.ndim == 2 and _rows3(a):
+    if idx.size >= kernels.MIN_ROWS and idx.dtype == np.int64 and idx.ndim == 1 and a.ndim == 2 and rows3(a):
         out = np.empty((idx.size, 3), np.float32)
         if not kernels.take_rows3(a, idx, out):  # np.take's error, not a wild read
             raise IndexError(f"index out of bounds for axis 0 with size {a.shape[0]}")

@@ -19,7 +19,7 @@ from ..sampling import Frame, Sampler
 from ..scene.model import Scene
 from ..sobol import SobolSampler
 from ..textures import with_texels
-from ..vec import dot, scale, take
+from ..vec import dot, rows3, scale, take
 from .roulette import roulette_rule
 
 
@@ -121,13 +121,9 @@ def shading_frame(hits: Hits, d: np.ndarray, mode: Mode, materials) -> tuple[Fra
 def _fuses_shading_frame(hits: Hits) -> bool:
     """Whether `kernels.shading_frames` may run on these hits (float32 rows, the fused NumPy as
     written)."""
-    k = len(hits)
     return (
-        kernels.ENABLED
-        and k >= kernels.MIN_ROWS
-        and all(
-            a.dtype == np.float32 and a.shape == (k, 3) and a.flags.c_contiguous for a in (hits.ns, hits.ng)
-        )
+        hits.ns.ndim == hits.ng.ndim == 2
+        and rows3(hits.ns, hits.ng)
         and kernels.unchanged(_SHADING_FRAME_FUSES)
     )
 
