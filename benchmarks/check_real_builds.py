@@ -11,6 +11,11 @@ images that differ from the reference:
 * **wrong**: the named set contains a mistake the build does not have;
 * **none**: nothing named ("no catalogued mistake fits");
 
+slot by slot: a slot "X or equally well Y" is right when either is the build's, wrong when
+neither is, and another whole set named as equally good makes the answer "this set or that":
+wrong only when both are. The strict figures count the named mistakes alone (no alternatives,
+no other sets), and ``ambiguous`` the images answered with equal candidates;
+
 and over the builds believed correct, how many images are judged consistent. The course scenes
 are read from ``../shared/scenes/cs184`` (never copied). Its cache is a temporary folder.
 """
@@ -57,6 +62,11 @@ def evaluate(entries: list[dict]) -> dict:
         # wrong when none of its candidates is the build's (descriptions -- a uniform scale, a
         # black image -- claim no mistake)
         slots = [{n.name, *n.alternatives} - {"uniform-scale", "black-image"} for n in res.mistakes]
+        # another whole set as good: the answer is "this set or that one", wrong only when both are
+        sets = [slots] + [
+            [{n} - {"uniform-scale", "black-image"} for n in other]
+            for other in (res.diagnosis.alternative_sets if res.mistakes else [])
+        ]
         d = res.diagnosis
         rows.append(
             {
@@ -70,14 +80,20 @@ def evaluate(entries: list[dict]) -> dict:
                 "real": sorted(real),
                 "outside": e.get("outside", []),
                 "correct": bool(e.get("correct")),
-                "right": any(slot & real for slot in slots),
-                "wrong": any(slot and not slot & has for slot in slots),
+                "right": any(slot & real for one in sets for slot in one),
+                "wrong": all(any(slot and not slot & has for slot in one) for one in sets),
+                "alternative_sets": d.alternative_sets if d is not None and res.mistakes else [],
+                # strictly: the named mistakes alone, without their alternatives or other sets
+                "right_strict": bool(set(named) & real),
+                "wrong_strict": bool(set(named) - has - {"uniform-scale", "black-image"}),
                 "seconds": round(time.monotonic() - start, 1),
             }
         )
         print(
             f"{e['image']:40s} {res.verdict:8s} chi2/block {rows[-1]['chi2_per_block']} named {named or '-'} "
-            f"{'(or ' + ', '.join(alternatives) + ')' if alternatives else ''} real {sorted(real) or '-'}"
+            f"{'(or ' + ', '.join(alternatives) + ')' if alternatives else ''}"
+            f"{''.join(' or set ' + '+'.join(o) for o in rows[-1]['alternative_sets'])}"
+            f" real {sorted(real) or '-'}"
         )
     differing = [r for r in rows if r["verdict"] == "differs" and (r["real"] or r["outside"])]
     correct = [r for r in rows if r["correct"]]
@@ -87,6 +103,9 @@ def evaluate(entries: list[dict]) -> dict:
         "right": sum(r["right"] for r in differing),
         "wrong": sum(r["wrong"] for r in differing),
         "none": sum(not r["named"] for r in differing),
+        "right_strict": sum(r["right_strict"] for r in differing),
+        "wrong_strict": sum(r["wrong_strict"] for r in differing),
+        "ambiguous": sum(bool(r["alternatives"] or r["alternative_sets"]) for r in differing),
         "correct_images": len(correct),
         "correct_consistent": sum(r["verdict"] == "match" for r in correct),
         "rows": rows,
@@ -113,8 +132,9 @@ def main() -> None:
         out = evaluate(entries)
     print(
         f"\n{out['differing']} differing images: named right {out['right']}, a mistake the build lacks "
-        f"{out['wrong']}, nothing named {out['none']}; correct builds: {out['correct_consistent']} of "
-        f"{out['correct_images']} images consistent"
+        f"{out['wrong']}, nothing named {out['none']} ({out['ambiguous']} with equal candidates; the named "
+        f"mistakes alone: right {out['right_strict']}, wrong {out['wrong_strict']}); correct builds: "
+        f"{out['correct_consistent']} of {out['correct_images']} images consistent"
     )
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(out, indent=1))

@@ -161,6 +161,8 @@ WHOLE_ASSIGNMENT = {
     "roulette-divides-forced-bounce",
     "roulette-weight-multiplied",
     "indirect-weight-is-pdf",
+    "full-run-over-n-plus-1",
+    "ray-min-t-ignored",
 }
 
 
@@ -229,7 +231,7 @@ def test_a_uniform_scale_names_the_mistakes_that_are_one():
     """A uniform scale's alternatives are the catalogued changes that are a uniform scale of the
     image at a size they may take (at -m 1 a stray factor on direct light, a pixel average over
     n + 1): the image cannot tell them apart. Synthetic block changes, no render."""
-    from gi_pathtracer.check.fit import Term, scales_alike
+    from gi_pathtracer.check.joint import Term, scales_alike
 
     rng = np.random.default_rng(3)
     ref = rng.uniform(0.1, 1.0, 600)
@@ -410,8 +412,8 @@ def test_the_report_leaves_the_matplotlib_backend_alone(tmp_path, cbox):
 
 
 def test_changes_of_one_shape_are_the_same_mistake_to_this_view():
-    """`fit.same_shape`: b's block changes are a's times a size either may take, within noise."""
-    from gi_pathtracer.check.fit import Term, same_shape
+    """`joint.same_shape`: b's block changes are a's times a size either may take, within noise."""
+    from gi_pathtracer.check.joint import Term, same_shape
 
     rng = np.random.default_rng(5)
     shape, var = rng.uniform(0.1, 1.0, 400), np.full(400, 1e-4)

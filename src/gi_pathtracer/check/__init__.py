@@ -23,7 +23,8 @@ from ..errors import SceneError
 from ..scene.model import Scene
 from .combine import combined
 from .compare import REGION_ORDER, Comparison, account, code_radiance, compare
-from .fit import Diagnosis, Fit, Named, best, diagnose, rank
+from .fit import Fit, best, rank
+from .joint import Diagnosis, Named, diagnose
 from .mistakes import BY_NAME, CATALOGUE, Mistake
 from .reference import REFERENCE_SEED, Reference, add_catalogue, add_combination, build
 
@@ -53,7 +54,7 @@ class CheckResult:
 
     @property
     def mistakes(self) -> list:
-        """The named set of the joint fit (`fit.Named`: name, description, size, alternatives);
+        """The named set of the joint fit (`joint.Named`: name, description, size, alternatives);
         empty when the image matches or nothing in the catalogue fits."""
         return self.diagnosis.named if self.diagnosis is not None and self.diagnosis.fits else []
 
@@ -114,6 +115,7 @@ class CheckResult:
                 {**self.mistake.as_dict(), "fit": round(self.mistake.explained, 4)} if self.mistake else None
             ),
             "mistakes": [n.as_dict() for n in self.mistakes],
+            "alternative_sets": self.diagnosis.alternative_sets if self.mistakes else [],
             "ambiguous": bool(self.mistakes) and self.diagnosis.ambiguous,
             "ranking": [f.as_dict() for f in self.ranking],
             "reference_seconds": round(self.reference.seconds, 2),
@@ -297,4 +299,7 @@ def describe(diagnosis: Diagnosis, settings: RenderSettings | None) -> str:
             alts = " or ".join(f"'{a}'" for a in n.alternatives)
             hint = tell_apart(n.name, n.alternatives, settings)
             lines.append(f"      or equally well {alts}: this image cannot tell them apart; {hint}")
+    for other in diagnosis.alternative_sets:
+        names = " and ".join(f"'{n}'" for n in other)
+        lines.append(f"    or equally well {names} together: this image cannot tell the two sets apart")
     return "\n".join(lines)

@@ -1,7 +1,7 @@
 """Several mistakes at once, and telling candidates apart.
 
 `combined` makes one `Mistake` of several: their variant classes joined into one (each override
-in force), so the joint fit (`fit.diagnose`) can render a set made at once instead of adding the
+in force), so the joint fit (`joint.diagnose`) can render a set made at once instead of adding the
 members' changes (two slips interact). `tell_apart` says which render of the student's would
 tell two equally good candidates apart; `showing` gives a scene and settings where one shows.
 """
@@ -30,12 +30,26 @@ def _overridden(terms: type) -> set[str]:
     return out
 
 
+#: Catalogued mistakes that are versions of one line of code: a build has at most one of each group
+#: (f = albedo and f = albedo / (2 pi) are one wrong normalisation, not two slips that multiply)
+EXCLUSIVE = (
+    {"diffuse-without-pi", "diffuse-over-two-pi"},
+    {"fov-without-tangent", "fov-half-tangent", "fov-axes-swapped"},
+    {"sphere-far-root", "sphere-roots-behind-origin"},
+    {"no-bsdf-pdf", "indirect-weight-is-pdf", "bsdf-uniform-pdf"},
+    {"direct-only", "one-bounce-short", "one-bounce-extra", "depth-unbounded"},
+)
+
+
 def combined(mistakes: list[Mistake] | tuple[Mistake, ...]) -> Mistake | None:
     """The mistakes made at once, as one `Mistake` named ``a+b``: their variant classes joined
     (each override in force; a constructor's change of the context passed on to the next), and
     pixel-loop slips applied to that render. None when two change the same term, which one
-    class cannot hold (the student's code then has one wrong term, itself a catalogue entry)."""
+    class cannot hold (the student's code then has one wrong term, itself a catalogue entry), or
+    are two versions of one line (`EXCLUSIVE`)."""
     mistakes = sorted(mistakes, key=lambda m: m.name)
+    if any(len(group & {m.name for m in mistakes}) > 1 for group in EXCLUSIVE):
+        return None  # two versions of one line
     terms = [m.terms for m in mistakes if m.terms is not None]
     seen: set[str] = set()
     for t in terms:

@@ -1,9 +1,7 @@
 """A catalogue of common mistakes in CS184 3-1 (Parts 1-5 as they show in Part 3-5 renders), each a
 small variant of the estimator (`variants`: one `EstimatorTerms` override, rendered by either walk
-through `integrators.on_walk`) or of the pixel loop. Each changes the *expected* image (a slip that
-only changes noise, such as another roulette constant, is not a mistake). `gi-check` renders the
-variants that apply to the student's settings and fits them to a differing image (`fit`).
-"""
+through `integrators.on_walk`) or of the pixel loop (`pixel_loop`). Each changes the *expected*
+image (another roulette constant only changes noise: no mistake). `gi-check` fits them (`fit`)."""
 
 from __future__ import annotations
 
@@ -12,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import gi_pathtracer.check.pixel_loop as P
 import gi_pathtracer.check.variants as V  # the module, not the package (whose __init__ imports this one)
 
 from ..driver.settings import RenderSettings
@@ -30,16 +29,14 @@ class Mistake:
     description: str
     terms: type | None  # the variant estimator's terms (None: the slip is in the pixel loop)
     applies: Callable[[RenderSettings, int], bool] = lambda s, n_lights: True
-    #: a slip in the pixel loop (raytrace_pixel): the pixel values from the correct render's
-    #: result (its image and per-pixel sample counts)
+    #: a slip of the pixel loop: the pixel values from the correct render's result (`pixel_loop`)
     pixel_value: Callable | None = None
     #: the range of sizes a student's version may have (None: the catalogue's size is the
     #: mistake's own, fitted at amplitude 1); e.g. another roulette constant
     sizes: tuple[float, float] | None = None
     #: what a fitted size means in the student's code, for the report (e.g. the stray factor)
     factor: Callable[[float], float] | None = None
-    #: the catalogue renders its change with this many times `catalogue_spp` (a change carried by
-    #: rare, bright samples needs more of them to be measured)
+    #: the catalogue renders its change with this many times `catalogue_spp` (rare bright samples)
     samples: int = 1
 
 
@@ -105,6 +102,14 @@ CATALOGUE: tuple[Mistake, ...] = (
         2,
         "the triangle test ignores the ray's max_t: shadow rays are blocked by geometry beyond the light",
         V.ShadowRayUnbounded,
+        _light_sampling,
+    ),
+    Mistake(
+        "ray-min-t-ignored",
+        2,
+        "secondary rays accept hits behind their origin (min_t not kept, e.g. a BVH box test that "
+        "writes its t-range into the ray): a ray leaving a surface hits it, every surface shadows itself",
+        V.RayMinTIgnored,
         _light_sampling,
     ),
     Mistake(
@@ -312,9 +317,9 @@ CATALOGUE: tuple[Mistake, ...] = (
     Mistake(
         "depth-unbounded",
         4,
-        "the depth limit -m is ignored: paths end by Russian roulette only",
+        "the depth limit -m is ignored (at -m 1 too): paths end by Russian roulette only",
         V.DepthUnbounded,
-        lambda s, n: s.accumulate and 2 <= s.max_depth < V.UNBOUNDED_DEPTH,
+        lambda s, n: s.accumulate and 1 <= s.max_depth < V.UNBOUNDED_DEPTH,
     ),
     Mistake(
         "bounce-ray-no-offset",
@@ -329,7 +334,16 @@ CATALOGUE: tuple[Mistake, ...] = (
         5,
         "a pixel's sum is divided by its sample count + 1",
         None,
-        pixel_value=V.over_n_plus_1,
+        pixel_value=P.over_n_plus_1,
+    ),
+    Mistake(
+        "full-run-over-n-plus-1",
+        5,
+        "a pixel whose adaptive test never passes is divided by -s + 1 (the loop counter from 1 to -s "
+        "used as the divisor); one that stops is divided by its count",
+        None,
+        lambda s, n: s.adaptive_on,
+        pixel_value=P.full_run_over_n_plus_1,
     ),
     Mistake(
         "average-over-n-minus-1",
@@ -337,7 +351,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         "a pixel's sum is divided by its sample count - 1",
         None,
         lambda s, n: s.spp >= 2,
-        pixel_value=V.over_n_minus_1,
+        pixel_value=P.over_n_minus_1,
     ),
     Mistake(
         "adaptive-divides-by-spp",
@@ -345,7 +359,7 @@ CATALOGUE: tuple[Mistake, ...] = (
         "adaptive sampling divides a pixel's sum by -s instead of the samples it actually took",
         None,
         lambda s, n: s.adaptive_on,
-        pixel_value=V.divided_by_spp,
+        pixel_value=P.divided_by_spp,
     ),
     Mistake(
         "o0-accumulates",

@@ -25,6 +25,7 @@ import os
 import time
 import warnings
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -38,7 +39,7 @@ from .combine import combined
 from .compare import CLIP, block_labels, block_size
 from .mistakes import applicable, integrator_of
 
-CACHE_VERSION = 5  # 5: the whole-assignment catalogue (Parts 1-5)
+CACHE_VERSION = 6  # 6: the reference's adaptive outcome (Part 5's loop-counter slip)
 #: The seed of the references (any seed would do; a student's own seed is never ours).
 REFERENCE_SEED = 184_2023
 
@@ -96,6 +97,8 @@ class Reference:
     cached: bool = False  # read from the cache
     has_catalogue: bool = False
     path: str | None = None  # its cache file (None: not cached)
+    #: (H, W) bool: the pixels whose adaptive test passed (at their last sample too)
+    converged: np.ndarray | None = None
 
     def save(self) -> None:
         if self.path is not None:
@@ -149,12 +152,20 @@ def build(scene: Scene, s: RenderSettings, progress=None, use_cache: bool = True
     first = render(scene, _settings_for(s))
     image = first.region_image
     counts = crop(first.counts, s.region).astype(np.int32)
+    converged = crop(first.film.converged, s.region).astype(bool)
     _report(progress, "regions")
     cat = _catalogue_settings(s)
     total = render(scene, cat).region_image
     direct = render(scene, _settings_for(cat, max_depth=1, accumulate=False)).region_image
     ref = Reference(
-        image, total, direct, counts, {}, time.monotonic() - start, path=path if use_cache else None
+        image,
+        total,
+        direct,
+        counts,
+        {},
+        time.monotonic() - start,
+        path=path if use_cache else None,
+        converged=converged,
     )
     ref.save()
     return ref
@@ -193,8 +204,7 @@ def _mistake_delta(ref: Reference, scene: Scene, s: RenderSettings, m) -> dict:
     """A mistake's expected change of each block: its variant's render at the catalogue's
     settings minus the correct estimator's (the reference's `total`, same settings and seed)."""
     if m.pixel_value is not None and m.terms is None:  # a slip of the pixel loop: applied to the reference
-        full = RenderResult(ref.image, ref.counts, dataclasses.replace(s, region=None))
-        v, base = m.pixel_value(full), ref.image
+        v, base = _pixel_loop(m.pixel_value, ref.image, ref, s), ref.image
     else:
         cs = _catalogue_settings(s)
         base = ref.total
@@ -205,12 +215,22 @@ def _mistake_delta(ref: Reference, scene: Scene, s: RenderSettings, m) -> dict:
         if {"light-samples-not-averaged", "light-samples-over-n-plus-1"} & set(m.name.split("+")):
             ms = dataclasses.replace(ms, light_samples=s.light_samples)  # its error grows with -l
         result = _quiet_render(scene, ms)
-        v = m.pixel_value(result) if m.pixel_value is not None else result.region_image
+        v = result.region_image
+        if m.pixel_value is not None:  # with the estimator's slips: the rule as the reference's pixels ran
+            v = _pixel_loop(m.pixel_value, v, ref, s)
     return {
         "clipped": _delta_blocks(v, base, True),
         "linear": _delta_blocks(v, base, False),
         "white": (_near_white(v) | _near_white(base), None),
     }
+
+
+def _pixel_loop(rule, image: np.ndarray, ref: Reference, s: RenderSettings) -> np.ndarray:
+    """A pixel-loop slip's `rule` applied to `image` with the counts and the adaptive test's
+    outcome of the reference's pixels (the student's settings), not of the catalogue's render,
+    whose pixels all take its few samples."""
+    film = SimpleNamespace(converged=ref.converged)  # the rules read the film's `converged` only
+    return rule(RenderResult(image, ref.counts, dataclasses.replace(s, region=None), film=film))
 
 
 def _quiet_render(scene: Scene, s: RenderSettings) -> RenderResult:
@@ -237,6 +257,7 @@ def _save(path: str, ref: Reference) -> None:
         "total": ref.total,
         "direct": ref.direct,
         "counts": ref.counts,
+        "converged": ref.converged,
         "seconds": np.float64(ref.seconds),
         "has_catalogue": np.bool_(ref.has_catalogue),
     }
@@ -269,4 +290,5 @@ def _load(path: str) -> Reference:
             cached=True,
             has_catalogue=bool(z["has_catalogue"]),
             path=path,
+            converged=z["converged"],
         )

@@ -5,7 +5,7 @@ They are grouped by the part of CS184 3-1 where the slip is made: Part 1 ray gen
 (`generate_camera_rays`), Part 2 intersection (the scene's `Accel`, copied with one method
 changed), Part 3 direct lighting and the BSDF, Part 4 global illumination. Either walk renders
 any of them (`integrators.on_walk`). Part 5's slips are in the pixel loop: functions of the
-correct render's result (`divided_by_spp`, `over_n_plus_1`, `over_n_minus_1`). The catalogue
+correct render's result (`pixel_loop`). The catalogue
 (`mistakes.CATALOGUE`) says what each is.
 """
 
@@ -14,7 +14,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-from collections.abc import Callable
 
 import numpy as np
 
@@ -136,6 +135,23 @@ class ShadowRayUnbounded(EstimatorTerms):
         # the triangle test ignores the ray's max_t: anything beyond the light blocks it too
         o, d, t_max = super().shadow_ray(p, ng, wi, dist)
         return o, d, np.full_like(t_max, np.inf)
+
+
+class RayMinTIgnored(EstimatorTerms):
+    """Secondary rays that accept hits behind their origin (min_t not kept: a BVH whose box test
+    writes the box's t-range into the ray gives a ray that starts inside a box a negative min_t):
+    each ray leaving a surface hits that surface again. Modelled by starting the shadow and
+    bounce rays a little behind their origin, so the surface they leave is their first hit."""
+
+    BEHIND = np.float32(1e-3)  # scene units (the course boxes are 2 wide): past any offset
+
+    def shadow_ray(self, p, ng, wi, dist):
+        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
+        return (p - self.BEHIND * wi).astype(np.float32), d, t_max + self.BEHIND
+
+    def trace_bounce(self, origin: np.ndarray, wi: np.ndarray, sp: ShadingPoint, keep: np.ndarray) -> Hits:
+        p = np.take(sp.isect.p, keep, axis=0)
+        return self.ctx.accel.intersect((p - self.BEHIND * wi).astype(np.float32), wi)
 
 
 class _FlatNormalsAccel(Accel):
@@ -322,9 +338,12 @@ class OnlyBounceAccumulates(EstimatorTerms):
 
 class DepthUnbounded(EstimatorTerms):
     def __init__(self, ctx: Context) -> None:
-        super().__init__(
-            dataclasses.replace(ctx, max_depth=max(ctx.max_depth, UNBOUNDED_DEPTH))
-        )  # -m ignored
+        # -m ignored: the camera ray carries no depth, so its hit's bounce is not forced either
+        # (the same image when roulette is divided; not with a roulette slip beside it)
+        replaced = dataclasses.replace(
+            ctx, max_depth=max(ctx.max_depth, UNBOUNDED_DEPTH), forced_first_bounce=False
+        )
+        super().__init__(replaced)
 
 
 class BounceRayNoOffset(EstimatorTerms):
@@ -352,28 +371,3 @@ class IndirectWeightIsPdf(EstimatorTerms):
         w_in, pdf, f, weight, ok = super().sample_bsdf(sp)
         grey = np.where(ok, pdf, 0).astype(np.float32)[:, None]  # L += pdf * L_next: no f, no cos
         return w_in, pdf, f, np.repeat(grey, 3, axis=1), ok
-
-
-# -- slips of the pixel loop (raytrace_pixel): applied to the correct render's result
-def _scaled_by_counts(scale: Callable, doc: str) -> Callable:
-    """A pixel-loop slip: the correct image times ``scale(n, settings)`` of each pixel's count n."""
-
-    def pixel_value(result) -> np.ndarray:
-        from ..driver.result import crop
-
-        n = crop(result.counts, result.settings.region).astype(np.float32)
-        return result.region_image * scale(n, result.settings)[..., None]
-
-    pixel_value.__doc__ = doc
-    return pixel_value
-
-
-divided_by_spp = _scaled_by_counts(
-    lambda n, s: n / np.float32(s.spp), "Pixels that adaptive sampling stopped early: too dark by taken / -s."
-)
-over_n_plus_1 = _scaled_by_counts(
-    lambda n, s: n / (n + 1), "A pixel's sum over its count + 1 (an off-by-one)."
-)
-over_n_minus_1 = _scaled_by_counts(
-    lambda n, s: n / np.maximum(n - 1, 1), "A pixel's sum over its count - 1 (the variance's denominator)."
-)
