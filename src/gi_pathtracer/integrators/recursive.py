@@ -49,12 +49,13 @@ class RecursiveIntegrator(EstimatorTerms):
             r = Ray(origins[k], dirs[k], 0, int(path_ids[k]), ctx.znear, ctx.zfar, np.ones(3, np.float32))
             out[k] = self.est_radiance_global_illumination(r)
         if first_hit is not None:  # the AOVs' hits, as the wavefront reports them
-            first_hit["isect"] = ctx.accel.intersect(origins, dirs, ctx.znear, ctx.zfar)
+            first_hit["isect"] = self.trace_camera(origins, dirs)
         return out
 
     def est_radiance_global_illumination(self, r: Ray) -> np.ndarray:
         ctx = self.ctx
-        isect = self._intersect(r)
+        h = self.trace_camera(r.o[None], r.d[None])  # r is a camera ray: t in [znear, zfar]
+        isect = h if h.hit[0] else None
         if isect is None:  # the sky seen directly is zero-bounce light
             if ctx.keeps(0):
                 return self.camera_miss_radiance(r.d[None])[0]

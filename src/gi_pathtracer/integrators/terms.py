@@ -48,6 +48,11 @@ class EstimatorTerms(DirectLighting, RussianRoulette):
         the driver calls it, so a mistake in ray generation is one override here too."""
         return camera.generate_rays(px, py, jitter, lens_u)
 
+    def trace_camera(self, origins: np.ndarray, dirs: np.ndarray) -> Hits:
+        """The camera rays' first hits, t in the camera's ``[znear, zfar]`` (both walks call it:
+        a slip in how the pixel loop traces its rays is one override here)."""
+        return self.ctx.accel.intersect(origins, dirs, self.ctx.znear, self.ctx.zfar)
+
     # -- zero bounces -------------------------------------------------------------------------
     def zero_bounce_radiance(self, isect: Hits, d: np.ndarray) -> np.ndarray:
         """(K, 3) light emitted by the hit surfaces toward rays of directions `d` (spec 5.3)."""

@@ -61,7 +61,7 @@ class WavefrontIntegrator(EstimatorTerms):
         ctx = self.ctx
         n = origins.shape[0]
         L = np.zeros((3, n), np.float32)  # per channel: adding rows at indices is then three fast 1-D ops
-        isect = ctx.accel.intersect(origins, dirs, ctx.znear, ctx.zfar)
+        isect = self.trace_camera(origins, dirs)
         if first_hit is not None:
             first_hit["isect"] = isect
         miss = ~isect.hit
