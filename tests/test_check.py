@@ -163,6 +163,7 @@ WHOLE_ASSIGNMENT = {
     "indirect-weight-is-pdf",
     "full-run-over-n-plus-1",
     "ray-min-t-ignored",
+    "camera-ray-traced-twice",
 }
 
 

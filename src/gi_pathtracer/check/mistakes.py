@@ -1,7 +1,6 @@
 """A catalogue of common mistakes in CS184 3-1 (Parts 1-5 as they show in Part 3-5 renders), each a
-small variant of the estimator (`variants`: one `EstimatorTerms` override, rendered by either walk
-through `integrators.on_walk`) or of the pixel loop (`pixel_loop`). Each changes the *expected*
-image (another roulette constant only changes noise: no mistake). `gi-check` fits them (`fit`)."""
+variant of the estimator (`variants`: one `EstimatorTerms` override, walked by `integrators.on_walk`)
+or of the pixel loop (`pixel_loop`) that changes the *expected* image. `gi-check` fits them."""
 
 from __future__ import annotations
 
@@ -21,8 +20,7 @@ from .variants import STUDENT_RR
 
 @dataclass(frozen=True)
 class Mistake:
-    """One catalogued mistake: its name, what a student would recognise, its estimator, and
-    when it changes the expected image at all."""
+    """One catalogued mistake: its name, what a student recognises, its estimator, when it shows."""
 
     name: str
     part: int  # the assignment part (1 rays, 2 intersection, 3 direct lighting, 4 GI, 5 adaptive)
@@ -42,10 +40,6 @@ class Mistake:
 
 def _light_sampling(s: RenderSettings, n: int) -> bool:
     return not s.hemisphere
-
-
-def _accumulating(s: RenderSettings, n: int) -> bool:
-    return s.accumulate
 
 
 CATALOGUE: tuple[Mistake, ...] = (
@@ -362,6 +356,13 @@ CATALOGUE: tuple[Mistake, ...] = (
         pixel_value=P.divided_by_spp,
     ),
     Mistake(
+        "camera-ray-traced-twice",
+        5,
+        "the pixel loop traces each camera ray twice (for the adaptive test, then for the pixel): the "
+        "first trace leaves max_t at the hit, the sphere test's strict t < max_t rejects: black spheres",
+        V.CameraRayTracedTwice,
+    ),
+    Mistake(
         "o0-accumulates",
         4,
         "-o 0 returns the accumulated sum of bounces 0..m instead of only the m-th bounce",
@@ -381,11 +382,10 @@ def integrator_of(mistake: Mistake, walk: str = "wavefront") -> type:
 
 
 def render_mistake(scene, mistake: Mistake, walk: str = "wavefront", **settings) -> np.ndarray:
-    """The image (region only with ``region``) a student making `mistake` would get:
-    `gi_pathtracer.render` with the variant estimator walked as `walk` names ("wavefront" or
-    "recursive"), or the correct render passed through the mistake's pixel rule. `settings` are
-    `RenderSettings` fields; the sampler defaults to the independent one, as the course
-    renderer's."""
+    """The image (region only with ``region``) a student making `mistake` would get: `render`
+    with the variant estimator walked as `walk` names ("wavefront" or "recursive"), or the correct
+    render through the mistake's pixel rule. `settings`: `RenderSettings` fields (the sampler the
+    independent one unless they say otherwise, as the course renderer's)."""
     from ..renderer import render
 
     settings = {"sampler": "independent", "integrator": walk, **settings}

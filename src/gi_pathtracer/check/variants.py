@@ -371,3 +371,23 @@ class IndirectWeightIsPdf(EstimatorTerms):
         w_in, pdf, f, weight, ok = super().sample_bsdf(sp)
         grey = np.where(ok, pdf, 0).astype(np.float32)[:, None]  # L += pdf * L_next: no f, no cos
         return w_in, pdf, f, np.repeat(grey, 3, axis=1), ok
+
+
+class CameraRayTracedTwice(EstimatorTerms):
+    """Part 5's pixel loop tracing each camera ray twice (the adaptive test's illuminance, then the
+    radiance it stores): the first trace leaves the ray's (mutable) max_t at its hit, and the
+    sphere test's strict ``t < max_t`` rejects that very hit the second time, where the triangle
+    test's ``t <= max_t`` keeps it. A camera ray whose first hit is a sphere hits nothing."""
+
+    def trace_camera(self, origins: np.ndarray, dirs: np.ndarray) -> Hits:
+        h = super().trace_camera(origins, dirs)
+        sphere = (h.prim >= self.ctx.accel.n_tri)[:, None]
+        return Hits(
+            h.hit & ~sphere[:, 0],
+            np.where(sphere[:, 0], np.float32(np.inf), h.t).astype(np.float32),
+            np.where(sphere, origins, h.p).astype(np.float32),
+            np.where(sphere, np.float32(0), h.ng).astype(np.float32),
+            np.where(sphere, np.float32(0), h.ns).astype(np.float32),
+            np.where(sphere[:, 0], -1, h.material).astype(np.int32),
+            np.where(sphere[:, 0], -1, h.prim).astype(np.int32),
+        )
