@@ -104,6 +104,12 @@ def scales_alike(t: Term, ref: np.ndarray, size: float, var_r: np.ndarray) -> bo
     return lo - 4 * se <= size <= hi + 4 * se
 
 
+def leaves_noise(explained: float, chi2: float, blocks: int) -> bool:
+    """Whether a set that explains this share of the deviation, leaving `chi2` over `blocks`,
+    fits: it `explains` the image and what is left is close to noise (`JOINT_MAX_CHI2_PER_BLOCK`)."""
+    return explains(explained, chi2, blocks) and chi2 <= JOINT_MAX_CHI2_PER_BLOCK * blocks
+
+
 @dataclass
 class Named:
     """A mistake (or the uniform scale) of the named set, with its fitted size and the
@@ -137,11 +143,7 @@ class Diagnosis:
 
     @property
     def fits(self) -> bool:
-        return (
-            bool(self.named)
-            and explains(self.explained, self.chi2, self.blocks)
-            and self.chi2 <= JOINT_MAX_CHI2_PER_BLOCK * self.blocks
-        )
+        return bool(self.named) and leaves_noise(self.explained, self.chi2, self.blocks)
 
     @property
     def ambiguous(self) -> bool:
@@ -227,7 +229,8 @@ def diagnose(
         if names not in evaluated:
             mistakes = [n for n in names if n != SCALE_NAME]
             parts = [[pool[n]] for n in mistakes]
-            if len(mistakes) > 1 and combine is not None:
+            at_once = len(mistakes) > 1 and combine is not None  # rendered as one set
+            if at_once:
                 made = combine(mistakes)
                 # made at once at the catalogue's sizes; a member whose size the student's code
                 # sets moves the set's change by about its own change
@@ -243,7 +246,7 @@ def diagnose(
                 if SCALE_NAME in names:
                     parts.append([pool[SCALE_NAME]])
                 chi2, a, sd = _fit_parts(r, var_r, parts)
-                if len(mistakes) > 1 and combine is not None:
+                if at_once:
                     sizes = {n: 1.0 for n in mistakes} | {
                         t.name: 1 + x for t, x in zip(free, a[0][1:], strict=True)
                     }
@@ -255,7 +258,7 @@ def diagnose(
         return evaluated[names]
 
     def fits(chi2: float) -> bool:
-        return explains((chi2_0 - chi2) / excess, chi2, nb) and chi2 <= JOINT_MAX_CHI2_PER_BLOCK * nb
+        return leaves_noise((chi2_0 - chi2) / excess, chi2, nb)
 
     ref_b = comparison.reference_blocks[tested] if comparison.reference_blocks is not None else None
 
@@ -325,8 +328,8 @@ def diagnose(
     named = []
     for name in chosen:
         alts = []
+        rest = tuple(n for n in chosen if n != name)
         for names, (c2, _, sd) in evaluated.items():
-            rest = tuple(n for n in chosen if n != name)
             if len(names) == len(chosen) and set(rest) <= set(names) and name not in names:
                 # equally good within the student's noise and both catalogue renders' (2 sd)
                 if c2 - chi2 < AMBIGUOUS + 2 * math.hypot(sd, chosen_sd):
