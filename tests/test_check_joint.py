@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gi_pathtracer.check import describe
 from gi_pathtracer.check.combine import combined
 from gi_pathtracer.check.compare import Comparison, Residual
 from gi_pathtracer.check.joint import SCALE_NAME, diagnose
@@ -100,6 +101,9 @@ def test_another_set_as_good_is_named_beside_the_set(rng):
     assert d.fits and named in (first, other), named
     assert d.ambiguous and [set(s) for s in d.alternative_sets] == [other if named == first else first]
     assert SCALE_NAME not in named
+    # in words: both sets, and no share of the difference claimed for the one named first
+    words = describe(d, None)
+    assert "%" not in words and all(f"'{n}'" in words for n in first | other), words
 
 
 def test_a_pixel_that_never_converged_is_divided_by_one_more():

@@ -286,9 +286,11 @@ def describe(diagnosis: Diagnosis, settings: RenderSettings | None) -> str:
 
     lines = []
     names = " and ".join(f"'{n.name}'" for n in diagnosis.named)
-    lines.append(
-        f"  looks like {names} (together they explain {min(diagnosis.explained, 1):.0%} of the difference)"
-    )
+    if diagnosis.ambiguous:  # the share would be claimed for one of several equal answers
+        lines.append(f"  looks like {names}, or as well an equal candidate below")
+    else:
+        share = min(diagnosis.explained, 1)
+        lines.append(f"  looks like {names} (together they explain {share:.0%} of the difference)")
     for n in diagnosis.named:
         m = BY_NAME.get(n.name)
         size = ""
