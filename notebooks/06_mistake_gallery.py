@@ -59,7 +59,12 @@ print(result.summary())
 # are brighter than the reference, blue darker.
 
 # %%
-shown = [m for m in applicable(gp.RenderSettings(**settings).validate(), len(scene.lights))]
+elsewhere = {"shadow-ray-reaches-light"}  # shown below, on the lamp as the course's files hold it
+shown = [
+    m
+    for m in applicable(gp.RenderSettings(**settings).validate(), len(scene.lights))
+    if m.name not in elsewhere
+]
 for m in shown:
     img = student(m)
     res = gp.check(img, scene, camera=view, **settings)
@@ -79,16 +84,24 @@ for m in shown:
     print("gi-check:", res.summary(), "\n")
 
 # %% [markdown]
-# Three entries need other settings or another scene to show at all: the wrong hemisphere pdf only
-# matters with `-H`, `-o 0` returning the accumulated sum only with `-o 0`, and dividing by the
-# number of lights only where there are two (here the lamp twice, each at its own power).
+# Four entries need other settings or another scene to show at all: the wrong hemisphere pdf only
+# matters with `-H`, `-o 0` returning the accumulated sum only with `-o 0`, dividing by the
+# number of lights only where there are two (here the lamp twice, each at its own power), and shadow
+# rays that end exactly on the light sample only where the lamp's own quad crosses the light's plane.
+# In the course's files it does, by a hair: their Blender transform tilts it 5e-8 across the plane in
+# double precision, so it blocks the samples on part of the lamp. In `scenes/` the quad lies 1e-8
+# above the plane, and a student making that slip gets the right image there; `as_course_file` tilts
+# it as the course's files do.
 
 # %%
+from gi_pathtracer.check.lamp import as_course_file
+
 two_lamps = scene.replace(lights=list(scene.lights) * 2)
 for name, extra, sc in (
     ("hemisphere-pdf", dict(hemisphere=True), scene),
     ("o0-accumulates", dict(accumulate=False), scene),
     ("divided-by-light-count", {}, two_lamps),
+    ("shadow-ray-reaches-light", {}, as_course_file(scene)),
 ):
     m = next(m for m in CATALOGUE if m.name == name)
     kw = dict(camera=view, seed=5, rr=0.7, sampler="independent", **{**settings, **extra})

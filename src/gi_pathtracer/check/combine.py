@@ -120,7 +120,8 @@ def showing(name: str, scene, settings: dict) -> tuple:
     """(scene, settings) under which mistake `name` changes the image, at the depth its part
     renders with: Parts 3 (direct lighting) and 5 (adaptive sampling) at ``-m 1``, Part 4 at the
     smallest depth from 2 where it applies; a second light for the light count, ``-H`` for the
-    hemisphere's pdf, ``-o 0`` for the ``-o`` slip. `settings`: `RenderSettings` fields (the rest
+    hemisphere's pdf, ``-o 0`` for the ``-o`` slip, the lamp's quad tilted as the course's
+    files have it for shadow rays that end on the light. `settings`: `RenderSettings` fields (the rest
     kept). Used by the catalogue's tests and benchmark (benchmarks/check_catalogue.py)."""
     import numpy as np
 
@@ -132,6 +133,10 @@ def showing(name: str, scene, settings: dict) -> tuple:
         extra = dict(hemisphere=True)
     elif name == "o0-accumulates":
         extra = dict(accumulate=False)
+    elif name == "shadow-ray-reaches-light":  # the lamp's quad tilted, as in the course's files
+        from .lamp import as_course_file
+
+        scene = as_course_file(scene)
     elif name == "divided-by-light-count":
         point = Light(LightKind.POINT, np.float32([1.0, 1.0, 1.0]), position=np.float32([0.5, 1.2, 0.6]))
         scene = scene.replace(lights=[*scene.lights, point])

@@ -210,13 +210,10 @@ CATALOGUE: tuple[Mistake, ...] = (
     Mistake(
         "shadow-ray-reaches-light",
         3,
-        "shadow rays end on the light (max_t = distance instead of distance - EPS_F, or an origin "
-        "pushed EPS_F along wi as well): the lamp's own quad shadows its light",
-        V.ShadowRayNotShortened,
+        "shadow rays end exactly on the light sample (max_t = distance, or the origin pushed EPS_F "
+        "along wi as well): the lamp's own quad blocks the samples on part of the lamp",
+        V.ShadowRayEndsOnLight,
         _light_sampling,
-        # how often a ray ending on the lamp's plane counts its coplanar quad as a blocker is a
-        # coin of the student's float rounding: the catalogue's rays always do, a student's a fraction
-        sizes=(0.1, 1.0),
     ),
     Mistake(
         "no-zero-bounce",

@@ -81,6 +81,13 @@ def cache_key(scene: Scene, s: RenderSettings) -> str:
     fields["envmap"] = _file_digest(s.envmap) if s.envmap else None
     fields["camera"] = s.camera if isinstance(s.camera, str) else repr(s.camera)
     key = {"v": CACHE_VERSION, "code": code_fingerprint(), "scene": scene.content_hash(), "settings": fields}
+    if scene.course_doubles is not None:  # no render reads them, but a catalogue entry does (`lamp`)
+        key["doubles"] = hashlib.sha256(
+            np.ascontiguousarray(scene.course_doubles.vertices, np.float64).tobytes()
+            + repr(
+                [None if f is None else [a.tolist() for a in f] for f in scene.course_doubles.light_frames]
+            ).encode()
+        ).hexdigest()
     text = json.dumps(key, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 

@@ -21,8 +21,9 @@ from ..accel import Accel, Hits
 from ..integrators import EstimatorTerms
 from ..integrators.common import Context, ShadingPoint
 from ..sampling import UNIFORM_HEMISPHERE_PDF
-from ..scene.model import BSDFKind
+from ..scene.model import BSDFKind, LightKind
 from ..vec import normalize
+from .lamp import crosses_before_end, lamp_quad, sample_points
 
 #: The continuation probability the roulette mistake is rendered with (the handout suggests 0.6-0.7).
 STUDENT_RR = 0.65
@@ -255,17 +256,23 @@ class ShadowRayNoOffset(EstimatorTerms):
         return p.astype(np.float32), d, t_max
 
 
-class ShadowRayNotShortened(EstimatorTerms):
-    """Shadow rays that end on the light: where the lamp's own emissive quad lies in the light's
-    plane (the course boxes), it blocks them. Whether a student's ray ending exactly there counts
-    the quad is a coin of float rounding; here the rays go epsilon past the light, so the quad
-    always blocks, and the fit finds the student's fraction (`Mistake.sizes`)."""
+class ShadowRayEndsOnLight(EstimatorTerms):
+    """Shadow rays that end exactly on the light sample: the lamp's own emissive quad, a hair off
+    the light's plane in the course's double precision, blocks those that cross it first
+    (`lamp`); every other blocker is tested as before."""
 
-    def shadow_ray(self, p, ng, wi, dist):
-        o, d, t_max = super().shadow_ray(p, ng, wi, dist)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            past = 1 + self.ctx.accel.epsilon / dist
-        return o, d, np.where(np.isfinite(dist), past, t_max).astype(np.float32)
+    def light_samples(self, sp, i, n, u):
+        weighted, wi, valid, pdf, idx, rays = out = super().light_samples(sp, i, n, u)
+        if not idx.size or self.ctx.lights.lights[i].kind != LightKind.AREA:
+            return out
+        quads = self.__dict__.setdefault("_lamp_quads", {})
+        if i not in quads:
+            quads[i] = lamp_quad(self.ctx.scene, i, float(self.ctx.accel.epsilon))
+        triangles, frame = quads[i]
+        p = np.take(sp.isect.p, idx // n, axis=0).astype(np.float64)
+        blocked = crosses_before_end(p, sample_points(frame, np.take(u, idx, axis=0)), triangles)
+        weighted[idx[blocked]] = 0
+        return weighted, wi, valid, pdf, idx, rays
 
 
 class NoZeroBounce(EstimatorTerms):

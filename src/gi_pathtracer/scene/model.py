@@ -16,7 +16,16 @@ import numpy as np
 
 from .material import BSDFKind, Material, MaterialTable, _kind
 
-__all__ = ["BSDFKind", "CameraInfo", "Light", "LightKind", "Material", "MaterialTable", "Scene"]
+__all__ = [
+    "BSDFKind",
+    "CameraInfo",
+    "CourseDoubles",
+    "Light",
+    "LightKind",
+    "Material",
+    "MaterialTable",
+    "Scene",
+]
 
 
 class LightKind(enum.IntEnum):
@@ -182,6 +191,20 @@ class CameraInfo:
         return (self.matrix @ np.array([0.0, 0.0, 0.0, 1.0]))[:3]
 
 
+@dataclass(frozen=True)
+class CourseDoubles:
+    """A COLLADA scene's geometry as CS184 holds it in double precision: the file's numbers read
+    into C floats, then its double-precision node transforms, before this renderer rounds them
+    to float32. No render reads it. gi-check's model of shadow rays that end exactly on a light
+    sample does: in the course boxes the lamp's own quad is tilted by its transform's rounding
+    (5e-8 across it) and that hair decides which of those rays it blocks."""
+
+    #: (V, 3) float64, the rows of `Scene.vertices`
+    vertices: np.ndarray
+    #: per `Scene.lights` entry: an area light's (position, dim_x, dim_y), each (3,) float64, or None
+    light_frames: tuple
+
+
 @dataclass
 class Scene:
     """A whole scene as arrays. Build it with a loader (`load_scene`, `load_mesh`) or in code
@@ -217,6 +240,9 @@ class Scene:
     #: None; `textures` maps a material id to its albedo map (H, W, 3) float32 linear.
     uvs: np.ndarray | None = None
     textures: dict[int, np.ndarray] = field(default_factory=dict)
+    #: The double-precision geometry of a COLLADA scene (`CourseDoubles`), None for others; not
+    #: in `content_hash` (it changes no render)
+    course_doubles: CourseDoubles | None = None
 
     @property
     def n_triangles(self) -> int:

@@ -21,7 +21,7 @@ from defusedxml import DefusedXmlException
 
 from ...errors import SceneError
 from ...paths import read_input, shown
-from ..model import Material, MaterialTable, Scene
+from ..model import CourseDoubles, Material, MaterialTable, Scene
 from ..numbers import check_scene
 from .geometry import _mesh, _sphere
 from .lights import _camera, _light
@@ -186,6 +186,10 @@ def _assemble(ctx: _Context) -> Scene:
         mesh_ranges=ctx.mesh_ranges,
         sphere_names=[s[3] for s in ctx.spheres],
         cs184_rules=True,
+        course_doubles=CourseDoubles(
+            np.concatenate(ctx.vertices_f64) if ctx.vertices_f64 else np.zeros((0, 3)),
+            tuple(ctx.light_frames),
+        ),
     )
     check_scene(scene)  # every number finite in float32 and in range, the element named
     return scene

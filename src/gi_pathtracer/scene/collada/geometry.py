@@ -162,6 +162,8 @@ def _mesh(
 
     # Append to the shared tables (only referenced vertices matter; keep all for simplicity).
     ctx.vertices.append(world_pos.astype(np.float32))
+    # as CS184 holds them: its parser reads <float_array> into C floats, its transforms are double
+    ctx.vertices_f64.append(_transform_points(world, positions.astype(np.float32).astype(np.float64)))
     ctx.normals.append(normals)
     ctx.faces.append((faces + ctx.n_vertices).astype(np.int32))
     ctx.face_material.append(np.full(faces.shape[0], mat_id, dtype=np.int32))

@@ -46,15 +46,18 @@ def _light(ctx: _Context, light_el: ET.Element, world: np.ndarray, node_name: st
         return tuple(_float(ctx, _child(typ_el, n), f"<{n}> of light '{lid}'") for n in names)  # type: ignore[return-value]
 
     m3 = world[:3, :3]
-    position = _transform_points(world, np.zeros((1, 3)))[0].astype(np.float32)
+    position64 = _transform_points(world, np.zeros((1, 3)))[0]
+    position = position64.astype(np.float32)
+    frame = None
     axis = m3 @ np.array([0.0, 0.0, -1.0])
     axis_n = np.linalg.norm(axis)
     axis = axis / axis_n if axis_n > 0 else np.array([0.0, 0.0, -1.0])
 
     try:  # a value `Light` refuses (e.g. a non-finite transform) names this file
         if typ == "area":
-            dim_x = (m3 @ np.array([-1.0, 0.0, 0.0])).astype(np.float32)  # local up x dir = (0,1,0)x(0,0,-1)
-            dim_y = (m3 @ np.array([0.0, 1.0, 0.0])).astype(np.float32)
+            frame = (position64, m3 @ np.array([-1.0, 0.0, 0.0]), m3 @ np.array([0.0, 1.0, 0.0]))
+            dim_x = frame[1].astype(np.float32)  # local up x dir = (0,1,0)x(0,0,-1)
+            dim_y = frame[2].astype(np.float32)
             if not float(np.linalg.norm(dim_x) * np.linalg.norm(dim_y)) > 0:
                 raise ctx.error(f"area light '{lid}' has zero area (degenerate node transform)")
             light = Light(
@@ -103,6 +106,7 @@ def _light(ctx: _Context, light_el: ET.Element, world: np.ndarray, node_name: st
     except ValueError as e:
         raise ctx.error(str(e)) from None
     ctx.lights.append(light)
+    ctx.light_frames.append(frame)
 
 
 def _camera(ctx: _Context, cam_el: ET.Element, world: np.ndarray, node_name: str) -> None:

@@ -70,6 +70,9 @@ class _Context:
     n_faces: int = 0
     spheres: list[tuple[np.ndarray, float, int, str]] = field(default_factory=list)
     lights: list[Light] = field(default_factory=list)
+    #: `CourseDoubles`' parts: each mesh's positions, each light's (position, dim_x, dim_y) or None
+    vertices_f64: list[np.ndarray] = field(default_factory=list)
+    light_frames: list[tuple[np.ndarray, np.ndarray, np.ndarray] | None] = field(default_factory=list)
     camera: CameraInfo | None = None
     warned: set[str] = field(default_factory=set)
 
