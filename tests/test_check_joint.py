@@ -166,3 +166,39 @@ def test_the_uniform_scale_takes_no_mistakes_place_among_the_nearest(rng):
 
     d = diagnose(comparison(noisy(rng, made), ref), cat, combine)
     assert d.fits and tuple(sorted(n.name for n in d.named)) == pair
+
+
+def test_the_best_set_is_grown_by_the_nearest_in_shape_whatever_their_size(rng, monkeypatch):
+    """b06's bunny direct render: f = albedo (pi times too bright) with a stray factor 1/2 is
+    1.57 times the direct light, less where the PNG clips. Alone, the pi slip (which clips far
+    more) fits worse than eight mistakes of about the right size, and its change times the stray
+    factor's (`screen`) misses the pair's clipping; but its shape is the nearest at any size, so
+    the best set (the stray factor) is grown by it too (`NEAREST_SHAPE`), and the pair is found.
+    Without that rule it is not: the test's teeth."""
+    from gi_pathtracer.check import joint
+
+    ref = rng.uniform(0.1, 0.5, NB)
+    clip = rng.choice([-0.01, 0.01], NB)
+    clip -= ref * (clip @ ref) / (ref @ ref)  # what no scale of the direct light explains
+    made = 0.57 * ref - clip  # the pair made at once: 1.57 times direct light, less where it clips
+    decoys = ["normals-not-interpolated", "light-samples-over-n-plus-1", "no-light-pdf", "cosine-twice"]
+    decoys += ["emission-every-bounce", "sensor-not-centred", "no-zero-bounce", "pixel-samples-at-corner"]
+    deltas = {"direct-scaled": -0.5 * ref, "diffuse-without-pi": (np.pi - 1) * ref - 5 * clip}
+    deltas |= {n: (0.5 - 0.01 * k) * ref for k, n in enumerate(decoys)}  # each worse than the last
+    cat = {n: (BY_NAME[n], noisy(rng, d), np.full(NB, SE * SE)) for n, d in deltas.items()}
+    pair = ("diffuse-without-pi", "direct-scaled")
+
+    def combine(names):
+        m = combined([BY_NAME[n] for n in names])
+        if m is None:
+            return None
+        # the pair made at once at the catalogue's stray factor, 1/2: pi / 2, the student's
+        delta = noisy(rng, made) if tuple(sorted(names)) == pair else sum(cat[n][1] for n in names)
+        return m, delta, np.full(NB, SE * SE)
+
+    student = comparison(noisy(rng, made), ref)
+    d = diagnose(student, cat, combine)
+    assert d.fits and tuple(sorted(n.name for n in d.named)) == pair
+    monkeypatch.setattr(joint, "NEAREST_SHAPE", 0)
+    d = diagnose(student, cat, combine)
+    assert tuple(sorted(n.name for n in d.named)) != pair

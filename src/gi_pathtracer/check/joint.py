@@ -13,6 +13,7 @@ not cancel to a small change by chance).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -43,6 +44,9 @@ SCALE_RANGE = (-0.95, 20.0)  # s - 1 of a uniform scale s of the whole image
 CANCELS = 4.0
 TOP = 6  # the sets rendered at each step, the most promising by `screen` ...
 NEAREST = 8  # ... and the set grown (or a member swapped) by each of the best single mistakes
+#: ... and the best set by the best of the others in shape (at any size in `SHAPE_RANGE`)
+NEAREST_SHAPE = 3
+SHAPE_RANGE = (0.05, 20.0)
 #: the best sets of each size grown side by side (a greedy path misses a set whose smaller sets were not best)
 BEAM = 3
 
@@ -291,8 +295,18 @@ def diagnose(
         return scored[0] if scored else None
 
     singles = sorted(pool, key=lambda n: cost((n,)))
+
+    def shape_cost(n: str) -> float:
+        """The chi-square of candidate `n` at any positive size: how near its change's shape is,
+        whatever its own size (a free-size partner, a stray factor, sets it in a set)."""
+        t = pool[n]
+        return _fit_parts(r, var_r, [[dataclasses.replace(t, sizes=t.sizes or SHAPE_RANGE)]])[0]
+
     # the uniform scale takes no mistake's place among them (it is added, never rendered)
     nearest = [n for n in singles if n != SCALE_NAME][:NEAREST] + [n for n in singles if n == SCALE_NAME]
+    # and the best set is grown by the nearest in shape too: a slip that scales direct light by pi
+    # fits badly alone, but well beside a stray factor
+    by_shape = sorted((n for n in pool if n not in nearest), key=shape_cost)[:NEAREST_SHAPE]
     chosen: tuple[str, ...] = ()
     chi2 = chi2_0
     if singles and chi2_0 - evaluate((singles[0],))[0] >= threshold:
@@ -304,6 +318,7 @@ def diagnose(
         else:
             candidates = [(*base, c) for base in beam for c in singles if c not in base]
         grown = [(*base, c) for base in beam for c in nearest if c not in base]
+        grown += [(*chosen, c) for c in by_shape if c not in chosen]
         scored = ranked(sorted(candidates, key=screen)[:TOP] + grown)
         if not scored or cost(chosen) - scored[0][0] < threshold:
             break
