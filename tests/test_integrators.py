@@ -177,6 +177,10 @@ def test_every_mistake_renders_through_both_walks(cbox, load, name):
         cbox = load("cbox_mesh.dae")  # only a smooth mesh shows how its normals are interpolated
     if name == "divided-by-light-count":
         cbox = cbox.replace(lights=list(cbox.lights) * 2)  # the lamp twice: two lights
+    if name == "shadow-ray-reaches-light":  # it shows where the lamp's quad crosses the light's plane
+        from gi_pathtracer.check.lamp import as_course_file
+
+        cbox = as_course_file(cbox)
     with warnings.catch_warnings():  # a variant may render black (shadow rays past the lamp): its change
         warnings.simplefilter("ignore", gp.SceneWarning)
         wave = render_mistake(cbox, m, walk="wavefront", **s)
