@@ -210,8 +210,8 @@ CATALOGUE: tuple[Mistake, ...] = (
     Mistake(
         "shadow-ray-reaches-light",
         3,
-        "shadow rays end exactly on the light sample (max_t = distance, or the origin pushed EPS_F "
-        "along wi as well): the lamp's own quad blocks the samples on part of the lamp",
+        "shadow rays end exactly on the light sample (max_t = distance, or an origin pushed EPS_F "
+        "along wi with max_t = distance - EPS_F): the lamp's own quad blocks the samples on part of it",
         V.ShadowRayEndsOnLight,
         _light_sampling,
     ),
