@@ -1,15 +1,15 @@
 """Shadow rays that end exactly on a light sample, in double precision.
 
 A student's shadow ray from p to an area light's sample x that stops exactly at x (``max_t =
-dist``, or the origin pushed ``EPS_F`` along wi *and* ``max_t = dist - EPS_F``) no longer
-misses the lamp's own emissive quad, which the course boxes place in the light's plane (the
-lamp described twice: spec section 4.3). In CS184's double precision that quad is not quite in
-the plane: its node transform tilts it by ~5e-8 across its width, and its positions were read
-as C floats while the light's frame was read as doubles. So the quad lies a hair before x on
-part of the lamp, where it blocks, and a hair beyond on the rest, where it does not. Which part
-is set by the scene's numbers alone, so the slip's size is no free constant: this module
-reproduces it from `Scene.course_doubles`, the geometry as the course holds it (float32 numbers
-cannot: they round the tilt away).
+dist``, or the origin pushed ``EPS_F`` along wi *and* ``max_t = dist - EPS_F``) is blocked by
+the lamp's own emissive quad wherever that quad lies before x. The course boxes place the quad
+in the light's plane (the lamp described twice: spec section 4.3), but in CS184's double
+precision it is not quite there: its node transform tilts it by ~5e-8 across its width, and
+its positions were read as C floats while the light's frame was read as doubles. So the quad
+lies a hair before x on part of the lamp, where it blocks, and a hair beyond on the rest, where
+it does not. Which part is set by the scene's numbers alone, so the slip's size is no free
+constant: this module reproduces it from `Scene.course_doubles`, the geometry as the course
+holds it (float32 numbers cannot: they round the tilt away).
 """
 
 from __future__ import annotations
