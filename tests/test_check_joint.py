@@ -50,6 +50,20 @@ def summed(catalogue):
     return combine
 
 
+def pair_made_at_once(rng, catalogue, pair, made):
+    """A `combine` that makes the set `pair` (names, sorted) as the change `made` (with fresh
+    noise: one more catalogue render) and any other set as the sum of its members' changes."""
+
+    def combine(names):
+        m = combined([BY_NAME[n] for n in names])
+        if m is None:
+            return None
+        delta = noisy(rng, made) if tuple(sorted(names)) == pair else sum(catalogue[n][1] for n in names)
+        return m, delta, np.full(NB, SE * SE)
+
+    return combine
+
+
 def test_changes_that_cancel_are_no_explanation(rng):
     """A huge change (all direct light gone) and a uniform scale of +1 cancel to the student's
     small, shaped change: two big slips do not cancel by chance, so that pair is not named."""
@@ -157,13 +171,7 @@ def test_the_uniform_scale_takes_no_mistakes_place_among_the_nearest(rng):
     cat = {n: (BY_NAME[n], noisy(rng, d), np.full(NB, SE * SE)) for n, d in deltas.items()}
     pair = ("cosine-twice", "pixel-samples-at-corner")
 
-    def combine(names):
-        m = combined([BY_NAME[n] for n in names])
-        if m is None:
-            return None
-        delta = noisy(rng, made) if tuple(sorted(names)) == pair else sum(cat[n][1] for n in names)
-        return m, delta, np.full(NB, SE * SE)
-
+    combine = pair_made_at_once(rng, cat, pair, made)
     d = diagnose(comparison(noisy(rng, made), ref), cat, combine)
     assert d.fits and tuple(sorted(n.name for n in d.named)) == pair
 
@@ -188,13 +196,8 @@ def test_the_best_set_is_grown_by_the_nearest_in_shape_whatever_their_size(rng, 
     cat = {n: (BY_NAME[n], noisy(rng, d), np.full(NB, SE * SE)) for n, d in deltas.items()}
     pair = ("diffuse-without-pi", "direct-scaled")
 
-    def combine(names):
-        m = combined([BY_NAME[n] for n in names])
-        if m is None:
-            return None
-        # the pair made at once at the catalogue's stray factor, 1/2: pi / 2, the student's
-        delta = noisy(rng, made) if tuple(sorted(names)) == pair else sum(cat[n][1] for n in names)
-        return m, delta, np.full(NB, SE * SE)
+    # the pair made at once at the catalogue's stray factor, 1/2: pi / 2, the student's
+    combine = pair_made_at_once(rng, cat, pair, made)
 
     student = comparison(noisy(rng, made), ref)
     d = diagnose(student, cat, combine)

@@ -44,17 +44,22 @@ def _course_doubles(scene: Scene, light_index: int):
     return scene.vertices.astype(np.float64), tuple(np.asarray(a, np.float64) for a in frame32)
 
 
+def _lamp_faces(scene: Scene, vertices: np.ndarray, frame, epsilon: float):
+    """(the emissive faces whose three vertices lie within `epsilon` of the plane of the light
+    whose `frame` is given, the plane's unit normal)."""
+    position, dim_x, dim_y = frame
+    normal = np.cross(dim_x, dim_y)
+    normal /= np.linalg.norm(normal)
+    faces = scene.faces[scene.materials.is_emissive()[scene.face_material]]
+    in_plane = np.all(np.abs((vertices[faces] - position) @ normal) <= epsilon, axis=1)
+    return faces[in_plane], normal
+
+
 def lamp_quad(scene: Scene, light_index: int, epsilon: float):
     """The emissive triangles lying in area light `light_index`'s plane (within `epsilon`):
     ``(triangles (T, 3, 3) float64, frame (position, dim_x, dim_y) float64)``; T may be 0."""
     vertices, frame = _course_doubles(scene, light_index)
-    position, dim_x, dim_y = frame
-    normal = np.cross(dim_x, dim_y)
-    normal /= np.linalg.norm(normal)
-    emissive = scene.materials.is_emissive()[scene.face_material]
-    tris = vertices[scene.faces[emissive]]  # (T, 3, 3)
-    in_plane = np.all(np.abs((tris - position) @ normal) <= epsilon, axis=1)
-    return tris[in_plane], frame
+    return vertices[_lamp_faces(scene, vertices, frame, epsilon)[0]], frame
 
 
 #: The course boxes' lamp tilt: their quad's node transform carries Blender's rotation rounding,
@@ -71,7 +76,6 @@ def as_course_file(scene: Scene) -> Scene:
     rays that end on a light sample never reach it, so this slip changes nothing there; the
     course's files tilt it, and there it shows (`combine.showing` renders it so)."""
     vertices = (scene.course_doubles.vertices if scene.course_doubles else scene.vertices).astype(np.float64)
-    emissive = np.unique(scene.faces[scene.materials.is_emissive()[scene.face_material]])
     frames = []
     for i, light in enumerate(scene.lights):
         if light.kind != LightKind.AREA:
@@ -79,11 +83,9 @@ def as_course_file(scene: Scene) -> Scene:
             continue
         frame = _course_doubles(scene, i)[1]
         frames.append(frame)
-        position, dim_x, dim_y = frame
-        normal = np.cross(dim_x, dim_y)
-        normal /= np.linalg.norm(normal)
-        r = vertices[emissive] - position
-        near = emissive[np.abs(r @ normal) <= 1e-6]  # the quad in the light's plane
+        position, _, dim_y = frame
+        faces, normal = _lamp_faces(scene, vertices, frame, 1e-6)
+        near = np.unique(faces)  # the quad's vertices
         r = vertices[near] - position
         height = (r @ dim_y) / np.linalg.norm(dim_y) * COURSE_TILT
         vertices[near] = position + r + (height - r @ normal)[:, None] * normal
