@@ -24,6 +24,7 @@ from .. import stats
 from .compare import Comparison
 from .fit import FREE_PENALTY, VAR_FLOOR, _residuals, explains, shows
 from .mistakes import Mistake
+from .parts import Term, fit_parts
 
 MAX_MISTAKES = 3
 #: chi-square an extra mistake must remove, beyond the likelihood-ratio threshold, to be named
@@ -39,9 +40,6 @@ AMBIGUOUS = 3.84
 JOINT_MAX_CHI2_PER_BLOCK = 2.5
 SCALE_NAME = "uniform-scale"
 SCALE_RANGE = (-0.95, 20.0)  # s - 1 of a uniform scale s of the whole image
-#: a set's parts (a rendered combination, the scale, a mistake added) may not cancel: the sum of
-#: their own chi-squares at most this times the chi-square of their sum
-CANCELS = 4.0
 TOP = 6  # the sets rendered at each step, the most promising by `screen` ...
 NEAREST = 8  # ... and the set grown (or a member swapped) by each of the best single mistakes
 #: ... and the best set by the best of the others in shape (at any size in `SHAPE_RANGE`)
@@ -49,18 +47,6 @@ NEAREST_SHAPE = 3
 SHAPE_RANGE = (0.05, 20.0)
 #: the best sets of each size grown side by side (a greedy path misses a set whose smaller sets were not best)
 BEAM = 3
-
-
-@dataclass
-class Term:
-    """One candidate of the joint fit: a mistake's expected block changes (or the uniform scale)."""
-
-    name: str
-    mistake: Mistake | None  # None: the uniform scale of the whole image
-    delta: np.ndarray
-    var: np.ndarray
-    sizes: tuple[float, float] | None  # None: fitted at its own size, amplitude 1
-    start: float = 1.0  # its amplitude when fixed, where a fit starts when free
 
 
 def same_shape(a: Term, b: Term) -> bool:
@@ -154,41 +140,6 @@ class Diagnosis:
         return any(n.alternatives for n in self.named) or bool(self.alternative_sets)
 
 
-def _fit_parts(
-    r: np.ndarray, var_r: np.ndarray, parts: list[list[Term]]
-) -> tuple[float, list[list[float]], float]:
-    """(chi2, sizes, sd) of ``r ~ sum_k a_k delta_k`` over the terms of `parts` (a part: one
-    candidate's terms): fixed-size terms at their `start`, the others fitted in their ranges by
-    coordinate descent on the weighted least squares; infinite when the terms cancel (`CANCELS`).
-    `sd` is the standard deviation the catalogue renders' own noise gives the chi-square: with
-    ``u`` a block's standardised residual and ``w`` the catalogue's share of its variance,
-    ``var = sum 4 u^2 w + 2 w^2``."""
-    terms = [t for p in parts for t in p]
-    a = [t.start for t in terms]
-    for _ in range(4 if any(t.sizes is not None for t in terms) else 0):
-        for k, t in enumerate(terms):
-            if t.sizes is None:
-                continue
-            rest = r - sum(a[j] * terms[j].delta for j in range(len(terms)) if j != k)
-            w = 1 / (var_r + sum(a[j] ** 2 * terms[j].var for j in range(len(terms))))
-            den = float(np.sum(w * t.delta * t.delta))
-            a[k] = float(np.clip(np.sum(w * rest * t.delta) / den, *t.sizes)) if den > 0 else t.start
-    model = sum((a[k] * t.delta for k, t in enumerate(terms)), np.zeros_like(r))
-    var = var_r + sum((a[k] ** 2 * t.var for k, t in enumerate(terms)), np.zeros_like(r))
-    chi2 = float(np.sum((r - model) ** 2 / var))
-    w = 1 - var_r / var
-    sd = math.sqrt(float(np.sum(4 * (r - model) ** 2 / var * w + 2 * w * w)))
-    sizes, k = [], 0
-    for p in parts:
-        sizes.append(a[k : k + len(p)])
-        k += len(p)
-    # every term on its own (a combination and the moves of its members too): they may not cancel
-    own = sum(float(np.sum((a[k] * t.delta) ** 2 / var_r)) for k, t in enumerate(terms) if a[k] != 0)
-    if len(terms) > 1 and own > CANCELS * max(float(np.sum(model * model / var_r)), 1e-300):
-        chi2 = math.inf
-    return chi2, sizes, sd
-
-
 def diagnose(
     comparison: Comparison,
     catalogue: dict[str, tuple[Mistake, np.ndarray, np.ndarray]],
@@ -204,7 +155,7 @@ def diagnose(
     each set rendered as `combine` makes it (mistakes interact: two slips do not add), and a
     larger set is named only if it lowers the chi-square by the same threshold again. Each member
     is then swapped for the nearest candidates while that lowers the chi-square. A uniform scale
-    combines by adding its term; parts that cancel are no explanation (`CANCELS`). A named member
+    combines by adding its term; parts that cancel are no explanation (`parts.CANCELS`). A named member
     whose place another candidate fills within noise (`AMBIGUOUS` plus twice the catalogue
     renders' own scatter of the gap) gets it as an alternative, and other whole sets as good are
     `Diagnosis.alternative_sets`: the image cannot tell them apart."""
@@ -249,7 +200,7 @@ def diagnose(
             else:
                 if SCALE_NAME in names:
                     parts.append([pool[SCALE_NAME]])
-                chi2, a, sd = _fit_parts(r, var_r, parts)
+                chi2, a, sd = fit_parts(r, var_r, parts)
                 if at_once:
                     sizes = {n: 1.0 for n in mistakes} | {
                         t.name: 1 + x for t, x in zip(free, a[0][1:], strict=True)
@@ -271,7 +222,7 @@ def diagnose(
         changes added and multiplied (factors of the reference: ``prod (1 + delta / ref) - 1``,
         how slips that scale a term combine)."""
         ts = [pool[n] for n in names]
-        add = _fit_parts(r, var_r, [[t] for t in ts])[0]
+        add = fit_parts(r, var_r, [[t] for t in ts])[0]
         if ref_b is None:
             return add
         lit = ref_b > 1e-3
@@ -300,7 +251,7 @@ def diagnose(
         """The chi-square of candidate `n` at any positive size: how near its change's shape is,
         whatever its own size (a free-size partner, a stray factor, sets it in a set)."""
         t = pool[n]
-        return _fit_parts(r, var_r, [[dataclasses.replace(t, sizes=t.sizes or SHAPE_RANGE)]])[0]
+        return fit_parts(r, var_r, [[dataclasses.replace(t, sizes=t.sizes or SHAPE_RANGE)]])[0]
 
     # the uniform scale takes no mistake's place among them (it is added, never rendered)
     nearest = [n for n in singles if n != SCALE_NAME][:NEAREST] + [n for n in singles if n == SCALE_NAME]
