@@ -87,6 +87,26 @@ def test_a_member_of_a_set_is_fitted_at_its_own_size(rng):
     assert next(n.size for n in d.named if n.name == "direct-scaled") == pytest.approx(1.6, abs=0.05)
 
 
+def test_a_member_that_changes_nothing_in_the_set_is_not_named(rng):
+    """Beside `direct-only` no bounce is traced, so a roulette slip changes nothing: made at once,
+    the pair is direct-only's image. Its members' changes alone add up to the student's image
+    (direct-only's and half the roulette slip's), but the pair is no explanation."""
+    ref = rng.uniform(0.1, 0.5, NB)
+    i = np.arange(NB)
+    shaped = np.where(i % 3 == 0, -0.2 * ref, 0.0)  # direct-only's change
+    roulette = np.where(i % 2 == 0, -0.1 * ref, -0.02 * ref)  # roulette-not-divided's, alone
+    cat = catalogue_of(direct_only=noisy(rng, shaped), roulette_not_divided=noisy(rng, roulette))
+    pair = ("direct-only", "roulette-not-divided")
+
+    def combine(names):  # made at once, the pair is direct-only's image (its random numbers too)
+        if tuple(sorted(names)) == pair:
+            return combined([BY_NAME[n] for n in names]), cat["direct-only"][1], np.full(NB, SE * SE)
+        return summed(cat)(names)
+
+    d = diagnose(comparison(noisy(rng, shaped + 0.5 * roulette), ref), cat, combine)
+    assert not (d.fits and {n.name for n in d.named} == set(pair)), [n.name for n in d.named]
+
+
 def test_two_versions_of_one_line_are_never_one_build():
     """f = albedo and f = albedo / (2 pi) are one wrong normalisation: no set holds both."""
     assert combined([BY_NAME["diffuse-without-pi"], BY_NAME["diffuse-over-two-pi"]]) is None

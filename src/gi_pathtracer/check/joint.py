@@ -8,7 +8,8 @@ The best set is grown one mistake at a time while the chi-square drops by a like
 threshold plus a penalty, improved by swapping a member for another, and a member whose place
 another candidate fills within noise is reported with it ("X or Y"): the image cannot tell them
 apart. A set whose members' changes are large and cancel is no explanation (two big slips do
-not cancel to a small change by chance).
+not cancel to a small change by chance), nor is one with a member that changes nothing beside
+the others (the set made without it is the same image).
 """
 
 from __future__ import annotations
@@ -195,6 +196,8 @@ def diagnose(
                     for t in free
                 ]
                 parts = [[term("+".join(mistakes), *made), *adjust]] if made is not None else None
+                if parts is not None and not all(changes_the_set(parts[0][0], mistakes, n) for n in mistakes):
+                    parts = None  # a member that changes nothing beside the others is not in the image
             if parts is None:  # they change one term: not one student's code
                 evaluated[names] = (math.inf, {}, 0.0)
             else:
@@ -211,6 +214,25 @@ def diagnose(
                     sizes[SCALE_NAME] = a[-1][0]
                 evaluated[names] = (chi2, sizes, sd)
         return evaluated[names]
+
+    made_sets: dict[tuple[str, ...], Term | None] = {}
+
+    def made_at_once(names: tuple[str, ...]) -> Term | None:
+        """The mistakes `names` made at once (one alone: its own term); None if they cannot be."""
+        if len(names) == 1:
+            return pool[names[0]]
+        if names not in made_sets:
+            made = combine(list(names))
+            made_sets[names] = None if made is None else term("+".join(names), *made)
+        return made_sets[names]
+
+    def changes_the_set(made: Term, names: list[str], name: str) -> bool:
+        """Whether member `name` changes the set `names` (made: `made`) measurably: the set made
+        without it differs (`shows`, with the noise of the member's own change: both sets draw the
+        same random numbers). Beside `direct-only` no bounce is traced and a roulette slip changes
+        nothing: the pair is no explanation, however well its members' changes add up."""
+        without = made_at_once(tuple(n for n in names if n != name))
+        return without is None or shows(made.delta - without.delta, pool[name].var)
 
     def fits(chi2: float) -> bool:
         return leaves_noise((chi2_0 - chi2) / excess, chi2, nb)
