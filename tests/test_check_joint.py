@@ -104,7 +104,7 @@ def test_a_member_that_changes_nothing_in_the_set_is_not_named(rng):
         return summed(cat)(names)
 
     d = diagnose(comparison(noisy(rng, shaped + 0.5 * roulette), ref), cat, combine)
-    assert not (d.fits and {n.name for n in d.named} == set(pair)), [n.name for n in d.named]
+    assert "roulette-not-divided" not in {n.name for n in d.named}, [n.name for n in d.named]
 
 
 def test_two_versions_of_one_line_are_never_one_build():

@@ -156,7 +156,8 @@ def diagnose(
     each set rendered as `combine` makes it (mistakes interact: two slips do not add), and a
     larger set is named only if it lowers the chi-square by the same threshold again. Each member
     is then swapped for the nearest candidates while that lowers the chi-square. A uniform scale
-    combines by adding its term; parts that cancel are no explanation (`parts.CANCELS`). A named member
+    combines by adding its term; parts that cancel are no explanation (`parts.CANCELS`), nor is
+    a set with a member that changes nothing beside the others (`changes_the_set`). A named member
     whose place another candidate fills within noise (`AMBIGUOUS` plus twice the catalogue
     renders' own scatter of the gap) gets it as an alternative, and other whole sets as good are
     `Diagnosis.alternative_sets`: the image cannot tell them apart."""
@@ -187,7 +188,7 @@ def diagnose(
             parts = [[pool[n]] for n in mistakes]
             at_once = len(mistakes) > 1 and combine is not None  # rendered as one set
             if at_once:
-                made = combine(mistakes)
+                made = made_at_once(tuple(mistakes))
                 # made at once at the catalogue's sizes; a member whose size the student's code
                 # sets moves the set's change by about its own change
                 free = [pool[n] for n in mistakes if pool[n].sizes is not None]
@@ -195,8 +196,8 @@ def diagnose(
                     Term(t.name, t.mistake, t.delta, t.var, (t.sizes[0] - 1, t.sizes[1] - 1), 0.0)
                     for t in free
                 ]
-                parts = [[term("+".join(mistakes), *made), *adjust]] if made is not None else None
-                if parts is not None and not all(changes_the_set(parts[0][0], mistakes, n) for n in mistakes):
+                parts = [[made, *adjust]] if made is not None else None
+                if parts is not None and not all(changes_the_set(made, mistakes, n) for n in mistakes):
                     parts = None  # a member that changes nothing beside the others is not in the image
             if parts is None:  # they change one term: not one student's code
                 evaluated[names] = (math.inf, {}, 0.0)
